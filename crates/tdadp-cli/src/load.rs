@@ -1,0 +1,51 @@
+//! Finding a scenario: a file path or a built-in preset name, plus `--set` and `--seed`.
+
+use crate::Failure;
+use anyhow::anyhow;
+use tdadp::scenario::{CheckedScenario, Scenario, parse_override_value, presets};
+
+/// The error for an unknown preset name.
+pub fn unknown_preset(name: &str) -> anyhow::Error {
+    let names: Vec<&str> = presets::PRESETS.iter().map(|p| p.name).collect();
+    anyhow!(
+        "no scenario file or built-in preset called `{name}` (presets: {})",
+        names.join(", ")
+    )
+}
+
+/// Parses `KEY=VALUE` overrides.
+pub fn overrides(set: &[String], seed: Option<u64>) -> Result<Vec<(String, toml::Value)>, Failure> {
+    let mut out = Vec::new();
+    for item in set {
+        let (key, value) = item.split_once('=').ok_or_else(|| {
+            Failure::input(anyhow!(
+                "--set `{item}`: expected KEY=VALUE, e.g. plant.mass_kg=30"
+            ))
+        })?;
+        out.push((key.trim().to_string(), parse_override_value(value.trim())));
+    }
+    if let Some(seed) = seed {
+        let seed = i64::try_from(seed)
+            .map_err(|_| Failure::input(anyhow!("--seed {seed}: must be below 2^63")))?;
+        out.push(("seed".into(), toml::Value::Integer(seed)));
+    }
+    Ok(out)
+}
+
+/// Loads, overrides and checks a scenario. Every problem is bad input (exit code 2).
+pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<CheckedScenario, Failure> {
+    let overrides = overrides(set, seed)?;
+    let path = std::path::Path::new(what);
+    let scenario = if path.is_file() {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Failure::input(anyhow!("cannot read {what}: {e}")))?;
+        Scenario::from_toml(&text, what, &overrides)
+    } else if let Some(p) = presets::find(what) {
+        Scenario::from_toml(p.toml, what, &overrides)
+    } else if what.ends_with(".toml") || what.contains(std::path::MAIN_SEPARATOR) {
+        return Err(Failure::input(anyhow!("cannot read {what}: no such file")));
+    } else {
+        return Err(Failure::input(unknown_preset(what)));
+    };
+    scenario.and_then(Scenario::check).map_err(Failure::input)
+}

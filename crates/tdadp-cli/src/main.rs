@@ -1,0 +1,152 @@
+//! The `tdadp` command: run, check, show and plot time-delayed ADP control scenarios.
+//!
+//! Exit codes: 0 success, 1 an I/O or internal error, 2 bad input (nothing written),
+//! 3 the run diverged (what ran is written, the step and signal are in `summary.json`).
+
+mod figures;
+mod load;
+mod output;
+mod run;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Online ADP tracking control of nonlinear systems with state and input time delays.
+#[derive(Parser, Debug)]
+#[command(name = "tdadp", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scenario (a TOML file or a built-in preset; default: the `paper` preset) and
+    /// write trajectory.csv, summary.json, scenario.toml and the figures.
+    Run {
+        /// A scenario file or preset name.
+        scenario: Option<String>,
+        /// Output folder (default: runs/NAME, or runs/NAME-2, … if that exists).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario key, e.g. --set plant.soil.k_rc=0.2 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Override the scenario's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Replace the output folder if it exists.
+        #[arg(long)]
+        force: bool,
+        /// Also write SVG figures.
+        #[arg(long)]
+        svg: bool,
+    },
+    /// Validate a scenario without running it.
+    Check {
+        /// A scenario file or preset name.
+        scenario: String,
+        /// Override a scenario key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// List or print the built-in scenarios.
+    Scenario {
+        #[command(subcommand)]
+        action: ScenarioAction,
+    },
+    /// Redraw the figures of a finished run from its files.
+    Plot {
+        /// The run's output folder.
+        dir: PathBuf,
+        /// Also write SVG figures.
+        #[arg(long)]
+        svg: bool,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum ScenarioAction {
+    /// List the built-in scenarios.
+    List,
+    /// Print a built-in scenario as TOML that can be copied, edited and run.
+    Show {
+        /// Preset name.
+        name: String,
+    },
+}
+
+/// An error with the exit code it maps to.
+#[derive(Debug)]
+pub struct Failure {
+    /// Process exit code.
+    pub code: u8,
+    /// The message (printed as `error: …`).
+    pub error: anyhow::Error,
+}
+
+impl Failure {
+    /// Bad input: exit code 2.
+    pub fn input(error: impl Into<anyhow::Error>) -> Self {
+        Failure {
+            code: 2,
+            error: error.into(),
+        }
+    }
+    /// Anything else: exit code 1.
+    pub fn other(error: impl Into<anyhow::Error>) -> Self {
+        Failure {
+            code: 1,
+            error: error.into(),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            set,
+            seed,
+            force,
+            svg,
+        } => run::run(
+            scenario.as_deref().unwrap_or("paper"),
+            out,
+            &set,
+            seed,
+            force,
+            svg,
+        ),
+        Command::Check { scenario, set } => run::check(&scenario, &set),
+        Command::Scenario {
+            action: ScenarioAction::List,
+        } => {
+            for p in tdadp::scenario::presets::PRESETS {
+                println!("{:<14} {}", p.name, p.summary);
+            }
+            Ok(0)
+        }
+        Command::Scenario {
+            action: ScenarioAction::Show { name },
+        } => match tdadp::scenario::presets::find(&name) {
+            Some(p) => {
+                print!("{}", p.toml);
+                Ok(0)
+            }
+            None => Err(Failure::input(load::unknown_preset(&name))),
+        },
+        Command::Plot { dir, svg } => figures::replot(&dir, svg).map(|()| 0),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(f) => {
+            let chain: Vec<String> = f.error.chain().map(|e| e.to_string()).collect();
+            eprintln!("error: {}", chain.join(": "));
+            ExitCode::from(f.code)
+        }
+    }
+}

@@ -1,0 +1,42 @@
+//! Controllers behind the small [`Controller`] trait.
+//!
+//! - [`pid::Pid`]: PID with nominal-model feedforward and anti-windup, the baseline a control
+//!   engineer would use on the WMR;
+//! - [`open_loop::OpenLoop`]: a torque schedule, for model validation.
+
+pub mod open_loop;
+pub mod pid;
+
+use crate::Real;
+use crate::reference::Reference;
+
+/// What a controller sees at step k: its measurement ξ(k) and the known reference (which it may
+/// evaluate at any step, e.g. ahead of k for preview). It remembers its own past commands
+/// itself; it never sees the true delays.
+#[derive(Clone, Copy)]
+pub struct Observation<'a> {
+    /// Step index k.
+    pub step: usize,
+    /// ξ(k).
+    pub state: &'a [Real],
+    /// The desired trajectory.
+    pub reference: &'a dyn Reference,
+}
+
+/// A feedback law `τ(k) = κ(ξ(0..=k), ξ_d)`, possibly learning while it controls.
+pub trait Controller: Send {
+    /// Short name, e.g. `pid` or `adp-tracker`.
+    fn name(&self) -> &str;
+    /// Computes the command τ(k). The hot path: must not allocate, lock or do I/O.
+    fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]);
+    /// Names of the diagnostics (weight norms, residuals, …) this controller reports each step.
+    fn diagnostic_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// Writes the current diagnostics, in [`Controller::diagnostic_names`] order.
+    fn diagnostics(&self, _out: &mut [Real]) {}
+    /// What the controller learned or wants recorded at the end of a run (for `summary.json`).
+    fn report(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+}

@@ -1,0 +1,157 @@
+//! PID with nominal-model feedforward, preview and anti-windup: the baseline for the WMR.
+//!
+//! Computed-torque form in the coordinates of ξ = [v, ω]:
+//!
+//! ```text
+//! e(k)    = ξ_d(k) − ξ(k)
+//! a_fb    = Kp e + z + Kd ė_f                  (per channel, acceleration units)
+//! τ_ff    = nominal inverse dynamics at ξ_d(k+p) with ξ̇_d = (ξ_d(k+p+1) − ξ_d(k+p)) / T
+//! τ(k)    = τ_ff + B⁻¹ M a_fb
+//! z(k+1)  = z + T (Ki e + (a(τ_sat) − a(τ)) / T_t)      (back-calculation anti-windup)
+//! ```
+//!
+//! The feedforward knows only the nominal model (flat ground, nominal soil, no lug ripple, no
+//! delay); `p` is the preview in samples (0: none; T̂2 compensates the nominal input delay).
+
+use super::{Controller, Observation};
+use crate::Real;
+use crate::plant::wmr::WmrParams;
+use serde::{Deserialize, Serialize};
+
+/// How the integrator is kept from winding up while the actuator saturates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AntiWindup {
+    /// No protection.
+    None,
+    /// Back-calculation: the integrator is driven back by the saturation excess with time
+    /// constant `anti_windup_time_s`.
+    BackCalculation,
+}
+
+/// Settings of the PID baseline (`[controller]` with `kind = "pid"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PidConfig {
+    /// Always `pid`.
+    pub kind: String,
+    /// Proportional gain per channel [v, ω], 1/s (default [40, 40]).
+    pub kp: [Real; 2],
+    /// Integral gain per channel, 1/s² (default [400, 400]).
+    pub ki: [Real; 2],
+    /// Derivative gain per channel, dimensionless (default [0, 0]).
+    pub kd: [Real; 2],
+    /// Time constant of the first-order filter on the error derivative, s (default 0.005).
+    pub derivative_filter_s: Real,
+    /// Anti-windup scheme (default `back-calculation`).
+    pub anti_windup: AntiWindup,
+    /// Tracking time constant T_t of the back-calculation, s (default 0.02).
+    pub anti_windup_time_s: Real,
+    /// Whether to add the nominal-model feedforward (default true).
+    pub feedforward: bool,
+    /// Preview of the reference in the feedforward, samples (default 0).
+    pub preview_steps: usize,
+}
+
+impl Default for PidConfig {
+    fn default() -> Self {
+        PidConfig {
+            kind: "pid".into(),
+            kp: [40.0, 40.0],
+            ki: [400.0, 400.0],
+            kd: [0.0, 0.0],
+            derivative_filter_s: 0.005,
+            anti_windup: AntiWindup::BackCalculation,
+            anti_windup_time_s: 0.02,
+            feedforward: true,
+            preview_steps: 0,
+        }
+    }
+}
+
+/// The PID baseline. See the module docs for the law.
+#[derive(Debug, Clone)]
+pub struct Pid {
+    config: PidConfig,
+    model: WmrParams,
+    dt_s: Real,
+    torque_limit_nm: Option<Real>,
+    integral: [Real; 2],
+    last_error: Option<[Real; 2]>,
+    error_rate: [Real; 2],
+}
+
+impl Pid {
+    /// A PID on the nominal model `nominal` (its soil ripple, slope and soil change are
+    /// ignored), with the actuator limit it must respect for anti-windup.
+    pub fn new(
+        config: PidConfig,
+        nominal: WmrParams,
+        dt_s: Real,
+        torque_limit_nm: Option<Real>,
+    ) -> Self {
+        Pid {
+            config,
+            model: nominal,
+            dt_s,
+            torque_limit_nm,
+            integral: [0.0; 2],
+            last_error: None,
+            error_rate: [0.0; 2],
+        }
+    }
+}
+
+impl Controller for Pid {
+    fn name(&self) -> &str {
+        "pid"
+    }
+
+    fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
+        let c = &self.config;
+        let mut xd = [0.0; 2];
+        obs.reference.desired(obs.step, &mut xd);
+        let e = [xd[0] - obs.state[0], xd[1] - obs.state[1]];
+        // Filtered derivative of the error (backward difference through a first-order lag).
+        if let Some(prev) = self.last_error {
+            let blend = self.dt_s / (c.derivative_filter_s + self.dt_s);
+            for i in 0..2 {
+                let raw = (e[i] - prev[i]) / self.dt_s;
+                self.error_rate[i] += blend * (raw - self.error_rate[i]);
+            }
+        }
+        self.last_error = Some(e);
+        let mut a_fb = [0.0; 2];
+        for i in 0..2 {
+            a_fb[i] = c.kp[i] * e[i] + self.integral[i] + c.kd[i] * self.error_rate[i];
+        }
+        let mut tau = self.model.accel_to_torque(a_fb);
+        if c.feedforward {
+            let k = obs.step + c.preview_steps;
+            let (mut now, mut next) = ([0.0; 2], [0.0; 2]);
+            obs.reference.desired(k, &mut now);
+            obs.reference.desired(k + 1, &mut next);
+            let rate = [
+                (next[0] - now[0]) / self.dt_s,
+                (next[1] - now[1]) / self.dt_s,
+            ];
+            let ff = self.model.nominal_inverse_dynamics(now, rate);
+            tau[0] += ff[0];
+            tau[1] += ff[1];
+        }
+        let mut excess_accel = [0.0; 2];
+        if let (Some(limit), AntiWindup::BackCalculation) = (self.torque_limit_nm, c.anti_windup) {
+            let clipped = [
+                tau[0].clamp(-limit, limit) - tau[0],
+                tau[1].clamp(-limit, limit) - tau[1],
+            ];
+            excess_accel = self.model.input_accel(clipped);
+        }
+        for i in 0..2 {
+            self.integral[i] +=
+                self.dt_s * (c.ki[i] * e[i] + excess_accel[i] / c.anti_windup_time_s);
+        }
+        command[0] = tau[0];
+        command[1] = tau[1];
+    }
+}

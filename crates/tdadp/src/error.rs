@@ -1,0 +1,60 @@
+//! Typed, data-carrying errors of the library.
+//!
+//! Configuration problems are [`ConfigError`]s: each names the offending key, the value that was
+//! given and what is allowed, in one line, so the command line can print it as it is and exit
+//! with code 2. Numerical divergence during a run is not an error of this kind: it is a
+//! [`crate::sim::Termination`] recorded with the run.
+
+/// A scenario or parameter that cannot be used, found before anything runs.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// The text is not valid TOML, or a value has the wrong type or an unknown key.
+    #[error("{message}")]
+    Parse {
+        /// One line naming the key (as a dotted path) and what went wrong.
+        message: String,
+    },
+    /// A value of the right type outside its allowed range or inconsistent with another value.
+    #[error("invalid value for `{key}`: {value} (allowed: {allowed})")]
+    Invalid {
+        /// Dotted path of the key, e.g. `plant.mass_kg`.
+        key: String,
+        /// The value as given.
+        value: String,
+        /// What is allowed, e.g. `a finite number > 0`.
+        allowed: String,
+    },
+}
+
+impl ConfigError {
+    /// Shorthand for [`ConfigError::Invalid`].
+    pub fn invalid(
+        key: impl Into<String>,
+        value: impl ToString,
+        allowed: impl Into<String>,
+    ) -> Self {
+        ConfigError::Invalid {
+            key: key.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+
+    /// The dotted key this error is about, where it names one.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            ConfigError::Invalid { key, .. } => Some(key),
+            ConfigError::Parse { .. } => None,
+        }
+    }
+}
+
+/// A setting that is allowed but violates one of the theorems' sufficient conditions, or is
+/// otherwise worth telling the user about. Printed and recorded in `summary.json`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Warning {
+    /// Dotted path of the key the warning is about.
+    pub key: String,
+    /// What is wrong and why it matters.
+    pub message: String,
+}

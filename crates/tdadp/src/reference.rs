@@ -1,0 +1,209 @@
+//! Desired trajectories ξ_d(k) behind the small [`Reference`] trait.
+//!
+//! The paper's Section V asks the WMR to track `v_d = 1.2 m/s`, `ω_d = 1.2 cos(kT) rad/s`
+//! ([`ReferenceKind::Paper`]). The reference is known in advance, so a controller may evaluate
+//! it at future steps (preview feedforward, RESOLVED-7.15).
+
+use crate::Real;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// A desired trajectory of the state.
+pub trait Reference: Send + Sync {
+    /// Dimension of ξ_d.
+    fn dim(&self) -> usize;
+    /// Writes ξ_d(k) to `out`. Must not allocate.
+    fn desired(&self, step: usize, out: &mut [Real]);
+}
+
+/// Shapes of desired trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReferenceKind {
+    /// The paper's Section V: v_d = 1.2 m/s, ω_d = 1.2 cos(kT) rad/s (2 states).
+    Paper,
+    /// ξ_d = `value`.
+    Constant,
+    /// ξ_d,i = offset_i + amplitude_i sin(frequency_i t + phase_i).
+    Sinusoid,
+    /// A closed figure-eight path (lemniscate of Gerono, half-width `size_m`, one loop per
+    /// `period_s`) given as v/ω profiles (2 states).
+    FigureEight,
+    /// ξ_d = 0: regulation.
+    Zero,
+}
+
+/// Settings of the desired trajectory (`[reference]` of a scenario).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReferenceConfig {
+    /// Which trajectory (default `paper` for the WMR).
+    pub kind: ReferenceKind,
+    /// `constant`: the desired state, in state units.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub value: Vec<Real>,
+    /// `sinusoid`: offset per state, in state units.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub offset: Vec<Real>,
+    /// `sinusoid`: amplitude per state, in state units.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub amplitude: Vec<Real>,
+    /// `sinusoid`: angular frequency per state, rad/s.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub frequency_rad_s: Vec<Real>,
+    /// `sinusoid`: phase per state, rad.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub phase_rad: Vec<Real>,
+    /// `figure-eight`: half-width of the path, m (default 2).
+    pub size_m: Real,
+    /// `figure-eight`: time for one loop of the path, s (default 20).
+    pub period_s: Real,
+}
+
+impl Default for ReferenceConfig {
+    fn default() -> Self {
+        ReferenceConfig {
+            kind: ReferenceKind::Paper,
+            value: Vec::new(),
+            offset: Vec::new(),
+            amplitude: Vec::new(),
+            frequency_rad_s: Vec::new(),
+            phase_rad: Vec::new(),
+            size_m: 2.0,
+            period_s: 20.0,
+        }
+    }
+}
+
+/// The sinusoidal family (the paper's reference is one of them).
+#[derive(Debug, Clone)]
+pub struct Sinusoid {
+    /// Sampling period, s.
+    pub dt_s: Real,
+    /// Offset per state.
+    pub offset: Vec<Real>,
+    /// Amplitude per state.
+    pub amplitude: Vec<Real>,
+    /// Angular frequency per state, rad/s.
+    pub frequency_rad_s: Vec<Real>,
+    /// Phase per state, rad.
+    pub phase_rad: Vec<Real>,
+}
+
+impl Sinusoid {
+    /// The paper's reference, v_d = 1.2, ω_d = 1.2 cos(kT).
+    pub fn paper(dt_s: Real) -> Self {
+        Sinusoid {
+            dt_s,
+            offset: vec![1.2, 0.0],
+            amplitude: vec![0.0, 1.2],
+            frequency_rad_s: vec![0.0, 1.0],
+            phase_rad: vec![0.0, PI / 2.0],
+        }
+    }
+
+    /// A constant reference.
+    pub fn constant(dt_s: Real, value: Vec<Real>) -> Self {
+        let n = value.len();
+        Sinusoid {
+            dt_s,
+            offset: value,
+            amplitude: vec![0.0; n],
+            frequency_rad_s: vec![0.0; n],
+            phase_rad: vec![0.0; n],
+        }
+    }
+}
+
+impl Reference for Sinusoid {
+    fn dim(&self) -> usize {
+        self.offset.len()
+    }
+    fn desired(&self, step: usize, out: &mut [Real]) {
+        let t = step as Real * self.dt_s;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.offset[i]
+                + self.amplitude[i] * (self.frequency_rad_s[i] * t + self.phase_rad[i]).sin();
+        }
+    }
+}
+
+/// A figure-eight path as speed and yaw-rate profiles: the lemniscate of Gerono
+/// `x = a sin(wt)`, `y = (a/2) sin(2wt)`, so `v = |ṗ|` and `ω = (ẋÿ − ẏẍ)/v²`.
+/// The speed never vanishes (v ≥ a w), so the path is smooth and closes after one period.
+#[derive(Debug, Clone)]
+pub struct FigureEight {
+    /// Sampling period, s.
+    pub dt_s: Real,
+    /// Half-width a, m.
+    pub size_m: Real,
+    /// Period 2π/w, s.
+    pub period_s: Real,
+}
+
+impl Reference for FigureEight {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn desired(&self, step: usize, out: &mut [Real]) {
+        let t = step as Real * self.dt_s;
+        let w = 2.0 * PI / self.period_s;
+        let a = self.size_m;
+        let (s1, c1) = (w * t).sin_cos();
+        let (s2, c2) = (2.0 * w * t).sin_cos();
+        let (dx, dy) = (a * w * c1, a * w * c2);
+        let (ddx, ddy) = (-a * w * w * s1, -2.0 * a * w * w * s2);
+        let speed2 = dx * dx + dy * dy;
+        out[0] = speed2.sqrt();
+        out[1] = (dx * ddy - dy * ddx) / speed2;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn paper_reference_is_1_2_and_1_2_cos_kt() {
+        let r = Sinusoid::paper(0.001);
+        let mut out = [0.0; 2];
+        for k in [0usize, 1, 500, 12_345] {
+            r.desired(k, &mut out);
+            let t = k as Real * 0.001;
+            assert_relative_eq!(out[0], 1.2, epsilon = 1e-15);
+            // sin(t + π/2) = cos t up to one rounding of the phase.
+            assert_relative_eq!(out[1], 1.2 * t.cos(), epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn figure_eight_closes_after_one_period() {
+        // Integrate the unicycle with the profiles over one period: the pose must return to
+        // the start. Euler with T = 1 ms has an O(T) global error: 1e-3 · path length (≈ 25 m)
+        // bounds it by a few cm.
+        let dt = 0.001;
+        let r = FigureEight {
+            dt_s: dt,
+            size_m: 2.0,
+            period_s: 20.0,
+        };
+        let (mut x, mut y, mut phi) = (0.0, 0.0, 0.0);
+        let mut out = [0.0; 2];
+        let mut max_dist: Real = 0.0;
+        for k in 0..20_000 {
+            r.desired(k, &mut out);
+            x += dt * out[0] * Real::cos(phi);
+            y += dt * out[0] * Real::sin(phi);
+            phi += dt * out[1];
+            max_dist = max_dist.max((x * x + y * y).sqrt());
+        }
+        // The lobes reach a = 2 m from the crossing point where the path starts.
+        assert!(
+            max_dist > 1.9,
+            "the path should span the lemniscate, got {max_dist}"
+        );
+        assert!((x * x + y * y).sqrt() < 0.05, "did not close: ({x}, {y})");
+        assert!(phi.abs() < 1e-2, "heading did not return: {phi}");
+    }
+}
