@@ -148,8 +148,12 @@ impl Controller for Pid {
             excess_accel = self.model.input_accel(clipped);
         }
         for i in 0..2 {
-            self.integral[i] +=
-                self.dt_s * (c.ki[i] * e[i] + excess_accel[i] / c.anti_windup_time_s);
+            // A channel without integral action has nothing to wind up (and nothing that
+            // would bring a back-calculated integrator back once saturation ends).
+            if c.ki[i] > 0.0 {
+                self.integral[i] +=
+                    self.dt_s * (c.ki[i] * e[i] + excess_accel[i] / c.anti_windup_time_s);
+            }
         }
         command[0] = tau[0];
         command[1] = tau[1];

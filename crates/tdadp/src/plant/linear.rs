@@ -44,7 +44,7 @@ impl Plant for LinearPlant {
         _signals: &mut [Real],
     ) {
         let (n, m) = (self.a.nrows(), self.b.ncols());
-        for i in 0..n {
+        for (i, out) in next.iter_mut().enumerate().take(n) {
             let mut acc = 0.0;
             for j in 0..n {
                 acc += self.a[(i, j)] * input.delayed_state[j];
@@ -52,7 +52,7 @@ impl Plant for LinearPlant {
             for j in 0..m {
                 acc += self.b[(i, j)] * input.applied_input[j];
             }
-            next[i] = acc;
+            *out = acc;
         }
     }
 }

@@ -67,6 +67,9 @@ pub(super) fn check_matrix(key: &str, a: &[Vec<Real>], rows: usize, cols: Option
     let shape_ok = a.len() == rows && width > 0 && a.iter().all(|r| r.len() == width);
     if !shape_ok {
         let want = match cols {
+            Some(c) if c == rows => {
+                format!("a square matrix ({rows} rows of {rows} values, as its row count says)")
+            }
             Some(c) => format!("a {rows} × {c} matrix given as {rows} rows"),
             None => format!("a matrix with {rows} rows of equal length"),
         };

@@ -1,0 +1,303 @@
+//! The `tdadp` command end to end: outputs, determinism, exit codes, and bad input that writes
+//! nothing.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn tdadp(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tdadp"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn run_writes_every_file_and_the_resolved_scenario_reproduces_it_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tdadp(
+        &["run", "paper", "--out", "a", "--set", "steps=3000", "--svg"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("tail RMS") && out.contains("wrote a"), "{out}");
+    for f in [
+        "trajectory.csv",
+        "summary.json",
+        "scenario.toml",
+        "states.png",
+        "path.png",
+        "torques.png",
+        "states.svg",
+    ] {
+        assert!(dir.path().join("a").join(f).is_file(), "missing {f}");
+    }
+    // No learning controller: no weights figure.
+    assert!(!dir.path().join("a/weights.png").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("a/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["scenario"], "paper");
+    assert_eq!(summary["controller"], "pid");
+    assert_eq!(summary["steps"], 3000);
+    assert_eq!(summary["termination"]["status"], "completed");
+    assert!(summary["tool"]["version"].is_string() && summary["schema_version"].is_number());
+    for ch in 0..2 {
+        let t = &summary["metrics"]["tracking"][ch];
+        assert!(
+            t["whole"]["rms"].is_number()
+                && t["tail"]["max_abs"].is_number()
+                && t["whole"]["iae"].is_number()
+        );
+    }
+    let header = std::fs::read_to_string(dir.path().join("a/trajectory.csv")).unwrap();
+    let header = header.lines().next().unwrap();
+    for col in [
+        "t_s",
+        "v",
+        "omega",
+        "v_d",
+        "e_omega",
+        "tau1_cmd",
+        "tau2_applied",
+        "x_m",
+        "y_d_m",
+        "resistance_1_nm",
+        "input_delay",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "no column {col} in {header}"
+        );
+    }
+    // The written scenario runs unchanged and gives the same bytes (same inputs, same seed).
+    let o = tdadp(&["run", "a/scenario.toml", "--out", "b"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for f in ["trajectory.csv", "summary.json"] {
+        let (x, y) = (
+            std::fs::read(dir.path().join("a").join(f)).unwrap(),
+            std::fs::read(dir.path().join("b").join(f)).unwrap(),
+        );
+        assert!(
+            x == y,
+            "{f} differs between a run and the rerun of its scenario.toml"
+        );
+    }
+    // Another seed changes the time-varying delays, hence the trajectory.
+    let o = tdadp(
+        &["run", "a/scenario.toml", "--out", "c", "--seed", "99"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        std::fs::read(dir.path().join("a/trajectory.csv")).unwrap()
+            != std::fs::read(dir.path().join("c/trajectory.csv")).unwrap()
+    );
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line_naming_the_key_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.toml"), "name = \"x\"\n[plant\n").unwrap();
+    std::fs::write(
+        dir.path().join("unknown.toml"),
+        tdadp::scenario::presets::find("paper")
+            .unwrap()
+            .toml
+            .replace("mass_kg = 26.4", "mass_kg = 26.4\nmass_lb = 58.2"),
+    )
+    .unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["run", "bad.toml", "--out", "o"], "line 2"),
+        (&["run", "unknown.toml", "--out", "o"], "mass_lb"),
+        (
+            &["run", "paper", "--out", "o", "--set", "plant.mass_kg=-1"],
+            "plant.mass_kg",
+        ),
+        (&["run", "paper", "--out", "o", "--set", "dt_s=0"], "dt_s"),
+        (
+            &[
+                "run",
+                "paper",
+                "--out",
+                "o",
+                "--set",
+                "plant.delay.state_min=3",
+            ],
+            "plant.delay.state_min",
+        ),
+        (
+            &[
+                "run",
+                "paper",
+                "--out",
+                "o",
+                "--set",
+                "plant.delay.input_nominal=2.5",
+            ],
+            "plant.delay.input_nominal",
+        ),
+        (
+            &[
+                "run",
+                "paper",
+                "--out",
+                "o",
+                "--set",
+                "plant.inertia_kg_m2=nan",
+            ],
+            "plant.inertia_kg_m2",
+        ),
+        (
+            &["run", "paper", "--out", "o", "--set", "nokey"],
+            "KEY=VALUE",
+        ),
+        (&["run", "nosuch", "--out", "o"], "nosuch"),
+        (&["run", "missing.toml", "--out", "o"], "missing.toml"),
+        (&["check", "unknown.toml"], "mass_lb"),
+        (&["scenario", "show", "nosuch"], "nosuch"),
+        (&["plot", "nowhere"], "trajectory.csv"),
+    ];
+    for (args, needle) in cases {
+        let o = tdadp(args, dir.path());
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: `{needle}` not in: {err}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{args:?}: not one line: {err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(
+            !dir.path().join("o").exists() && !dir.path().join("runs").exists(),
+            "{args:?} wrote output"
+        );
+    }
+}
+
+#[test]
+fn an_existing_output_folder_is_never_clobbered_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("keep")).unwrap();
+    std::fs::write(dir.path().join("keep/precious.txt"), "data").unwrap();
+    let o = tdadp(
+        &["run", "paper", "--out", "keep", "--set", "steps=100"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--force"));
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("keep/precious.txt")).unwrap(),
+        "data"
+    );
+    let o = tdadp(
+        &[
+            "run",
+            "paper",
+            "--out",
+            "keep",
+            "--set",
+            "steps=100",
+            "--force",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        dir.path().join("keep/summary.json").is_file()
+            && !dir.path().join("keep/precious.txt").exists()
+    );
+    // Without --out, a second run goes next to the first instead of over it.
+    for _ in 0..2 {
+        assert_eq!(
+            tdadp(&["run", "paper", "--set", "steps=100"], dir.path())
+                .status
+                .code(),
+            Some(0)
+        );
+    }
+    assert!(
+        dir.path().join("runs/paper/summary.json").is_file()
+            && dir.path().join("runs/paper-2/summary.json").is_file()
+    );
+    // No staging folder is left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path().join("runs"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn divergence_stops_the_run_keeps_what_ran_and_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    // A bound of 0.5 m/s on the state is crossed while the robot speeds up to 1.2 m/s.
+    let o = tdadp(
+        &[
+            "run",
+            "paper",
+            "--out",
+            "d",
+            "--set",
+            "limits.state_abs_max=0.5",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("state v"), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("d/summary.json")).unwrap())
+            .unwrap();
+    let t = &summary["termination"];
+    assert_eq!(t["status"], "diverged");
+    assert_eq!(t["signal"], "state v");
+    let step = t["step"].as_u64().unwrap();
+    assert!(step > 0 && step < 3000, "{t}");
+    let rows = std::fs::read_to_string(dir.path().join("d/trajectory.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert_eq!(
+        rows as u64, step,
+        "every step before the divergence is kept"
+    );
+    assert!(dir.path().join("d/states.png").is_file());
+}
+
+#[test]
+fn presets_print_as_toml_that_runs_unchanged_and_plot_redraws() {
+    let dir = tempfile::tempdir().unwrap();
+    let list = stdout(&tdadp(&["scenario", "list"], dir.path()));
+    for p in tdadp::scenario::presets::PRESETS {
+        assert!(list.contains(p.name));
+        let shown = tdadp(&["scenario", "show", p.name], dir.path());
+        assert_eq!(shown.status.code(), Some(0));
+        let file = dir.path().join(format!("{}.toml", p.name));
+        std::fs::write(&file, &shown.stdout).unwrap();
+        let o = tdadp(&["check", file.to_str().unwrap()], dir.path());
+        assert_eq!(o.status.code(), Some(0), "{}: {}", p.name, stderr(&o));
+    }
+    let o = tdadp(
+        &["run", "open-loop.toml", "--out", "ol", "--set", "steps=500"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    std::fs::remove_file(dir.path().join("ol/states.png")).unwrap();
+    let o = tdadp(&["plot", "ol", "--svg"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        dir.path().join("ol/states.png").is_file() && dir.path().join("ol/torques.svg").is_file()
+    );
+}

@@ -1,0 +1,211 @@
+//! Every validation rule of a scenario: each bad input is rejected with a one-line message
+//! that names the offending key.
+
+use tdadp::scenario::{Scenario, parse_override_value, presets};
+
+const LINEAR: &str = r#"
+name = "lin"
+[plant]
+kind = "linear"
+a = [[1.0, 0.1], [0.0, 1.0]]
+b = [[0.0], [0.1]]
+x0 = [1.0, -1.0]
+[controller]
+kind = "open-loop"
+times_s = [0.0]
+torques = [[0.0]]
+"#;
+
+/// Loads the `paper` preset with `key = value` (TOML value text) set, parses and checks it;
+/// returns the error message.
+fn error_with(base: &str, key: &str, value: &str) -> String {
+    let overrides = [(key.to_string(), parse_override_value(value))];
+    match Scenario::from_toml(base, "test", &overrides).and_then(Scenario::check) {
+        Ok(_) => panic!("{key} = {value} was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn paper() -> &'static str {
+    presets::find("paper").unwrap().toml
+}
+
+#[test]
+fn every_out_of_range_or_mistyped_value_names_its_key() {
+    // (key, bad value, text the message must contain besides the key)
+    let cases: &[(&str, &str, &str)] = &[
+        ("dt_s", "0.0", "> 0"),
+        ("dt_s", "-0.001", "> 0"),
+        ("dt_s", "nan", "finite"),
+        ("steps", "0", "1"),
+        ("steps", "-5", "usize"),
+        ("seed", "\"x\"", "u64"),
+        ("name", "\"a/b\"", "slash"),
+        ("plant.mass_kg", "0.0", "> 0"),
+        ("plant.mass_kg", "-26.4", "> 0"),
+        ("plant.mass_kg", "\"heavy\"", "f64"),
+        ("plant.inertia_kg_m2", "nan", "finite"),
+        ("plant.wheel_radius_m", "inf", "finite"),
+        ("plant.half_track_m", "0.0", "> 0"),
+        ("plant.gravity_m_s2", "-9.81", "≥ 0"),
+        ("plant.body_pitch_deg", "90.0", "90"),
+        ("plant.initial_state", "[0.0]", "2"),
+        ("plant.initial_state", "[0.0, nan]", "finite"),
+        ("plant.discretization", "\"rk4\"", "euler"),
+        ("plant.soil.slip", "1.0", "[0, 1)"),
+        ("plant.soil.k_rc", "-0.1", "≥ 0"),
+        ("plant.soil.sign_epsilon_m_s", "0.0", "> 0"),
+        ("plant.soil.lug_phase", "\"moon\"", "paper"),
+        ("plant.soil.k_rc_step_time_s", "10.0", "k_rc_after_step"),
+        ("plant.slope.kind", "\"cliff\"", "flat"),
+        ("plant.delay.state_nominal", "-1", "usize"),
+        ("plant.delay.input_nominal", "1.5", "usize"),
+        ("plant.delay.state_min", "12", "nominal"),
+        ("plant.delay.input_min", "9", "nominal"),
+        ("plant.delay.state_max", "15", "state_min"),
+        ("plant.delay.hold_steps", "0", "≥ 1"),
+        ("plant.delay.profile", "\"wobble\"", "random-walk"),
+        ("plant.delay.input_history", "[0.0]", "2"),
+        ("actuator.torque_limit_nm", "0.0", "> 0"),
+        ("actuator.torque_limit_nm", "-10.0", "> 0"),
+        ("limits.state_abs_max", "0.0", "> 0"),
+        ("output.record_every", "0", "≥ 1"),
+        ("reference.kind", "\"circle\"", "paper"),
+        ("controller.kind", "\"mpc\"", "pid"),
+        ("controller.kp", "[1.0]", "2"),
+        ("controller.ki", "[-1.0, 1.0]", "≥ 0"),
+        ("controller.anti_windup", "\"magic\"", "back-calculation"),
+        ("controller.anti_windup_time_s", "0.0", "> 0"),
+        ("plant.kind", "\"boat\"", "wmr"),
+    ];
+    for (key, value, hint) in cases {
+        let msg = error_with(paper(), key, value);
+        assert!(
+            msg.contains(key),
+            "{key} = {value}: message does not name the key: {msg}"
+        );
+        assert!(
+            msg.contains(hint),
+            "{key} = {value}: message lacks `{hint}`: {msg}"
+        );
+        assert!(
+            !msg.contains('\n'),
+            "{key} = {value}: message is not one line: {msg}"
+        );
+    }
+}
+
+#[test]
+fn constant_delay_profile_needs_equal_bounds() {
+    let msg = error_with(paper(), "plant.delay.profile", "\"constant\"");
+    assert!(
+        msg.contains("plant.delay.state_max") && msg.contains("constant"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn unknown_keys_are_rejected_at_every_level() {
+    for key in [
+        "colour",
+        "plant.colour",
+        "plant.soil.colour",
+        "plant.slope.colour",
+        "plant.delay.colour",
+        "actuator.colour",
+        "reference.colour",
+        "controller.colour",
+        "limits.colour",
+        "output.colour",
+    ] {
+        let msg = error_with(paper(), key, "1");
+        assert!(
+            msg.contains("colour") && msg.contains("unknown"),
+            "{key}: {msg}"
+        );
+        let section = key.rsplit_once('.').map_or("", |(s, _)| s);
+        assert!(
+            msg.contains(section),
+            "{key}: the message must name the section: {msg}"
+        );
+    }
+}
+
+#[test]
+fn malformed_toml_names_the_line() {
+    let err = Scenario::from_toml("name = \"x\"\n[plant\nkind = 1", "bad.toml", &[])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("bad.toml") && err.contains("line 2"), "{err}");
+    assert!(!err.contains('\n'), "{err}");
+}
+
+#[test]
+fn missing_sections_are_named() {
+    let err = Scenario::from_toml("name = \"x\"", "t", &[])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("plant"), "{err}");
+    let err = Scenario::from_toml("name = \"x\"\n[plant]\nkind = \"wmr\"", "t", &[])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("controller"), "{err}");
+}
+
+#[test]
+fn linear_plant_rules() {
+    for (key, value, hint) in [
+        ("plant.a", "[[1.0, 0.1]]", "square"),
+        ("plant.a", "[[1.0, 0.1], [0.0]]", "square"),
+        ("plant.b", "[[0.0], [0.1, 1.0]]", "equal length"),
+        ("plant.x0", "[1.0]", "2 values"),
+        ("plant.a", "[[1.0, nan], [0.0, 1.0]]", "finite"),
+        (
+            "reference",
+            "{ kind = \"constant\", value = [1.0] }",
+            "2 values",
+        ),
+        ("controller.torques", "[[0.0, 1.0]]", "1 values"),
+        ("controller.times_s", "[0.0, 1.0]", "one torque vector"),
+    ] {
+        let msg = error_with(LINEAR, key, value);
+        assert!(
+            msg.contains(key) && msg.contains(hint),
+            "{key} = {value}: {msg}"
+        );
+    }
+    let one_state = LINEAR
+        .replace("[[1.0, 0.1], [0.0, 1.0]]", "[[0.9]]")
+        .replace("[[0.0], [0.1]]", "[[1.0]]")
+        .replace("[1.0, -1.0]", "[1.0]");
+    for kind in ["paper", "figure-eight"] {
+        let msg = error_with(&one_state, "reference.kind", &format!("\"{kind}\""));
+        assert!(
+            msg.contains("reference.kind") && msg.contains("2 states"),
+            "{msg}"
+        );
+    }
+    let msg = error_with(LINEAR, "controller", "{ kind = \"pid\" }");
+    assert!(
+        msg.contains("controller.kind") && msg.contains("wmr"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn overriding_into_a_value_is_an_error_naming_the_key() {
+    let msg = error_with(paper(), "name.first", "1");
+    assert!(msg.contains("name"), "{msg}");
+}
+
+#[test]
+fn valid_scenarios_pass() {
+    Scenario::from_toml(LINEAR, "lin", &[])
+        .unwrap()
+        .check()
+        .unwrap();
+    Scenario::from_toml(paper(), "paper", &[])
+        .unwrap()
+        .check()
+        .unwrap();
+}
