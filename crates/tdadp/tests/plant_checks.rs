@@ -207,7 +207,12 @@ fn input_and_state_delays_are_exact_on_a_linear_plant() {
                 } else {
                     0.0
                 };
-                assert_eq!(xk, expected, "T1 = {t1}, T2 = {t2}, k = {k}");
+                // Bit-exact: the echo is a product of exact powers of two.
+                assert_eq!(
+                    xk.to_bits(),
+                    expected.to_bits(),
+                    "T1 = {t1}, T2 = {t2}, k = {k}: {xk} vs {expected}"
+                );
             }
         }
     }
@@ -245,7 +250,12 @@ fn time_varying_input_delay_applies_the_command_of_k_minus_t2_k() {
             let d = d2[k] as usize;
             assert!((10..=14).contains(&d) && (16..=20).contains(&(d1[k] as usize)));
             let expected = if k >= d { cmd[k - d] } else { 0.0 };
-            assert_eq!(applied[k], expected, "{profile:?} at k = {k}");
+            // Bit-exact: a delay line copies values, it never computes them.
+            assert_eq!(
+                applied[k].to_bits(),
+                expected.to_bits(),
+                "{profile:?} at k = {k}"
+            );
         }
     }
 }
