@@ -109,24 +109,31 @@ pub fn figures(traj: &Trajectory, name: &str) -> Vec<(&'static str, Figure)> {
         "torques",
         Figure::new(format!("{name}: control inputs"), panels),
     ));
+    // (column prefix, axis label, log10 scale: residuals and errors span decades)
     let groups = [
-        ("norm_", "weight 2-norm (-)"),
-        ("residual_", "Bellman residual RMS (-)"),
-        ("excitation_", "excitation (-)"),
-        ("ident_", "identifier error (-)"),
+        ("norm_", "weight 2-norm (-)", false),
+        ("residual_", "log10 Bellman residual RMS", true),
+        ("excitation_", "excitation λmin/‖ΔΦΔΦᵀ+I‖ (-)", false),
+        ("ident_", "log10 identifier error", true),
     ];
     let panels: Vec<Panel> = groups
         .iter()
-        .filter_map(|(prefix, ylabel)| {
+        .filter_map(|(prefix, ylabel, log)| {
             let series: Vec<Series> = traj
                 .columns
                 .iter()
                 .filter(|c| c.starts_with(prefix))
                 .enumerate()
                 .filter_map(|(i, c)| {
+                    let mut pts = points(traj, "t_s", c)?;
+                    if *log {
+                        for p in &mut pts {
+                            p.1 = p.1.max(1e-300).log10();
+                        }
+                    }
                     Some(Series::solid(
                         c.trim_start_matches(prefix).replace('_', " "),
-                        points(traj, "t_s", c)?,
+                        pts,
                         i,
                     ))
                 })

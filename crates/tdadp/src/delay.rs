@@ -66,6 +66,13 @@ impl DelayLine {
         self.buf[start..start + self.dim].copy_from_slice(value);
     }
 
+    /// Sets every slot to `value`, as if the signal had always had it.
+    pub fn fill(&mut self, value: &[Real]) {
+        for slot in self.buf.chunks_exact_mut(self.dim) {
+            slot.copy_from_slice(value);
+        }
+    }
+
     /// The value pushed `d` pushes ago (`d = 0`: the newest).
     ///
     /// # Panics

@@ -53,9 +53,12 @@
 /// The floating-point type of every computation.
 pub type Real = f64;
 
+pub mod approx;
 pub mod control;
 pub mod delay;
 pub mod error;
+pub mod learning;
+pub mod lq;
 pub mod metrics;
 pub mod plant;
 pub mod reference;

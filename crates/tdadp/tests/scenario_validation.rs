@@ -209,3 +209,50 @@ fn valid_scenarios_pass() {
         .check()
         .unwrap();
 }
+
+fn lq() -> &'static str {
+    presets::find("lq-check").unwrap().toml
+}
+
+#[test]
+fn regulator_settings_are_checked_with_the_rule_named() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("controller.critic_rate", "1.0", "(0, 1)"),
+        ("controller.critic_rate", "0.0", "(0, 1)"),
+        ("controller.action_rate", "1.5", "(0, 1)"),
+        ("controller.resistance_rate", "-0.1", "(0, 1)"),
+        ("controller.initial_gain", "[[0.0, 0.0]]", "stabilizes"),
+        ("controller.initial_gain", "[[0.5, 1.0, 2.0]]", "1 × 2"),
+        ("controller.q", "[[1.0, 0.5], [0.0, 1.0]]", "symmetric"),
+        ("controller.q", "[[1.0, 0.0], [0.0, -1.0]]", "semidefinite"),
+        ("controller.r", "[[0.0]]", "positive definite"),
+        ("controller.r", "[[1.0, 0.0], [0.0, 1.0]]", "1 × 1"),
+        ("controller.q", "[[1.0]]", "2 × 2"),
+        (
+            "controller.q0",
+            "[[1.0, 0.0], [0.0, -1.0]]",
+            "positive definite",
+        ),
+        ("controller.q2", "[[5.0, 0.0], [0.0, 5.0]]", "[[Q1, Q2]"),
+        ("controller.initial_critic", "[0.0, 0.0]", "3 values"),
+        ("controller.window", "0", "≥ 1"),
+        ("controller.learning_period", "0", "≥ 1"),
+        ("controller.critic_basis", "\"linear\"", "quadratic"),
+        ("controller.action_basis", "\"rbf\"", "linear"),
+        ("controller.critic_basis", "\"cubic\"", "quadratic"),
+        ("controller.disturbance_inputs", "1", "fewer"),
+        ("controller.reset_amplitude", "0.0", "> 0"),
+    ];
+    for (key, value, hint) in cases {
+        let msg = error_with(lq(), key, value);
+        assert!(
+            msg.contains(key) && msg.contains(hint),
+            "{key} = {value}: {msg}"
+        );
+    }
+    let msg = error_with(paper(), "controller", "{ kind = \"adp-regulator\" }");
+    assert!(
+        msg.contains("controller.kind") && msg.contains("linear"),
+        "{msg}"
+    );
+}

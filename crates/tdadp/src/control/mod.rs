@@ -4,6 +4,7 @@
 //!   engineer would use on the WMR;
 //! - [`open_loop::OpenLoop`]: a torque schedule, for model validation.
 
+pub mod adp_regulator;
 pub mod open_loop;
 pub mod pid;
 
@@ -29,6 +30,12 @@ pub trait Controller: Send {
     fn name(&self) -> &str;
     /// Computes the command τ(k). The hot path: must not allocate, lock or do I/O.
     fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]);
+    /// Called at the start of step k, before [`Controller::control`]: a controller that runs
+    /// an excitation protocol may start a fresh episode by writing a new state into `state`
+    /// and returning true (the simulation then restarts its delay histories from it).
+    fn episode_reset(&mut self, _step: usize, _state: &mut [Real]) -> bool {
+        false
+    }
     /// Names of the diagnostics (weight norms, residuals, …) this controller reports each step.
     fn diagnostic_names(&self) -> Vec<String> {
         Vec::new()

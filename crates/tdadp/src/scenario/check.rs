@@ -2,6 +2,7 @@
 
 use super::{ControllerConfig, DelayConfig, PlantConfig, Scenario};
 use crate::Real;
+use crate::control::adp_regulator::AdpRegulatorConfig;
 use crate::delay::DelayProfile;
 use crate::error::{ConfigError, Warning};
 use crate::plant::terrain::SlopeKind;
@@ -68,7 +69,7 @@ pub(super) fn check_matrix(key: &str, a: &[Vec<Real>], rows: usize, cols: Option
     if !shape_ok {
         let want = match cols {
             Some(c) if c == rows => {
-                format!("a square matrix ({rows} rows of {rows} values, as its row count says)")
+                format!("a square {rows} × {rows} matrix ({rows} rows of {rows} values)")
             }
             Some(c) => format!("a {rows} × {c} matrix given as {rows} rows"),
             None => format!("a matrix with {rows} rows of equal length"),
@@ -79,6 +80,232 @@ pub(super) fn check_matrix(key: &str, a: &[Vec<Real>], rows: usize, cols: Option
         for (j, x) in r.iter().enumerate() {
             finite(&format!("{key}[{i}][{j}]"), *x)?;
         }
+    }
+    Ok(())
+}
+
+/// Symmetric within rounding, and its smallest eigenvalue ≥ 0 (`strict`: > 0).
+fn check_definite(key: &str, m: &DMatrix<Real>, strict: bool) -> R {
+    let scale = m.norm().max(1.0);
+    if (m - m.transpose()).norm() > 1e-12 * scale {
+        return Err(ConfigError::invalid(
+            key,
+            format!("{m:?}").replace('\n', " "),
+            "a symmetric matrix",
+        ));
+    }
+    let lambda = m
+        .clone()
+        .symmetric_eigenvalues()
+        .iter()
+        .copied()
+        .fold(Real::INFINITY, Real::min);
+    let ok = if strict {
+        lambda > 1e-12 * scale
+    } else {
+        lambda >= -1e-12 * scale
+    };
+    if ok {
+        Ok(())
+    } else {
+        let what = if strict {
+            "positive definite"
+        } else {
+            "positive semidefinite"
+        };
+        Err(ConfigError::invalid(
+            key,
+            format!("smallest eigenvalue {lambda:.3e}"),
+            format!("a {what} matrix"),
+        ))
+    }
+}
+
+fn rate(key: &str, v: Real) -> R {
+    if v.is_finite() && v > 0.0 && v < 1.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(key, v, "a learning rate in (0, 1)"))
+    }
+}
+
+fn block(a: &DMatrix<Real>, b: &DMatrix<Real>, c: &DMatrix<Real>) -> DMatrix<Real> {
+    let n = a.nrows();
+    let mut m = DMatrix::zeros(2 * n, 2 * n);
+    m.view_mut((0, 0), (n, n)).copy_from(a);
+    m.view_mut((0, n), (n, n)).copy_from(b);
+    m.view_mut((n, 0), (n, n)).copy_from(&b.transpose());
+    m.view_mut((n, n), (n, n)).copy_from(c);
+    m
+}
+
+fn check_regulator(
+    c: &AdpRegulatorConfig,
+    l: &crate::scenario::LinearConfig,
+    warnings: &mut Vec<Warning>,
+) -> R {
+    use crate::control::adp_regulator::BasisChoice as B;
+    let n = l.a.len();
+    let m = l.b[0].len();
+    if c.disturbance_inputs >= m {
+        return Err(ConfigError::invalid(
+            "controller.disturbance_inputs",
+            c.disturbance_inputs,
+            format!("fewer than the plant's {m} inputs (the rest are controlled)"),
+        ));
+    }
+    let m_u = m - c.disturbance_inputs;
+    if c.q.is_empty() {
+        return Err(ConfigError::invalid(
+            "controller.q",
+            "missing",
+            format!("Q1, a {n} × {n} matrix"),
+        ));
+    }
+    if c.r.is_empty() {
+        return Err(ConfigError::invalid(
+            "controller.r",
+            "missing",
+            format!("R1, a {m_u} × {m_u} matrix"),
+        ));
+    }
+    if c.initial_gain.is_empty() {
+        return Err(ConfigError::invalid(
+            "controller.initial_gain",
+            "missing",
+            format!("K0, a {m_u} × {n} matrix with τ = −K0 ξ"),
+        ));
+    }
+    check_matrix("controller.q", &c.q, n, Some(n))?;
+    check_matrix("controller.r", &c.r, m_u, Some(m_u))?;
+    check_matrix("controller.initial_gain", &c.initial_gain, m_u, Some(n))?;
+    let q1 = matrix(&c.q);
+    let r1 = matrix(&c.r);
+    check_definite("controller.q", &q1, false)?;
+    check_definite("controller.r", &r1, true)?;
+    let mut qs = [q1, DMatrix::zeros(n, n), DMatrix::zeros(n, n)];
+    for (i, (key, v)) in [("controller.q2", &c.q2), ("controller.q3", &c.q3)]
+        .into_iter()
+        .enumerate()
+    {
+        if let Some(v) = v {
+            check_matrix(key, v, n, Some(n))?;
+            qs[i + 1] = matrix(v);
+        }
+    }
+    let mut rs = [r1, DMatrix::zeros(m_u, m_u), DMatrix::zeros(m_u, m_u)];
+    for (i, (key, v)) in [("controller.r2", &c.r2), ("controller.r3", &c.r3)]
+        .into_iter()
+        .enumerate()
+    {
+        if let Some(v) = v {
+            check_matrix(key, v, m_u, Some(m_u))?;
+            rs[i + 1] = matrix(v);
+        }
+    }
+    check_definite("controller.q3", &qs[2], false)?;
+    check_definite("controller.r3", &rs[2], false)?;
+    check_definite("controller.q2", &block(&qs[0], &qs[1], &qs[2]), false).map_err(|_| {
+        ConfigError::invalid(
+            "controller.q2",
+            "[[Q1, Q2], [Q2ᵀ, Q3]] indefinite",
+            "Q2 with [[Q1, Q2], [Q2ᵀ, Q3]] ≥ 0",
+        )
+    })?;
+    check_definite("controller.r2", &block(&rs[0], &rs[1], &rs[2]), false).map_err(|_| {
+        ConfigError::invalid(
+            "controller.r2",
+            "[[R1, R2], [R2ᵀ, R3]] indefinite",
+            "R2 with [[R1, R2], [R2ᵀ, R3]] ≥ 0",
+        )
+    })?;
+    let h1 = &rs[0] + &rs[1] + rs[1].transpose() + &rs[2];
+    check_definite("controller.r", &h1, true).map_err(|_| {
+        ConfigError::invalid(
+            "controller.r",
+            "H1 = R1 + R2 + R2ᵀ + R3 singular",
+            "weights with H1 positive definite",
+        )
+    })?;
+    if let Some(q0) = &c.q0 {
+        let q = if c.disturbance_inputs > 0 {
+            c.disturbance_inputs
+        } else {
+            n
+        };
+        check_matrix("controller.q0", q0, q, Some(q))?;
+        check_definite("controller.q0", &matrix(q0), true)?;
+    } else if c.disturbance_inputs > 0 {
+        return Err(ConfigError::invalid(
+            "controller.q0",
+            "missing",
+            "Q0 when controller.disturbance_inputs > 0",
+        ));
+    }
+    rate("controller.critic_rate", c.critic_rate)?;
+    rate("controller.action_rate", c.action_rate)?;
+    rate("controller.resistance_rate", c.resistance_rate)?;
+    for (key, v) in [
+        ("controller.window", c.window),
+        ("controller.learning_period", c.learning_period),
+        ("controller.rbf_count", c.rbf_count),
+    ] {
+        if v == 0 {
+            return Err(ConfigError::invalid(key, v, "≥ 1"));
+        }
+    }
+    positive("controller.rbf_width", c.rbf_width)?;
+    positive("controller.rbf_box", c.rbf_box)?;
+    if c.reset_every > 0 {
+        positive("controller.reset_amplitude", c.reset_amplitude)?;
+    }
+    non_negative("controller.noise_amplitude", c.noise_amplitude)?;
+    if let Some(t) = c.noise_decay_s {
+        positive("controller.noise_decay_s", t)?;
+    }
+    if matches!(c.critic_basis, B::Linear | B::LinearRbf) {
+        return Err(ConfigError::invalid(
+            "controller.critic_basis",
+            "\"linear\"",
+            "\"quadratic\", \"rbf\" or \"quadratic+rbf\" (a cost is not linear)",
+        ));
+    }
+    if !matches!(c.action_basis, B::Linear | B::LinearRbf) {
+        return Err(ConfigError::invalid(
+            "controller.action_basis",
+            format!("{:?}", c.action_basis),
+            "\"linear\" or \"linear+rbf\" (the initial gain must be representable)",
+        ));
+    }
+    if matches!(c.resistance_basis, B::Quadratic | B::QuadraticRbf) {
+        return Err(ConfigError::invalid(
+            "controller.resistance_basis",
+            format!("{:?}", c.resistance_basis),
+            "\"linear\", \"rbf\" or \"linear+rbf\"",
+        ));
+    }
+    if let Some(w) = &c.initial_critic {
+        let len = crate::control::adp_regulator::make_basis(c.critic_basis, n, c).len();
+        length("controller.initial_critic", w, len)?;
+    }
+    // The initial policy must be admissible (Theorem 1): A − B_u K0 Schur.
+    let a = matrix(&l.a);
+    let b_u = matrix(&l.b).columns(0, m_u).into_owned();
+    let closed = &a - &b_u * matrix(&c.initial_gain);
+    let rho = crate::lq::spectral_radius(&closed);
+    if rho >= 1.0 {
+        return Err(ConfigError::invalid(
+            "controller.initial_gain",
+            format!("spectral radius of A − B K0 = {rho:.4}"),
+            "a gain that stabilizes the plant (spectral radius < 1)",
+        ));
+    }
+    let d = &l.delay;
+    if d.state_max > 0 || d.input_max > 0 {
+        warnings.push(Warning {
+            key: "controller.initial_gain".into(),
+            message: "the stability check of K0 ignores the plant's delays".into(),
+        });
     }
     Ok(())
 }
@@ -140,7 +367,7 @@ fn check_delay(d: &DelayConfig, n: usize, m: usize) -> R {
 
 /// Checks the scenario; returns its warnings.
 pub(super) fn check(s: &Scenario) -> Result<Vec<Warning>, ConfigError> {
-    let warnings = Vec::new();
+    let mut warnings = Vec::new();
     if s.steps == 0 || s.steps > 1_000_000_000 {
         return Err(ConfigError::invalid(
             "steps",
@@ -319,6 +546,16 @@ pub(super) fn check(s: &Scenario) -> Result<Vec<Warning>, ConfigError> {
                     "≤ 100000 samples",
                 ));
             }
+        }
+        ControllerConfig::AdpRegulator(c) => {
+            let PlantConfig::Linear(l) = &s.plant else {
+                return Err(ConfigError::invalid(
+                    "controller.kind",
+                    "\"adp-regulator\"",
+                    "\"adp-regulator\" needs plant.kind = \"linear\" (use adp-tracker for the wmr)",
+                ));
+            };
+            check_regulator(c, l, &mut warnings)?;
         }
         ControllerConfig::OpenLoop(c) => {
             if c.times_s.len() != c.torques.len() {

@@ -17,6 +17,9 @@ pub mod presets;
 
 use crate::Real;
 use crate::control::Controller;
+use crate::control::adp_regulator::{
+    AdpRegulator, AdpRegulatorConfig, RegulatorParts, RegulatorSettings, StageCost, make_basis,
+};
 use crate::control::open_loop::OpenLoop;
 use crate::control::pid::{Pid, PidConfig};
 use crate::delay::{DelayProfile, DelaySchedule};
@@ -213,6 +216,8 @@ pub enum ControllerConfig {
     Pid(PidConfig),
     /// `kind = "open-loop"`.
     OpenLoop(OpenLoopConfig),
+    /// `kind = "adp-regulator"`: the Section III learners on a linear plant.
+    AdpRegulator(Box<AdpRegulatorConfig>),
 }
 
 impl ControllerConfig {
@@ -221,6 +226,7 @@ impl ControllerConfig {
         match self {
             ControllerConfig::Pid(_) => "pid",
             ControllerConfig::OpenLoop(_) => "open-loop",
+            ControllerConfig::AdpRegulator(_) => "adp-regulator",
         }
     }
 }
@@ -374,10 +380,14 @@ fn parse_controller(value: Value) -> Result<ControllerConfig, ConfigError> {
             value,
             "controller",
         )?)),
+        "adp-regulator" => Ok(ControllerConfig::AdpRegulator(Box::new(parse::from_value(
+            value,
+            "controller",
+        )?))),
         other => Err(ConfigError::invalid(
             "controller.kind",
             format!("\"{other}\""),
-            "\"pid\" or \"open-loop\"",
+            "\"pid\", \"open-loop\" or \"adp-regulator\"",
         )),
     }
 }
@@ -451,6 +461,25 @@ impl CheckedScenario {
                 period_s: s.reference.period_s,
             }),
         };
+        if record {
+            // The recorded trajectory is held in memory until the run ends: refuse a recording
+            // that would not fit rather than abort on an allocation failure.
+            const BUDGET_BYTES: usize = 4 << 30;
+            let rows = s.steps / s.output.record_every + 1;
+            let bytes = rows
+                .saturating_mul(64)
+                .saturating_mul(std::mem::size_of::<Real>());
+            if bytes > BUDGET_BYTES {
+                return Err(ConfigError::invalid(
+                    "output.record_every",
+                    s.output.record_every,
+                    format!(
+                        "a value that keeps the recorded rows under 4 GiB (at least {})",
+                        s.steps / (BUDGET_BYTES / 512) + 1
+                    ),
+                ));
+            }
+        }
         let limit = s.actuator.torque_limit_nm;
         let controller: Box<dyn Controller> = match &s.controller {
             ControllerConfig::Pid(c) => {
@@ -458,6 +487,12 @@ impl CheckedScenario {
                     unreachable!("check() requires the wmr plant for pid")
                 };
                 Box::new(Pid::new(c.clone(), w.params.clone(), s.dt_s, limit))
+            }
+            ControllerConfig::AdpRegulator(c) => {
+                let PlantConfig::Linear(l) = &s.plant else {
+                    unreachable!("check() requires the linear plant for adp-regulator")
+                };
+                Box::new(build_regulator(c, l, s.dt_s, stream_seed(s.seed, 3)))
             }
             ControllerConfig::OpenLoop(c) => Box::new(OpenLoop {
                 dt_s: s.dt_s,
@@ -504,4 +539,81 @@ impl CheckedScenario {
             settings,
         ))
     }
+}
+
+fn zeros_or(m: &Option<Vec<Vec<Real>>>, r: usize) -> nalgebra::DMatrix<Real> {
+    m.as_ref()
+        .map_or_else(|| nalgebra::DMatrix::zeros(r, r), |m| check::matrix(m))
+}
+
+/// Assembles the Section III regulator from its (checked) settings and the linear plant.
+fn build_regulator(
+    c: &AdpRegulatorConfig,
+    l: &LinearConfig,
+    dt_s: Real,
+    seed: u64,
+) -> AdpRegulator {
+    let b = check::matrix(&l.b);
+    let n = b.nrows();
+    let q_dist = c.disturbance_inputs;
+    let m_u = b.ncols() - q_dist;
+    let g = b.columns(0, m_u).into_owned();
+    let e = if q_dist > 0 {
+        b.columns(m_u, q_dist).into_owned()
+    } else {
+        nalgebra::DMatrix::identity(n, n)
+    };
+    let critic_basis = make_basis(c.critic_basis, n, c);
+    let action_basis = make_basis(c.action_basis, n, c);
+    let resistance_basis = c.q0.as_ref().map(|_| make_basis(c.resistance_basis, n, c));
+    // τ = −K0 ξ: the linear block of the action weights is −K0ᵀ (row-major L × m), the rest 0.
+    let k0 = check::matrix(&c.initial_gain);
+    let mut action_initial = vec![0.0; action_basis.len() * m_u];
+    for j in 0..n {
+        for col in 0..m_u {
+            action_initial[j * m_u + col] = -k0[(col, j)];
+        }
+    }
+    let critic_initial = c
+        .initial_critic
+        .clone()
+        .unwrap_or_else(|| vec![0.0; critic_basis.len()]);
+    let cost = StageCost {
+        q: [check::matrix(&c.q), zeros_or(&c.q2, n), zeros_or(&c.q3, n)],
+        r: [
+            check::matrix(&c.r),
+            zeros_or(&c.r2, m_u),
+            zeros_or(&c.r3, m_u),
+        ],
+        q0: c.q0.as_ref().map(|m| check::matrix(m)),
+    };
+    let settings = RegulatorSettings {
+        critic_rate: c.critic_rate,
+        action_rate: c.action_rate,
+        resistance_rate: c.resistance_rate,
+        window: c.window,
+        learning_period: c.learning_period,
+        actor_start_step: c.actor_start_step,
+        reset_every: c.reset_every,
+        reset_amplitude: c.reset_amplitude,
+        noise_amplitude: c.noise_amplitude,
+        noise_decay_s: c.noise_decay_s,
+        delay_estimates: (c.state_delay_estimate, c.input_delay_estimate),
+        dt_s,
+        seed,
+    };
+    AdpRegulator::new(
+        settings,
+        RegulatorParts {
+            critic_basis,
+            action_basis,
+            resistance_basis,
+            critic_initial,
+            action_initial,
+            g,
+            e,
+            drives_disturbance: q_dist > 0,
+            cost,
+        },
+    )
 }

@@ -31,6 +31,11 @@ pub const PRESETS: &[Preset] = &[
         summary: "The WMR on sand following a closed figure-eight path under the PID baseline",
         toml: include_str!("../../../../scenarios/figure-eight.toml"),
     },
+    Preset {
+        name: "lq-check",
+        summary: "ADP core sanity case: the Section III learners find the LQR of a double integrator online",
+        toml: include_str!("../../../../scenarios/lq-check.toml"),
+    },
 ];
 
 /// The preset called `name`.

@@ -229,6 +229,12 @@ impl Simulation {
             return false;
         }
         let dt = self.plant.dt_s();
+        if self.controller.episode_reset(k, &mut self.x) {
+            // A fresh episode: the histories restart from the new state and zero input.
+            self.state_line.fill(&self.x);
+            self.applied.fill(0.0);
+            self.input_line.fill(&self.applied);
+        }
         self.reference.desired(k, &mut self.xd);
         for i in 0..self.x.len() {
             self.error[i] = self.x[i] - self.xd[i];
@@ -315,6 +321,11 @@ impl Simulation {
         std::mem::swap(&mut self.x, &mut self.x_next);
         self.k += 1;
         true
+    }
+
+    /// The controller's report now (e.g. its learned weights mid-run). Not for the hot path.
+    pub fn controller_report(&self) -> serde_json::Value {
+        self.controller.report()
     }
 
     /// Ends the run (if not ended) and returns its result.

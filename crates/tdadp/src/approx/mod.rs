@@ -1,0 +1,343 @@
+//! Function approximators: linear-in-the-weights bases `φ(x)` with analytic Jacobians.
+//!
+//! A network of the paper is `ŷ = Wᵀ φ(x)` (eq. 16–18, 26, 34, 49–51): a fixed basis and
+//! learned output weights. The [`Basis`] trait is the seam; the bases are
+//!
+//! - [`GaussianRbf`]: `φ_j(x) = exp(−‖x − c_j‖² / w²)` with centres on a Halton set (or given),
+//!   and its zero-shifted variant `φ_j(x) − φ_j(0)` so that `φ(0) = 0` (RESOLVED-7.7);
+//! - [`Quadratic`]: all monomials `x_i x_j`, `i ≤ j` (the LQ critic: `J = xᵀ P x`);
+//! - [`Linear`]: `φ(x) = x` (the LQ action: `u = Wᵀ x`);
+//! - [`Stacked`]: several bases side by side (e.g. quadratic + Gaussian).
+
+mod halton;
+
+pub use halton::halton_points;
+
+use crate::Real;
+
+/// A basis `φ: ℝⁿ → ℝᴸ` with its Jacobian. Evaluation must not allocate.
+pub trait Basis: Send + Sync + std::fmt::Debug {
+    /// Input dimension n.
+    fn input_dim(&self) -> usize;
+    /// Number of basis functions L.
+    fn len(&self) -> usize;
+    /// Whether the basis is empty.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Writes φ(x) (length L).
+    fn eval(&self, x: &[Real], out: &mut [Real]);
+    /// Writes the Jacobian ∂φ/∂x, row-major L × n: `out[j * n + i] = ∂φ_j/∂x_i`.
+    fn jacobian(&self, x: &[Real], out: &mut [Real]);
+}
+
+/// Gaussian radial basis functions, optionally shifted so that φ(0) = 0.
+#[derive(Debug, Clone)]
+pub struct GaussianRbf {
+    dim: usize,
+    centres: Vec<Real>,
+    inv_width2: Real,
+    offsets: Vec<Real>,
+}
+
+impl GaussianRbf {
+    /// RBFs with the given centres (row-major, `count × dim`) and width w. With `shifted`,
+    /// each function is `φ_j(x) − φ_j(0)` (RESOLVED-7.7), so φ(0) = 0 exactly.
+    pub fn new(dim: usize, centres: Vec<Real>, width: Real, shifted: bool) -> Self {
+        assert!(
+            dim > 0 && centres.len() % dim == 0,
+            "centres must be count × dim"
+        );
+        let mut rbf = GaussianRbf {
+            dim,
+            centres,
+            inv_width2: 1.0 / (width * width),
+            offsets: Vec::new(),
+        };
+        let count = rbf.centres.len() / dim;
+        rbf.offsets = vec![0.0; count];
+        if shifted {
+            let zero = vec![0.0; dim];
+            let mut phi0 = vec![0.0; count];
+            rbf.eval(&zero, &mut phi0);
+            rbf.offsets = phi0;
+        }
+        rbf
+    }
+
+    /// `count` RBFs with centres on the Halton set scaled into the box `[lo_i, hi_i]`.
+    pub fn on_halton(count: usize, lo: &[Real], hi: &[Real], width: Real, shifted: bool) -> Self {
+        let centres = halton_points(count, lo, hi);
+        Self::new(lo.len(), centres, width, shifted)
+    }
+
+    fn centre(&self, j: usize) -> &[Real] {
+        &self.centres[j * self.dim..(j + 1) * self.dim]
+    }
+
+    fn raw(&self, j: usize, x: &[Real]) -> Real {
+        let c = self.centre(j);
+        let d2: Real = x.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
+        (-d2 * self.inv_width2).exp()
+    }
+}
+
+impl Basis for GaussianRbf {
+    fn input_dim(&self) -> usize {
+        self.dim
+    }
+    fn len(&self) -> usize {
+        self.centres.len() / self.dim
+    }
+    fn eval(&self, x: &[Real], out: &mut [Real]) {
+        for (j, o) in out.iter_mut().enumerate().take(self.len()) {
+            *o = self.raw(j, x) - self.offsets[j];
+        }
+    }
+    /// `∂φ_j/∂x = −(2/w²)(x − c_j) exp(−‖x − c_j‖²/w²)`; the shift does not change it.
+    fn jacobian(&self, x: &[Real], out: &mut [Real]) {
+        let n = self.dim;
+        for j in 0..self.len() {
+            let g = self.raw(j, x);
+            let c = self.centre(j);
+            for i in 0..n {
+                out[j * n + i] = -2.0 * self.inv_width2 * (x[i] - c[i]) * g;
+            }
+        }
+    }
+}
+
+/// All monomials `x_i x_j` with `i ≤ j`, ordered (0,0), (0,1), …, (0,n−1), (1,1), …
+///
+/// With `J = wᵀ φ(x)`, the matrix of the quadratic form `J = xᵀ P x` is `P_ii = w_(ii)` and
+/// `P_ij = P_ji = w_(ij) / 2` ([`Quadratic::to_matrix`]).
+#[derive(Debug, Clone)]
+pub struct Quadratic {
+    n: usize,
+}
+
+impl Quadratic {
+    /// The quadratic basis of ℝⁿ (n(n+1)/2 functions).
+    pub fn new(n: usize) -> Self {
+        Quadratic { n }
+    }
+
+    /// The symmetric P (row-major n × n) with `wᵀ φ(x) = xᵀ P x`.
+    pub fn to_matrix(&self, w: &[Real]) -> Vec<Real> {
+        let n = self.n;
+        let mut p = vec![0.0; n * n];
+        let mut idx = 0;
+        for i in 0..n {
+            for j in i..n {
+                if i == j {
+                    p[i * n + i] = w[idx];
+                } else {
+                    p[i * n + j] = 0.5 * w[idx];
+                    p[j * n + i] = 0.5 * w[idx];
+                }
+                idx += 1;
+            }
+        }
+        p
+    }
+
+    /// The weights representing the symmetric P (row-major n × n): the inverse of
+    /// [`Quadratic::to_matrix`].
+    pub fn from_matrix(&self, p: &[Real]) -> Vec<Real> {
+        let n = self.n;
+        let mut w = Vec::with_capacity(self.len());
+        for i in 0..n {
+            for j in i..n {
+                w.push(if i == j {
+                    p[i * n + i]
+                } else {
+                    p[i * n + j] + p[j * n + i]
+                });
+            }
+        }
+        w
+    }
+}
+
+impl Basis for Quadratic {
+    fn input_dim(&self) -> usize {
+        self.n
+    }
+    fn len(&self) -> usize {
+        self.n * (self.n + 1) / 2
+    }
+    fn eval(&self, x: &[Real], out: &mut [Real]) {
+        let mut idx = 0;
+        for i in 0..self.n {
+            for j in i..self.n {
+                out[idx] = x[i] * x[j];
+                idx += 1;
+            }
+        }
+    }
+    fn jacobian(&self, x: &[Real], out: &mut [Real]) {
+        let n = self.n;
+        out[..self.len() * n].fill(0.0);
+        let mut idx = 0;
+        for i in 0..n {
+            for j in i..n {
+                out[idx * n + i] += x[j];
+                out[idx * n + j] += x[i];
+                idx += 1;
+            }
+        }
+    }
+}
+
+/// The identity basis φ(x) = x.
+#[derive(Debug, Clone)]
+pub struct Linear {
+    n: usize,
+}
+
+impl Linear {
+    /// The linear basis of ℝⁿ.
+    pub fn new(n: usize) -> Self {
+        Linear { n }
+    }
+}
+
+impl Basis for Linear {
+    fn input_dim(&self) -> usize {
+        self.n
+    }
+    fn len(&self) -> usize {
+        self.n
+    }
+    fn eval(&self, x: &[Real], out: &mut [Real]) {
+        out[..self.n].copy_from_slice(&x[..self.n]);
+    }
+    fn jacobian(&self, _x: &[Real], out: &mut [Real]) {
+        let n = self.n;
+        out[..n * n].fill(0.0);
+        for i in 0..n {
+            out[i * n + i] = 1.0;
+        }
+    }
+}
+
+/// Several bases on the same input, side by side: φ = [φ_1; φ_2; …].
+#[derive(Debug)]
+pub struct Stacked {
+    parts: Vec<Box<dyn Basis>>,
+}
+
+impl Stacked {
+    /// Stacks `parts` (all with the same input dimension).
+    pub fn new(parts: Vec<Box<dyn Basis>>) -> Self {
+        assert!(!parts.is_empty() && parts.iter().all(|p| p.input_dim() == parts[0].input_dim()));
+        Stacked { parts }
+    }
+}
+
+impl Basis for Stacked {
+    fn input_dim(&self) -> usize {
+        self.parts[0].input_dim()
+    }
+    fn len(&self) -> usize {
+        self.parts.iter().map(|p| p.len()).sum()
+    }
+    fn eval(&self, x: &[Real], out: &mut [Real]) {
+        let mut at = 0;
+        for p in &self.parts {
+            p.eval(x, &mut out[at..at + p.len()]);
+            at += p.len();
+        }
+    }
+    fn jacobian(&self, x: &[Real], out: &mut [Real]) {
+        let n = self.input_dim();
+        let mut at = 0;
+        for p in &self.parts {
+            p.jacobian(x, &mut out[at * n..(at + p.len()) * n]);
+            at += p.len();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Central differences with step h have error O(h²)·|φ'''|; for these smooth bases with
+    /// derivatives of order 1/w³ ≈ 2 (w = 0.8), h = 1e-5 gives ≈ 1e-10 truncation and
+    /// ≈ 1e-16/1e-5 = 1e-11 rounding: 1e-7 is a safe bound.
+    fn check_jacobian(b: &dyn Basis, x: &[Real]) {
+        let (n, l) = (b.input_dim(), b.len());
+        let mut jac = vec![0.0; l * n];
+        b.jacobian(x, &mut jac);
+        let h = 1e-5;
+        let (mut plus, mut minus) = (vec![0.0; l], vec![0.0; l]);
+        for i in 0..n {
+            let mut xp = x.to_vec();
+            let mut xm = x.to_vec();
+            xp[i] += h;
+            xm[i] -= h;
+            b.eval(&xp, &mut plus);
+            b.eval(&xm, &mut minus);
+            for j in 0..l {
+                let fd = (plus[j] - minus[j]) / (2.0 * h);
+                assert!(
+                    (fd - jac[j * n + i]).abs() < 1e-7,
+                    "{b:?}: ∂φ_{j}/∂x_{i}: analytic {} vs fd {fd}",
+                    jac[j * n + i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let rbf = GaussianRbf::on_halton(
+            27,
+            &[-0.5, -1.5, -0.5, -1.5],
+            &[2.0, 1.5, 2.0, 1.5],
+            0.8,
+            false,
+        );
+        let shifted = GaussianRbf::on_halton(23, &[-1.5, -1.5], &[1.5, 1.5], 1.0, true);
+        let stacked = Stacked::new(vec![Box::new(Quadratic::new(2)), Box::new(shifted.clone())]);
+        for x in [
+            [0.3, -0.7, 1.1, 0.2],
+            [1.9, 1.2, -0.4, 0.0],
+            [0.0, 0.0, 0.0, 0.0],
+        ] {
+            check_jacobian(&rbf, &x);
+            check_jacobian(&Quadratic::new(4), &x);
+            check_jacobian(&Linear::new(4), &x);
+            check_jacobian(&shifted, &x[..2]);
+            check_jacobian(&stacked, &x[..2]);
+        }
+    }
+
+    #[test]
+    fn shifted_rbf_vanishes_at_zero() {
+        let b = GaussianRbf::on_halton(30, &[-1.5, -1.5], &[1.5, 1.5], 1.0, true);
+        let mut out = vec![1.0; 30];
+        b.eval(&[0.0, 0.0], &mut out);
+        assert!(out.iter().all(|v| v.abs() <= 1e-12));
+    }
+
+    #[test]
+    fn quadratic_weights_and_matrix_round_trip() {
+        let q = Quadratic::new(3);
+        let p = [2.0, 0.5, -1.0, 0.5, 3.0, 0.25, -1.0, 0.25, 1.5];
+        let w = q.from_matrix(&p);
+        assert_eq!(q.to_matrix(&w), p.to_vec());
+        let x = [0.3, -1.2, 0.8];
+        let mut phi = vec![0.0; q.len()];
+        q.eval(&x, &mut phi);
+        let j: Real = w.iter().zip(&phi).map(|(a, b)| a * b).sum();
+        let mut xpx = 0.0;
+        for i in 0..3 {
+            for k in 0..3 {
+                xpx += x[i] * p[i * 3 + k] * x[k];
+            }
+        }
+        assert!((j - xpx).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,591 @@
+//! The near-optimal regulator of Section III: critic (eq. 21–22), action (eq. 26–28) and
+//! resistance (eq. 34–37) networks learning online while they control.
+//!
+//! Per step k, once ξ(k) is measured (the causal, lagged scheme of RESOLVED-7.12):
+//!
+//! 1. the stage cost r(k−1) of eq. (20) is formed from ξ(k−1), ξ(k−1−T̂1), τ(k−1),
+//!    τ(k−1−T̂2) and Δ̂(k−1), and the critic window gets the column
+//!    `(φ_c(ξ(k)) − φ_c(ξ(k−1)), r(k−1))`;
+//! 2. critic update, eq. (22);
+//! 3. `∇Ĵ(ξ(k)) = J_φc(ξ(k))ᵀ ŵ_c`;
+//! 4. action update, eq. (28), on the sample k−1 toward `−½ Ĥ1⁻¹ ĝ0ᵀ ∇Ĵ(ξ(k))`;
+//! 5. resistance update, eq. (37), on the sample k−1 toward `+½ Q0⁻¹ Eᵀ ∇Ĵ(ξ(k))`;
+//! 6. `τ(k) = Ŵ_τᵀ φ_τ(ξ(k)) + n(k)` and `Δ̂(k) = Ŵ_Δᵀ φ_Δ(ξ(k))`.
+//!
+//! `Ĥ1 = R1 + R2 + R2ᵀ + R3` and `ĝ0 = g` (the certainty-equivalent η̂ = 0, Λ̂ = I of
+//! RESOLVED-7.6). With a learning period n_L > 1 (RESOLVED-7.16) the critic column spans n_L
+//! samples, `(φ_c(ξ(k)) − φ_c(ξ(k−n_L)), Σ r)`, and the three networks update every n_L steps.
+//!
+//! Excitation: optional periodic state resets (a fresh episode from a random state; columns
+//! and actor samples spanning a reset are skipped) and optional seeded, decaying probing noise.
+
+use super::{Controller, Observation};
+use crate::Real;
+use crate::approx::Basis;
+use crate::delay::DelayLine;
+use crate::learning::critic::Critic;
+use crate::learning::regression::TargetRegression;
+use nalgebra::DMatrix;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde_json::json;
+
+/// The weights of the stage cost (20): `r = ξᵀQ1ξ + 2ξᵀQ2ξ_d1 + ξ_d1ᵀQ3ξ_d1 + τᵀR1τ
+/// + 2τᵀR2τ_d2 + τ_d2ᵀR3τ_d2 − Δ̂ᵀQ0Δ̂` with ξ_d1 = ξ(k−T̂1), τ_d2 = τ(k−T̂2).
+#[derive(Debug, Clone)]
+pub struct StageCost {
+    /// Q1, Q2, Q3 (n × n).
+    pub q: [DMatrix<Real>; 3],
+    /// R1, R2, R3 (m × m).
+    pub r: [DMatrix<Real>; 3],
+    /// Q0 (q × q), absent: no resistance term.
+    pub q0: Option<DMatrix<Real>>,
+}
+
+fn quad(m: &DMatrix<Real>, a: &[Real], b: &[Real]) -> Real {
+    let mut s = 0.0;
+    for i in 0..m.nrows() {
+        for j in 0..m.ncols() {
+            s += a[i] * m[(i, j)] * b[j];
+        }
+    }
+    s
+}
+
+impl StageCost {
+    /// Eq. (20) (and (46) on the error coordinates).
+    pub fn eval(&self, x: &[Real], x_del: &[Real], u: &[Real], u_del: &[Real], d: &[Real]) -> Real {
+        let mut c = quad(&self.q[0], x, x)
+            + 2.0 * quad(&self.q[1], x, x_del)
+            + quad(&self.q[2], x_del, x_del);
+        c += quad(&self.r[0], u, u)
+            + 2.0 * quad(&self.r[1], u, u_del)
+            + quad(&self.r[2], u_del, u_del);
+        if let Some(q0) = &self.q0 {
+            c -= quad(q0, d, d);
+        }
+        c
+    }
+}
+
+/// Settings of the regulator, already checked.
+#[derive(Debug, Clone)]
+pub struct RegulatorSettings {
+    /// α_J.
+    pub critic_rate: Real,
+    /// α_τ.
+    pub action_rate: Real,
+    /// α_Δ.
+    pub resistance_rate: Real,
+    /// Window length j + 1.
+    pub window: usize,
+    /// Learning period n_L (1 = every sample, the literal paper).
+    pub learning_period: usize,
+    /// The action network starts learning at this step (the critic learns alone before).
+    pub actor_start_step: usize,
+    /// Reset the state every this many steps (0: never).
+    pub reset_every: usize,
+    /// Resets draw each state component uniformly from ±this.
+    pub reset_amplitude: Real,
+    /// Probing noise amplitude (input units), uniform in ±a.
+    pub noise_amplitude: Real,
+    /// Time constant of the noise decay, s (None: no decay).
+    pub noise_decay_s: Option<Real>,
+    /// T̂1, T̂2.
+    pub delay_estimates: (usize, usize),
+    /// Sampling period, s.
+    pub dt_s: Real,
+    /// Seed of resets and noise.
+    pub seed: u64,
+}
+
+/// The adp-regulator controller.
+pub struct AdpRegulator {
+    settings: RegulatorSettings,
+    cost: StageCost,
+    critic_basis: Box<dyn Basis>,
+    action_basis: Box<dyn Basis>,
+    resistance_basis: Option<Box<dyn Basis>>,
+    critic: Critic,
+    action: TargetRegression,
+    resistance: Option<TargetRegression>,
+    /// −½ Ĥ1⁻¹ ĝ0ᵀ (m_u × n): action target = this · ∇Ĵ.
+    action_map: DMatrix<Real>,
+    /// +½ Q0⁻¹ Eᵀ (q × n): resistance target = this · ∇Ĵ.
+    resistance_map: Option<DMatrix<Real>>,
+    /// Whether the resistance output drives trailing plant inputs (a simulated adversary).
+    drives_disturbance: bool,
+    rng: ChaCha8Rng,
+    n: usize,
+    m_u: usize,
+    states: DelayLine,
+    commands: DelayLine,
+    disturbances: DelayLine,
+    have_previous: bool,
+    anchor_phi: Vec<Real>,
+    column_cost: Real,
+    column_steps: usize,
+    phi_c: Vec<Real>,
+    jac_c: Vec<Real>,
+    grad: Vec<Real>,
+    phi_a: Vec<Real>,
+    phi_d: Vec<Real>,
+    target_a: Vec<Real>,
+    target_d: Vec<Real>,
+    u: Vec<Real>,
+    d: Vec<Real>,
+    residual_first: Option<Real>,
+    residual_last: Real,
+    excitation: Real,
+    updates: usize,
+}
+
+/// What [`AdpRegulator::new`] needs besides the settings.
+pub struct RegulatorParts {
+    /// Critic basis φ_c on ξ.
+    pub critic_basis: Box<dyn Basis>,
+    /// Action basis φ_τ on ξ.
+    pub action_basis: Box<dyn Basis>,
+    /// Resistance basis φ_Δ on ξ (present iff the cost has Q0).
+    pub resistance_basis: Option<Box<dyn Basis>>,
+    /// Initial critic weights.
+    pub critic_initial: Vec<Real>,
+    /// Initial action weights, row-major L_τ × m_u.
+    pub action_initial: Vec<Real>,
+    /// The known input gain g (n × m_u) of the controlled inputs.
+    pub g: DMatrix<Real>,
+    /// E (n × q): how the resistance enters ξ(k+1) (I for the paper's Δ(k)).
+    pub e: DMatrix<Real>,
+    /// Whether Δ̂ is also sent to the plant as its trailing inputs.
+    pub drives_disturbance: bool,
+    /// The stage cost.
+    pub cost: StageCost,
+}
+
+impl AdpRegulator {
+    /// Assembles the regulator. The matrices must already be checked (Ĥ1 and Q0 invertible).
+    pub fn new(settings: RegulatorSettings, parts: RegulatorParts) -> Self {
+        let n = parts.g.nrows();
+        let m_u = parts.g.ncols();
+        let h1 =
+            &parts.cost.r[0] + &parts.cost.r[1] + parts.cost.r[1].transpose() + &parts.cost.r[2];
+        let action_map =
+            -0.5 * h1.try_inverse().expect("checked: Ĥ1 invertible") * parts.g.transpose();
+        let resistance_map = parts.cost.q0.as_ref().map(|q0| {
+            0.5 * q0.clone().try_inverse().expect("checked: Q0 invertible") * parts.e.transpose()
+        });
+        let q = parts.e.ncols();
+        let resistance = parts
+            .resistance_basis
+            .as_ref()
+            .map(|b| TargetRegression::new(vec![0.0; b.len() * q], q, settings.resistance_rate));
+        let (t1, t2) = settings.delay_estimates;
+        let l_c = parts.critic_basis.len();
+        AdpRegulator {
+            critic: Critic::new(parts.critic_initial, settings.critic_rate, settings.window),
+            action: TargetRegression::new(parts.action_initial, m_u, settings.action_rate),
+            rng: ChaCha8Rng::seed_from_u64(settings.seed),
+            states: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
+            commands: DelayLine::new(m_u, t2 + 1, &vec![0.0; m_u]),
+            disturbances: DelayLine::new(q, 1, &vec![0.0; q]),
+            have_previous: false,
+            anchor_phi: vec![0.0; l_c],
+            column_cost: 0.0,
+            column_steps: 0,
+            phi_c: vec![0.0; l_c],
+            jac_c: vec![0.0; l_c * n],
+            grad: vec![0.0; n],
+            phi_a: vec![0.0; parts.action_basis.len()],
+            phi_d: vec![0.0; parts.resistance_basis.as_ref().map_or(0, |b| b.len())],
+            target_a: vec![0.0; m_u],
+            target_d: vec![0.0; q],
+            u: vec![0.0; m_u],
+            d: vec![0.0; q],
+            residual_first: None,
+            residual_last: 0.0,
+            excitation: 0.0,
+            updates: 0,
+            critic_basis: parts.critic_basis,
+            action_basis: parts.action_basis,
+            resistance_basis: parts.resistance_basis,
+            resistance,
+            action_map,
+            resistance_map,
+            drives_disturbance: parts.drives_disturbance,
+            cost: parts.cost,
+            settings,
+            n,
+            m_u,
+        }
+    }
+
+    /// The critic.
+    pub fn critic(&self) -> &Critic {
+        &self.critic
+    }
+
+    /// The action network.
+    pub fn action(&self) -> &TargetRegression {
+        &self.action
+    }
+
+    /// The resistance network, if any.
+    pub fn resistance(&self) -> Option<&TargetRegression> {
+        self.resistance.as_ref()
+    }
+
+    fn learn(&mut self, k: usize, x: &[Real]) {
+        let (t1, t2) = self.settings.delay_estimates;
+        // r(k−1) from the stored sample k−1 (buffers hold it at delay 0).
+        let cost = self.cost.eval(
+            self.states.delayed(0),
+            self.states.delayed(t1),
+            self.commands.delayed(0),
+            self.commands.delayed(t2),
+            self.disturbances.delayed(0),
+        );
+        self.column_cost += cost;
+        self.column_steps += 1;
+        if self.column_steps < self.settings.learning_period {
+            return;
+        }
+        self.critic_basis.eval(x, &mut self.phi_c);
+        for (a, p) in self.anchor_phi.iter_mut().zip(&self.phi_c) {
+            *a = p - *a; // Δφ = φ(ξ(k)) − φ(ξ(k − n_L))
+        }
+        self.critic.push(&self.anchor_phi, self.column_cost);
+        self.anchor_phi.copy_from_slice(&self.phi_c);
+        self.column_cost = 0.0;
+        self.column_steps = 0;
+        self.critic.update();
+        self.updates += 1;
+        // Diagnostics on a schedule (sample and hold): the exact residual is O(L·window),
+        // the excitation measure O(L³).
+        if self.updates % 10 == 1 {
+            self.residual_last = self.critic.residual_rms();
+            if self.residual_first.is_none() && self.critic.window_len() == self.settings.window {
+                self.residual_first = Some(self.residual_last);
+            }
+        }
+        if self.updates % 100 == 1 {
+            self.excitation = self.critic.excitation();
+        }
+        if k < self.settings.actor_start_step {
+            return;
+        }
+        self.critic_basis.jacobian(x, &mut self.jac_c);
+        self.critic.gradient(&self.jac_c, &mut self.grad);
+        mat_vec(&self.action_map, &self.grad, &mut self.target_a);
+        self.action_basis
+            .eval(self.states.delayed(0), &mut self.phi_a);
+        self.action.update(&self.phi_a, &self.target_a);
+        if let (Some(net), Some(basis), Some(map)) = (
+            &mut self.resistance,
+            &self.resistance_basis,
+            &self.resistance_map,
+        ) {
+            mat_vec(map, &self.grad, &mut self.target_d);
+            basis.eval(self.states.delayed(0), &mut self.phi_d);
+            net.update(&self.phi_d, &self.target_d);
+        }
+    }
+
+    fn start_episode(&mut self, x: &[Real]) {
+        self.have_previous = false;
+        self.critic_basis.eval(x, &mut self.anchor_phi);
+        self.column_cost = 0.0;
+        self.column_steps = 0;
+        let zero_u = vec![0.0; self.m_u];
+        for _ in 0..=self.states.max_delay() {
+            self.states.push(x);
+        }
+        for _ in 0..=self.commands.max_delay() {
+            self.commands.push(&zero_u);
+        }
+    }
+}
+
+fn mat_vec(m: &DMatrix<Real>, v: &[Real], out: &mut [Real]) {
+    for i in 0..m.nrows() {
+        out[i] = (0..m.ncols()).map(|j| m[(i, j)] * v[j]).sum();
+    }
+}
+
+impl Controller for AdpRegulator {
+    fn name(&self) -> &str {
+        "adp-regulator"
+    }
+
+    fn episode_reset(&mut self, step: usize, state: &mut [Real]) -> bool {
+        let every = self.settings.reset_every;
+        if every == 0 || step == 0 || step % every != 0 {
+            return false;
+        }
+        let a = self.settings.reset_amplitude;
+        for s in state.iter_mut() {
+            *s = self.rng.random_range(-a..=a);
+        }
+        self.have_previous = false;
+        true
+    }
+
+    fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
+        let k = obs.step;
+        let x = obs.state;
+        if self.have_previous {
+            self.learn(k, x);
+        } else {
+            self.start_episode(x);
+        }
+        // τ(k) = Ŵ_τᵀ φ_τ(ξ(k)) + n(k).
+        self.action_basis.eval(x, &mut self.phi_a);
+        self.action.predict(&self.phi_a, &mut self.u);
+        if self.settings.noise_amplitude > 0.0 {
+            let t = k as Real * self.settings.dt_s;
+            let scale = self.settings.noise_amplitude
+                * self
+                    .settings
+                    .noise_decay_s
+                    .map_or(1.0, |tau| (-t / tau).exp());
+            for u in &mut self.u {
+                *u += scale * self.rng.random_range(-1.0..=1.0);
+            }
+        }
+        if let (Some(net), Some(basis)) = (&self.resistance, &self.resistance_basis) {
+            basis.eval(x, &mut self.phi_d);
+            net.predict(&self.phi_d, &mut self.d);
+        }
+        command[..self.m_u].copy_from_slice(&self.u);
+        if self.drives_disturbance {
+            command[self.m_u..].copy_from_slice(&self.d);
+        }
+        self.states.push(x);
+        self.commands.push(&self.u);
+        self.disturbances.push(&self.d);
+        self.have_previous = true;
+    }
+
+    fn diagnostic_names(&self) -> Vec<String> {
+        let mut v = vec!["norm_critic".to_string(), "norm_action".to_string()];
+        if self.resistance.is_some() {
+            v.push("norm_resistance".into());
+        }
+        v.push("residual_critic".into());
+        v.push("excitation_critic".into());
+        v
+    }
+
+    fn diagnostics(&self, out: &mut [Real]) {
+        let mut i = 0;
+        out[i] = self.critic.norm();
+        i += 1;
+        out[i] = self.action.norm();
+        i += 1;
+        if let Some(r) = &self.resistance {
+            out[i] = r.norm();
+            i += 1;
+        }
+        out[i] = self.residual_last;
+        out[i + 1] = self.excitation;
+    }
+
+    fn report(&self) -> serde_json::Value {
+        let mut critic = json!({
+            "weights": self.critic.weights(),
+            "bellman_residual_rms_start": self.residual_first,
+            "bellman_residual_rms_end": self.critic.residual_rms(),
+            "excitation_end": self.critic.excitation(),
+            "updates": self.updates,
+        });
+        if self.critic_basis.len() == self.n * (self.n + 1) / 2
+            && self.critic_basis.input_dim() == self.n
+        {
+            let p = crate::approx::Quadratic::new(self.n).to_matrix(self.critic.weights());
+            critic["value_matrix"] = json!(rows(&p, self.n, self.n));
+        }
+        let mut action = json!({ "weights": self.action.weights() });
+        if self.action_basis.len() == self.n {
+            // u = Wᵀ x  ⇒  K = −Wᵀ (m × n).
+            let w = self.action.weights();
+            let k: Vec<Vec<Real>> = (0..self.m_u)
+                .map(|c| (0..self.n).map(|j| -w[j * self.m_u + c]).collect())
+                .collect();
+            action["gain"] = json!(k);
+        }
+        let mut report = json!({ "critic": critic, "action": action });
+        if let Some(r) = &self.resistance {
+            let q = r.outputs();
+            let mut res = json!({ "weights": r.weights() });
+            if self
+                .resistance_basis
+                .as_ref()
+                .is_some_and(|b| b.len() == self.n)
+            {
+                let w = r.weights();
+                let kd: Vec<Vec<Real>> = (0..q)
+                    .map(|c| (0..self.n).map(|j| -w[j * q + c]).collect())
+                    .collect();
+                res["gain"] = json!(kd);
+            }
+            report["resistance"] = res;
+        }
+        report
+    }
+}
+
+fn rows(m: &[Real], r: usize, c: usize) -> Vec<Vec<Real>> {
+    (0..r).map(|i| m[i * c..(i + 1) * c].to_vec()).collect()
+}
+
+/// Basis choices of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum BasisChoice {
+    /// All monomials x_i x_j (critic).
+    #[serde(rename = "quadratic")]
+    Quadratic,
+    /// φ(x) = x (action, resistance).
+    #[serde(rename = "linear")]
+    Linear,
+    /// Zero-shifted Gaussian RBFs on a Halton set.
+    #[serde(rename = "rbf")]
+    Rbf,
+    /// Quadratic terms and zero-shifted RBFs.
+    #[serde(rename = "quadratic+rbf")]
+    QuadraticRbf,
+    /// Linear terms and zero-shifted RBFs.
+    #[serde(rename = "linear+rbf")]
+    LinearRbf,
+}
+
+/// `[controller]` with `kind = "adp-regulator"` (docs/scenario.md).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdpRegulatorConfig {
+    /// Always `adp-regulator`.
+    pub kind: String,
+    /// Critic basis φ_c (default `quadratic`).
+    pub critic_basis: BasisChoice,
+    /// Action basis φ_τ (default `linear`).
+    pub action_basis: BasisChoice,
+    /// Resistance basis φ_Δ (default `linear`; used only with `q0`).
+    pub resistance_basis: BasisChoice,
+    /// Q1 (n × n, symmetric ≥ 0), required.
+    pub q: Vec<Vec<Real>>,
+    /// R1 (m × m, symmetric > 0), required.
+    pub r: Vec<Vec<Real>>,
+    /// Q2: cross weight of ξ(k) and ξ(k − T̂1) (default 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q2: Option<Vec<Vec<Real>>>,
+    /// Q3: weight of ξ(k − T̂1) (default 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q3: Option<Vec<Vec<Real>>>,
+    /// R2: cross weight of τ(k) and τ(k − T̂2) (default 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub r2: Option<Vec<Vec<Real>>>,
+    /// R3: weight of τ(k − T̂2) (default 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub r3: Option<Vec<Vec<Real>>>,
+    /// Q0: weight of the resistance in the zero-sum cost (absent: no resistance network).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q0: Option<Vec<Vec<Real>>>,
+    /// Number of trailing plant inputs driven by the resistance network Δ̂ (a simulated
+    /// worst-case adversary, §8.2); 0 (default): Δ̂ only enters the cost.
+    pub disturbance_inputs: usize,
+    /// K0 with τ = −K0 ξ at the start (m × n), required; must stabilize the plant.
+    pub initial_gain: Vec<Vec<Real>>,
+    /// Initial critic weights (default 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_critic: Option<Vec<Real>>,
+    /// α_J in (0, 1) (default 0.9).
+    pub critic_rate: Real,
+    /// α_τ in (0, 1) (default 0.1: an actor slower than the critic).
+    pub action_rate: Real,
+    /// α_Δ in (0, 1) (default 0.1).
+    pub resistance_rate: Real,
+    /// Critic window j + 1, columns (default 100).
+    pub window: usize,
+    /// Learning period n_L, samples (default 1 = the literal paper).
+    pub learning_period: usize,
+    /// Step from which the action network learns (default 1000: the critic first).
+    pub actor_start_step: usize,
+    /// Reset the state every this many steps, 0 = never (default 100).
+    pub reset_every: usize,
+    /// Resets draw each state component from U(−a, a) (default 3).
+    pub reset_amplitude: Real,
+    /// Probing noise amplitude, input units (default 0).
+    pub noise_amplitude: Real,
+    /// Probing noise decay time constant, s (default: no decay).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_decay_s: Option<Real>,
+    /// T̂1, samples (default 0).
+    pub state_delay_estimate: usize,
+    /// T̂2, samples (default 0).
+    pub input_delay_estimate: usize,
+    /// Number of RBFs in an `rbf` basis (default 25).
+    pub rbf_count: usize,
+    /// Width w of the RBFs (default 1.0).
+    pub rbf_width: Real,
+    /// RBF centres fill the box [−a, a]ⁿ (default 3.0).
+    pub rbf_box: Real,
+}
+
+impl Default for AdpRegulatorConfig {
+    fn default() -> Self {
+        AdpRegulatorConfig {
+            kind: "adp-regulator".into(),
+            critic_basis: BasisChoice::Quadratic,
+            action_basis: BasisChoice::Linear,
+            resistance_basis: BasisChoice::Linear,
+            q: Vec::new(),
+            r: Vec::new(),
+            q2: None,
+            q3: None,
+            r2: None,
+            r3: None,
+            q0: None,
+            disturbance_inputs: 0,
+            initial_gain: Vec::new(),
+            initial_critic: None,
+            critic_rate: 0.9,
+            action_rate: 0.1,
+            resistance_rate: 0.1,
+            window: 100,
+            learning_period: 1,
+            actor_start_step: 1000,
+            reset_every: 100,
+            reset_amplitude: 3.0,
+            noise_amplitude: 0.0,
+            noise_decay_s: None,
+            state_delay_estimate: 0,
+            input_delay_estimate: 0,
+            rbf_count: 25,
+            rbf_width: 1.0,
+            rbf_box: 3.0,
+        }
+    }
+}
+
+/// Builds a basis on ℝⁿ from a choice.
+pub fn make_basis(choice: BasisChoice, n: usize, cfg: &AdpRegulatorConfig) -> Box<dyn Basis> {
+    use crate::approx::{GaussianRbf, Linear, Quadratic, Stacked};
+    let rbf = || {
+        let lo = vec![-cfg.rbf_box; n];
+        let hi = vec![cfg.rbf_box; n];
+        Box::new(GaussianRbf::on_halton(
+            cfg.rbf_count,
+            &lo,
+            &hi,
+            cfg.rbf_width,
+            true,
+        )) as Box<dyn Basis>
+    };
+    match choice {
+        BasisChoice::Quadratic => Box::new(Quadratic::new(n)),
+        BasisChoice::Linear => Box::new(Linear::new(n)),
+        BasisChoice::Rbf => rbf(),
+        BasisChoice::QuadraticRbf => {
+            Box::new(Stacked::new(vec![Box::new(Quadratic::new(n)), rbf()]))
+        }
+        BasisChoice::LinearRbf => Box::new(Stacked::new(vec![Box::new(Linear::new(n)), rbf()])),
+    }
+}

@@ -1,0 +1,295 @@
+//! The critic: `Ĵ(x) = ŵ_cᵀ φ_c(x)` (eq. 18) tuned by the windowed Bellman residual, eq. (21)–(22).
+//!
+//! Over a window of j + 1 transitions with columns `Δφ_i = φ_c(x(i+1)) − φ_c(x(i))` and stage
+//! costs `r(i)`, the Bellman residual of eq. (21) is `E_J = ŵ_cᵀ ΔΦ + Π`, and eq. (22) takes
+//! the normalized gradient step
+//!
+//! ```text
+//! ŵ_c ← ŵ_c − α_J ΔΦ E_Jᵀ / ‖ΔΦ ΔΦᵀ + I‖_F,        0 < α_J < 1.
+//! ```
+//!
+//! With `G = ΔΦ ΔΦᵀ = Σ_i Δφ_i Δφ_iᵀ` and `b = Σ_i Δφ_i r_i` the step is
+//! `ŵ_c ← ŵ_c − α_J (G ŵ_c + b) / ‖G + I‖_F`. G and b are
+//! window sums, updated incrementally as a column enters and the oldest leaves (O(L²) per
+//! step, independent of the window length), and recomputed from the stored window every
+//! [`Critic::REFRESH`] pushes so that rounding cannot accumulate.
+
+use crate::Real;
+
+/// The windowed critic of eq. (21)–(22) (and (53) on the error coordinates).
+#[derive(Debug, Clone)]
+pub struct Critic {
+    weights: Vec<Real>,
+    rate: Real,
+    capacity: usize,
+    columns: Vec<Real>,
+    costs: Vec<Real>,
+    next: usize,
+    count: usize,
+    gram: Vec<Real>,
+    cross: Vec<Real>,
+    pushes: usize,
+    scratch: Vec<Real>,
+}
+
+impl Critic {
+    /// Pushes between two recomputations of the window sums from scratch.
+    pub const REFRESH: usize = 4096;
+
+    /// A critic of `len` weights starting at `initial`, with rate α_J and a window of
+    /// `window` (= j + 1) columns.
+    pub fn new(initial: Vec<Real>, rate: Real, window: usize) -> Self {
+        let l = initial.len();
+        assert!(window >= 1);
+        Critic {
+            weights: initial,
+            rate,
+            capacity: window,
+            columns: vec![0.0; window * l],
+            costs: vec![0.0; window],
+            next: 0,
+            count: 0,
+            gram: vec![0.0; l * l],
+            cross: vec![0.0; l],
+            pushes: 0,
+            scratch: vec![0.0; l],
+        }
+    }
+
+    /// Number of weights L.
+    pub fn len(&self) -> usize {
+        self.weights.len()
+    }
+
+    /// Whether the critic has no weights.
+    pub fn is_empty(&self) -> bool {
+        self.weights.is_empty()
+    }
+
+    /// ŵ_c.
+    pub fn weights(&self) -> &[Real] {
+        &self.weights
+    }
+
+    /// Replaces ŵ_c (e.g. from a saved run).
+    pub fn set_weights(&mut self, w: &[Real]) {
+        self.weights.copy_from_slice(w);
+    }
+
+    /// Columns currently in the window.
+    pub fn window_len(&self) -> usize {
+        self.count
+    }
+
+    /// Ĵ = ŵ_cᵀ φ.
+    pub fn value(&self, phi: &[Real]) -> Real {
+        dot(&self.weights, phi)
+    }
+
+    /// ∇Ĵ(x) = J_φ(x)ᵀ ŵ_c from the basis Jacobian (row-major L × n), into `out` (length n).
+    pub fn gradient(&self, jacobian: &[Real], out: &mut [Real]) {
+        let n = out.len();
+        out.fill(0.0);
+        for (j, w) in self.weights.iter().enumerate() {
+            for i in 0..n {
+                out[i] += jacobian[j * n + i] * w;
+            }
+        }
+    }
+
+    /// Adds the column (Δφ, r) to the window, dropping the oldest when full.
+    pub fn push(&mut self, delta_phi: &[Real], cost: Real) {
+        let l = self.len();
+        let slot = self.next;
+        if self.count == self.capacity {
+            let old = &self.columns[slot * l..(slot + 1) * l];
+            let old_cost = self.costs[slot];
+            add_outer(&mut self.gram, old, -1.0);
+            for (c, o) in self.cross.iter_mut().zip(old) {
+                *c -= o * old_cost;
+            }
+        } else {
+            self.count += 1;
+        }
+        self.columns[slot * l..(slot + 1) * l].copy_from_slice(delta_phi);
+        self.costs[slot] = cost;
+        add_outer(&mut self.gram, delta_phi, 1.0);
+        for (c, d) in self.cross.iter_mut().zip(delta_phi) {
+            *c += d * cost;
+        }
+        self.next = (self.next + 1) % self.capacity;
+        self.pushes += 1;
+        if self.pushes % Self::REFRESH == 0 {
+            self.recompute_sums();
+        }
+    }
+
+    /// Empties the window (the weights stay).
+    pub fn clear_window(&mut self) {
+        self.count = 0;
+        self.next = 0;
+        self.gram.fill(0.0);
+        self.cross.fill(0.0);
+    }
+
+    fn recompute_sums(&mut self) {
+        let l = self.len();
+        self.gram.fill(0.0);
+        self.cross.fill(0.0);
+        for s in 0..self.count {
+            let col = &self.columns[s * l..(s + 1) * l];
+            add_outer(&mut self.gram, col, 1.0);
+            for (c, d) in self.cross.iter_mut().zip(col) {
+                *c += d * self.costs[s];
+            }
+        }
+    }
+
+    /// The window sums (G, b) as maintained incrementally.
+    pub fn window_sums(&self) -> (&[Real], &[Real]) {
+        (&self.gram, &self.cross)
+    }
+
+    /// The window sums (G, b) computed directly from the stored columns (for checks).
+    pub fn window_sums_direct(&self) -> (Vec<Real>, Vec<Real>) {
+        let mut copy = self.clone();
+        copy.recompute_sums();
+        (copy.gram, copy.cross)
+    }
+
+    /// ‖G + I‖_F, the normalizer of eq. (22).
+    pub fn normalizer(&self) -> Real {
+        let l = self.len();
+        let mut s = 0.0;
+        for i in 0..l {
+            for j in 0..l {
+                let g = self.gram[i * l + j] + if i == j { 1.0 } else { 0.0 };
+                s += g * g;
+            }
+        }
+        s.sqrt()
+    }
+
+    /// The weight update of eq. (22) on the current window. No-op on an empty window.
+    pub fn update(&mut self) {
+        if self.count == 0 {
+            return;
+        }
+        let l = self.len();
+        let step = self.rate / self.normalizer();
+        // scratch = G ŵ + b = ΔΦ E_Jᵀ.
+        for i in 0..l {
+            let row = &self.gram[i * l..(i + 1) * l];
+            self.scratch[i] = dot(row, &self.weights) + self.cross[i];
+        }
+        for (w, g) in self.weights.iter_mut().zip(&self.scratch) {
+            *w -= step * g;
+        }
+    }
+
+    /// RMS of the Bellman residual E_J over the window, column by column (O(L · window): exact
+    /// even when the residual is far below the costs, where ŵᵀGŵ + 2ŵᵀb + c would cancel).
+    pub fn residual_rms(&self) -> Real {
+        if self.count == 0 {
+            return 0.0;
+        }
+        let l = self.len();
+        let sq: Real = (0..self.count)
+            .map(|s| {
+                let e = dot(&self.weights, &self.columns[s * l..(s + 1) * l]) + self.costs[s];
+                e * e
+            })
+            .sum();
+        (sq / self.count as Real).sqrt()
+    }
+
+    /// The excitation measure of §6.3, `λ_min(ΔΦΔΦᵀ) / ‖ΔΦΔΦᵀ + I‖_F`: learning is meaningful
+    /// only while it is bounded away from 0. O(L³): call it on a schedule, not every step.
+    pub fn excitation(&self) -> Real {
+        let l = self.len();
+        let g = nalgebra::DMatrix::from_row_slice(l, l, &self.gram);
+        let lambda_min = g
+            .symmetric_eigenvalues()
+            .iter()
+            .copied()
+            .fold(Real::INFINITY, Real::min);
+        lambda_min.max(0.0) / self.normalizer()
+    }
+
+    /// ‖ŵ_c‖.
+    pub fn norm(&self) -> Real {
+        dot(&self.weights, &self.weights).sqrt()
+    }
+}
+
+/// Σ a_i b_i.
+pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn add_outer(m: &mut [Real], v: &[Real], sign: Real) {
+    let l = v.len();
+    for i in 0..l {
+        let vi = sign * v[i];
+        for j in 0..l {
+            m[i * l + j] += vi * v[j];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn incremental_window_sums_equal_the_direct_computation() {
+        // Many pushes through a short window (evictions), across a refresh boundary.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut c = Critic::new(vec![0.1; 6], 0.5, 17);
+        for k in 0..(Critic::REFRESH + 1000) {
+            let col: Vec<Real> = (0..6).map(|_| rng.random_range(-2.0..2.0)).collect();
+            c.push(&col, rng.random_range(0.0..5.0));
+            if k % 97 == 0 {
+                let (g, b) = c.window_sums();
+                let (gd, bd) = c.window_sums_direct();
+                // Each sum has 17 terms of size ≤ 25; rounding of adding and removing up to
+                // 4096 terms of that size stays below 4096 · 25 · 2.2e-16 ≈ 2.3e-11.
+                for (x, y) in g.iter().zip(&gd).chain(b.iter().zip(&bd)) {
+                    assert!((x - y).abs() < 1e-10, "{x} vs {y}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn update_is_the_normalized_gradient_of_eq_22() {
+        // Compare against ΔΦ E_Jᵀ computed column by column.
+        let mut c = Critic::new(vec![0.3, -0.2], 0.7, 3);
+        let cols = [[1.0, 0.5], [-0.4, 2.0], [0.3, 0.3]];
+        let costs = [1.0, 0.2, 0.5];
+        for (col, r) in cols.iter().zip(costs) {
+            c.push(col, r);
+        }
+        let w0 = c.weights().to_vec();
+        let mut grad = [0.0; 2];
+        let mut gram = [[0.0; 2]; 2];
+        for (col, r) in cols.iter().zip(costs) {
+            let e = w0[0] * col[0] + w0[1] * col[1] + r;
+            grad[0] += col[0] * e;
+            grad[1] += col[1] * e;
+            for i in 0..2 {
+                for j in 0..2 {
+                    gram[i][j] += col[i] * col[j];
+                }
+            }
+        }
+        let norm =
+            ((gram[0][0] + 1.0).powi(2) + gram[0][1].powi(2) * 2.0 + (gram[1][1] + 1.0).powi(2))
+                .sqrt();
+        c.update();
+        for i in 0..2 {
+            assert!((c.weights()[i] - (w0[i] - 0.7 * grad[i] / norm)).abs() < 1e-14);
+        }
+    }
+}

@@ -1,0 +1,13 @@
+//! The learning laws of Sections III and IV.
+//!
+//! - [`critic::Critic`]: the windowed Bellman-residual critic, eq. (21)–(22) (regulation) and
+//!   eq. (53) (tracking, the same law on the error coordinates);
+//! - [`regression::TargetRegression`]: the normalized regression of a network's output toward
+//!   a target built from the critic's gradient: the action network, eq. (26)–(28) and (55)–(56),
+//!   and the resistance network, eq. (34)–(37) and (58)–(59).
+//!
+//! Every law is applied with the causal, lagged timing of RESOLVED-7.12: at step k a learner
+//! uses the sample k − 1 and the measured ξ(k) (see `docs/method.md`).
+
+pub mod critic;
+pub mod regression;
