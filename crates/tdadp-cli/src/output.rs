@@ -146,7 +146,7 @@ pub fn summary(checked: &CheckedScenario, result: &RunResult) -> serde_json::Val
         tdadp::sim::Termination::Completed { steps } => *steps,
         tdadp::sim::Termination::Diverged { step, .. } => *step,
     };
-    json!({
+    let mut summary = json!({
         "schema_version": SCHEMA_VERSION,
         "tool": tool(),
         "scenario": s.name,
@@ -159,8 +159,17 @@ pub fn summary(checked: &CheckedScenario, result: &RunResult) -> serde_json::Val
         "termination": result.termination,
         "metrics": result.metrics,
         "warnings": checked.warnings(),
-        "controller_report": result.controller_report,
-    })
+    });
+    // What the controller learned (critic, action, …) sits at the top level.
+    if let (Some(out), Some(report)) = (
+        summary.as_object_mut(),
+        result.controller_report.as_object(),
+    ) {
+        for (k, v) in report {
+            out.insert(k.clone(), v.clone());
+        }
+    }
+    summary
 }
 
 /// Writes `scenario.toml`, `trajectory.csv` and `summary.json` into `dir`.

@@ -301,3 +301,50 @@ fn presets_print_as_toml_that_runs_unchanged_and_plot_redraws() {
         dir.path().join("ol/states.png").is_file() && dir.path().join("ol/torques.svg").is_file()
     );
 }
+
+#[test]
+fn the_readme_lq_scenario_runs_as_written_and_reports_p_and_k() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    let start = readme
+        .find("```toml\nname = \"lq-check\"")
+        .expect("the README shows the lq-check scenario")
+        + "```toml\n".len();
+    let end = start + readme[start..].find("```").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("lq.toml"), &readme[start..end]).unwrap();
+    let o = tdadp(&["run", "lq.toml", "--out", "lq"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("lq/summary.json")).unwrap())
+            .unwrap();
+    // The DARE solution of this double integrator with Q = I, R = 1 (value iteration in
+    // tdadp::lq; scipy.linalg.solve_discrete_are gives the same to 1e-12).
+    let p: Vec<Vec<f64>> = serde_json::from_value(s["critic"]["value_matrix"].clone()).unwrap();
+    let k: Vec<Vec<f64>> = serde_json::from_value(s["action"]["gain"].clone()).unwrap();
+    let (p_star, k_star) = (
+        [
+            [18.342158693856458, 10.904631342900249],
+            [10.904631342900249, 18.91098472466662],
+        ],
+        [0.9170415473519592, 1.6820521590406123],
+    );
+    let cells = || (0..2).flat_map(|i| (0..2).map(move |j| (i, j)));
+    let p_norm = cells()
+        .map(|(i, j)| p_star[i][j] * p_star[i][j])
+        .sum::<f64>()
+        .sqrt();
+    let p_err = cells()
+        .map(|(i, j)| (p[i][j] - p_star[i][j]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+        / p_norm;
+    let k_norm = (k_star[0] * k_star[0] + k_star[1] * k_star[1]).sqrt();
+    let k_err = ((k[0][0] - k_star[0]).powi(2) + (k[0][1] - k_star[1]).powi(2)).sqrt() / k_norm;
+    assert!(p_err < 0.05 && k_err < 0.05, "P {p:?}, K {k:?}");
+    assert!(
+        s["critic"]["bellman_residual_rms_end"].as_f64().unwrap()
+            < s["critic"]["bellman_residual_rms_start"].as_f64().unwrap()
+    );
+    assert!(dir.path().join("lq/weights.png").is_file());
+}
