@@ -322,7 +322,7 @@ fn the_readme_lq_scenario_runs_as_written_and_reports_p_and_k() {
     // tdadp::lq; scipy.linalg.solve_discrete_are gives the same to 1e-12).
     let p: Vec<Vec<f64>> = serde_json::from_value(s["critic"]["value_matrix"].clone()).unwrap();
     let k: Vec<Vec<f64>> = serde_json::from_value(s["action"]["gain"].clone()).unwrap();
-    let (p_star, k_star) = (
+    let (p_star, k_star): ([[f64; 2]; 2], [f64; 2]) = (
         [
             [18.342158693856458, 10.904631342900249],
             [10.904631342900249, 18.91098472466662],
