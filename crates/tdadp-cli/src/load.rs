@@ -41,7 +41,7 @@ pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<CheckedScen
             .map_err(|e| Failure::input(anyhow!("cannot read {what}: {e}")))?;
         Scenario::from_toml(&text, what, &overrides)
     } else if let Some(p) = presets::find(what) {
-        Scenario::from_toml(p.toml, what, &overrides)
+        p.load_with(&overrides)
     } else if what.ends_with(".toml") || what.contains(std::path::MAIN_SEPARATOR) {
         return Err(Failure::input(anyhow!("cannot read {what}: no such file")));
     } else {

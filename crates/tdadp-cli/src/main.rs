@@ -134,7 +134,7 @@ fn main() -> ExitCode {
             action: ScenarioAction::Show { name },
         } => match tdadp::scenario::presets::find(&name) {
             Some(p) => {
-                print!("{}", p.toml);
+                print!("{}", p.text());
                 Ok(0)
             }
             None => Err(Failure::input(load::unknown_preset(&name))),

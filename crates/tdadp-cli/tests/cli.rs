@@ -112,7 +112,7 @@ fn bad_input_exits_2_with_one_line_naming_the_key_and_writes_nothing() {
         dir.path().join("unknown.toml"),
         tdadp::scenario::presets::find("paper")
             .unwrap()
-            .toml
+            .text()
             .replace("mass_kg = 26.4", "mass_kg = 26.4\nmass_lb = 58.2"),
     )
     .unwrap();

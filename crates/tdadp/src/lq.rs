@@ -158,6 +158,16 @@ mod tests {
     }
 
     #[test]
+    fn lyapunov_solves_its_equation() {
+        let a = DMatrix::from_row_slice(2, 2, &[0.99, 0.01, -0.02, 0.98]);
+        let q = DMatrix::from_row_slice(2, 2, &[1.0, 0.2, 0.2, 0.5]);
+        let p = lyapunov(&a, &q).unwrap();
+        let residual = &p - (a.transpose() * &p * &a + &q);
+        // P has norm ≈ 1/(1 − ρ²) ≈ 40; rounding of 64 doublings stays near 1e-13 relative.
+        assert!(residual.norm() < 1e-10 * p.norm(), "{residual}");
+    }
+
+    #[test]
     fn game_with_large_gamma_tends_to_the_lqr() {
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 0.1, 0.0, 1.0]);
         let b = DMatrix::from_row_slice(2, 1, &[0.0, 0.1]);
@@ -169,4 +179,23 @@ mod tests {
         // A small γ² gives no saddle point.
         assert!(game_dare(&a, &b, &DMatrix::identity(2, 2), &q, &r, 1.0).is_err());
     }
+}
+
+/// The solution P of the discrete Lyapunov equation `P = Aᵀ P A + Q` for a Schur-stable A, by
+/// doubling (Smith's method): `P = Σ_k (Aᵀ)^k Q A^k`, summed 2^j terms at a time.
+pub fn lyapunov(a: &DMatrix<Real>, q: &DMatrix<Real>) -> Result<DMatrix<Real>, RiccatiError> {
+    let mut p = q.clone();
+    let mut ak = a.clone();
+    for _ in 0..64 {
+        let next = &p + ak.transpose() * &p * &ak;
+        ak = &ak * &ak;
+        if !next.iter().all(|v| v.is_finite()) {
+            return Err(RiccatiError::NoConvergence(64));
+        }
+        if converged(&next, &p) {
+            return Ok(next);
+        }
+        p = next;
+    }
+    Err(RiccatiError::NoConvergence(64))
 }

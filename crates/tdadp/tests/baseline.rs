@@ -1,7 +1,7 @@
-//! The PID baseline on the paper scenario: it follows the reference, and previewing the known
+//! The PID baseline on the paper scenario (`paper-pid`): it follows the reference, and previewing the known
 //! reference by the estimated input delay removes most of the delay's cost in ω.
 
-use tdadp::scenario::{Scenario, parse_override_value, presets};
+use tdadp::scenario::{parse_override_value, presets};
 use tdadp::sim::RunResult;
 
 fn run(overrides: &[(&str, &str)]) -> RunResult {
@@ -9,7 +9,7 @@ fn run(overrides: &[(&str, &str)]) -> RunResult {
         .iter()
         .map(|(k, v)| (k.to_string(), parse_override_value(v)))
         .collect();
-    let s = Scenario::from_toml(presets::find("paper").unwrap().toml, "paper", &o).unwrap();
+    let s = presets::find("paper-pid").unwrap().load_with(&o).unwrap();
     let mut sim = s.check().unwrap().build(false).unwrap();
     sim.run();
     sim.finish()

@@ -32,6 +32,22 @@ fn learned_p_and_k_match_the_riccati_solution_with_the_default_settings() {
 }
 
 #[test]
+fn the_defaults_converge_on_every_system_for_many_seeds() {
+    // One set of defaults for every system: over 10 seeds (resets differ) × 7 systems, every
+    // run must end within 5 % of the Riccati solution.
+    let mut failures = Vec::new();
+    for seed in 1..=10 {
+        for case in &cases() {
+            let (ep, ek, _) = learn(case, 20_000, &format!("seed = {seed}"));
+            if !(ep < 0.05 && ek < 0.05) {
+                failures.push(format!("{} seed {seed}: P {ep:.3}, K {ek:.3}", case.name));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+#[test]
 fn the_resistance_network_learns_the_zero_sum_game_solution() {
     // x⁺ = A x + B u + d with the resistance network playing d (E = I), cost
     // xᵀx + uᵀu − γ² dᵀd, γ² = 300 (the smallest round value with a saddle point is between 100 and 300; the game gain K ≈ [3.0, 4.0] is far from the LQR gain [0.92, 1.68]): the game Riccati equation has a solution (checked) and the

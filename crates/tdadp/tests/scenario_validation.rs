@@ -26,8 +26,9 @@ fn error_with(base: &str, key: &str, value: &str) -> String {
     }
 }
 
-fn paper() -> &'static str {
-    presets::find("paper").unwrap().toml
+/// The paper scenario under the PID baseline (the controller keys below are the PID's).
+fn paper() -> String {
+    presets::find("paper-pid").unwrap().text()
 }
 
 #[test]
@@ -79,7 +80,7 @@ fn every_out_of_range_or_mistyped_value_names_its_key() {
         ("plant.kind", "\"boat\"", "wmr"),
     ];
     for (key, value, hint) in cases {
-        let msg = error_with(paper(), key, value);
+        let msg = error_with(&paper(), key, value);
         assert!(
             msg.contains(key),
             "{key} = {value}: message does not name the key: {msg}"
@@ -97,7 +98,7 @@ fn every_out_of_range_or_mistyped_value_names_its_key() {
 
 #[test]
 fn constant_delay_profile_needs_equal_bounds() {
-    let msg = error_with(paper(), "plant.delay.profile", "\"constant\"");
+    let msg = error_with(&paper(), "plant.delay.profile", "\"constant\"");
     assert!(
         msg.contains("plant.delay.state_max") && msg.contains("constant"),
         "{msg}"
@@ -118,7 +119,7 @@ fn unknown_keys_are_rejected_at_every_level() {
         "limits.colour",
         "output.colour",
     ] {
-        let msg = error_with(paper(), key, "1");
+        let msg = error_with(&paper(), key, "1");
         assert!(
             msg.contains("colour") && msg.contains("unknown"),
             "{key}: {msg}"
@@ -194,7 +195,7 @@ fn linear_plant_rules() {
 
 #[test]
 fn overriding_into_a_value_is_an_error_naming_the_key() {
-    let msg = error_with(paper(), "name.first", "1");
+    let msg = error_with(&paper(), "name.first", "1");
     assert!(msg.contains("name"), "{msg}");
 }
 
@@ -204,14 +205,14 @@ fn valid_scenarios_pass() {
         .unwrap()
         .check()
         .unwrap();
-    Scenario::from_toml(paper(), "paper", &[])
+    Scenario::from_toml(&paper(), "paper", &[])
         .unwrap()
         .check()
         .unwrap();
 }
 
-fn lq() -> &'static str {
-    presets::find("lq-check").unwrap().toml
+fn lq() -> String {
+    presets::find("lq-check").unwrap().text()
 }
 
 #[test]
@@ -244,13 +245,13 @@ fn regulator_settings_are_checked_with_the_rule_named() {
         ("controller.reset_amplitude", "0.0", "> 0"),
     ];
     for (key, value, hint) in cases {
-        let msg = error_with(lq(), key, value);
+        let msg = error_with(&lq(), key, value);
         assert!(
             msg.contains(key) && msg.contains(hint),
             "{key} = {value}: {msg}"
         );
     }
-    let msg = error_with(paper(), "controller", "{ kind = \"adp-regulator\" }");
+    let msg = error_with(&paper(), "controller", "{ kind = \"adp-regulator\" }");
     assert!(
         msg.contains("controller.kind") && msg.contains("linear"),
         "{msg}"

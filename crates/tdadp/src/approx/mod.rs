@@ -38,6 +38,7 @@ pub struct GaussianRbf {
     centres: Vec<Real>,
     inv_width2: Real,
     offsets: Vec<Real>,
+    slopes: Vec<Real>,
 }
 
 impl GaussianRbf {
@@ -53,6 +54,7 @@ impl GaussianRbf {
             centres,
             inv_width2: 1.0 / (width * width),
             offsets: Vec::new(),
+            slopes: Vec::new(),
         };
         let count = rbf.centres.len() / dim;
         rbf.offsets = vec![0.0; count];
@@ -63,6 +65,23 @@ impl GaussianRbf {
             rbf.offsets = phi0;
         }
         rbf
+    }
+
+    /// Also subtracts the slope at 0, `φ_j(x) − φ_j(0) − ∇φ_j(0)ᵀx`, so that both φ(0) = 0 and
+    /// ∇φ(0) = 0 (TDADP-6: a value function with its minimum at e = 0 has no slope there).
+    pub fn flat_at_zero(mut self) -> Self {
+        let (n, l) = (self.dim, self.len());
+        let zero = vec![0.0; n];
+        let mut jac = vec![0.0; l * n];
+        self.slopes = Vec::new();
+        self.jacobian(&zero, &mut jac);
+        self.slopes = jac;
+        if self.offsets.iter().all(|o| *o == 0.0) {
+            let mut phi0 = vec![0.0; l];
+            self.eval(&zero, &mut phi0);
+            self.offsets = phi0;
+        }
+        self
     }
 
     /// `count` RBFs with centres on the Halton set scaled into the box `[lo_i, hi_i]`.
@@ -90,11 +109,16 @@ impl Basis for GaussianRbf {
         self.centres.len() / self.dim
     }
     fn eval(&self, x: &[Real], out: &mut [Real]) {
+        let n = self.dim;
         for (j, o) in out.iter_mut().enumerate().take(self.len()) {
             *o = self.raw(j, x) - self.offsets[j];
+            if !self.slopes.is_empty() {
+                *o -= (0..n).map(|i| self.slopes[j * n + i] * x[i]).sum::<Real>();
+            }
         }
     }
-    /// `∂φ_j/∂x = −(2/w²)(x − c_j) exp(−‖x − c_j‖²/w²)`; the shift does not change it.
+    /// `∂φ_j/∂x = −(2/w²)(x − c_j) exp(−‖x − c_j‖²/w²)` (minus the slope at 0 when flat at
+    /// zero); the shift does not change it.
     fn jacobian(&self, x: &[Real], out: &mut [Real]) {
         let n = self.dim;
         for j in 0..self.len() {
@@ -102,6 +126,9 @@ impl Basis for GaussianRbf {
             let c = self.centre(j);
             for i in 0..n {
                 out[j * n + i] = -2.0 * self.inv_width2 * (x[i] - c[i]) * g;
+                if !self.slopes.is_empty() {
+                    out[j * n + i] -= self.slopes[j * n + i];
+                }
             }
         }
     }
@@ -301,6 +328,7 @@ mod tests {
         );
         let shifted = GaussianRbf::on_halton(23, &[-1.5, -1.5], &[1.5, 1.5], 1.0, true);
         let stacked = Stacked::new(vec![Box::new(Quadratic::new(2)), Box::new(shifted.clone())]);
+        let flat = shifted.clone().flat_at_zero();
         for x in [
             [0.3, -0.7, 1.1, 0.2],
             [1.9, 1.2, -0.4, 0.0],
@@ -311,7 +339,19 @@ mod tests {
             check_jacobian(&Linear::new(4), &x);
             check_jacobian(&shifted, &x[..2]);
             check_jacobian(&stacked, &x[..2]);
+            check_jacobian(&flat, &x[..2]);
         }
+    }
+
+    #[test]
+    fn flat_rbf_has_no_value_and_no_slope_at_zero() {
+        let b = GaussianRbf::on_halton(30, &[-1.5, -1.5], &[1.5, 1.5], 1.0, true).flat_at_zero();
+        let mut out = vec![1.0; 30];
+        b.eval(&[0.0, 0.0], &mut out);
+        assert!(out.iter().all(|v| v.abs() <= 1e-12));
+        let mut jac = vec![1.0; 60];
+        b.jacobian(&[0.0, 0.0], &mut jac);
+        assert!(jac.iter().all(|v| v.abs() <= 1e-12));
     }
 
     #[test]

@@ -19,7 +19,7 @@
 //! Excitation: optional periodic state resets (a fresh episode from a random state; columns
 //! and actor samples spanning a reset are skipped) and optional seeded, decaying probing noise.
 
-use super::{Controller, Observation};
+use super::{Controller, EpisodeResets, Observation};
 use crate::Real;
 use crate::approx::Basis;
 use crate::delay::DelayLine;
@@ -116,6 +116,7 @@ pub struct AdpRegulator {
     /// Whether the resistance output drives trailing plant inputs (a simulated adversary).
     drives_disturbance: bool,
     rng: ChaCha8Rng,
+    resets: EpisodeResets,
     n: usize,
     m_u: usize,
     states: DelayLine,
@@ -185,6 +186,11 @@ impl AdpRegulator {
             critic: Critic::new(parts.critic_initial, settings.critic_rate, settings.window),
             action: TargetRegression::new(parts.action_initial, m_u, settings.action_rate),
             rng: ChaCha8Rng::seed_from_u64(settings.seed),
+            resets: EpisodeResets::new(
+                settings.reset_every,
+                settings.reset_amplitude,
+                settings.seed ^ 0x5EED,
+            ),
             states: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
             commands: DelayLine::new(m_u, t2 + 1, &vec![0.0; m_u]),
             disturbances: DelayLine::new(q, 1, &vec![0.0; q]),
@@ -317,13 +323,9 @@ impl Controller for AdpRegulator {
     }
 
     fn episode_reset(&mut self, step: usize, state: &mut [Real]) -> bool {
-        let every = self.settings.reset_every;
-        if every == 0 || step == 0 || step % every != 0 {
+        let zero = vec![0.0; state.len()];
+        if !self.resets.draw(step, &zero, state) {
             return false;
-        }
-        let a = self.settings.reset_amplitude;
-        for s in state.iter_mut() {
-            *s = self.rng.random_range(-a..=a);
         }
         self.have_previous = false;
         true
@@ -498,9 +500,9 @@ pub struct AdpRegulatorConfig {
     pub initial_critic: Option<Vec<Real>>,
     /// α_J in (0, 1) (default 0.9).
     pub critic_rate: Real,
-    /// α_τ in (0, 1) (default 0.1: an actor slower than the critic).
+    /// α_τ in (0, 1) (default 0.05: an actor slower than the critic).
     pub action_rate: Real,
-    /// α_Δ in (0, 1) (default 0.1).
+    /// α_Δ in (0, 1) (default 0.05).
     pub resistance_rate: Real,
     /// Critic window j + 1, columns (default 100).
     pub window: usize,
@@ -547,8 +549,8 @@ impl Default for AdpRegulatorConfig {
             initial_gain: Vec::new(),
             initial_critic: None,
             critic_rate: 0.9,
-            action_rate: 0.1,
-            resistance_rate: 0.1,
+            action_rate: 0.05,
+            resistance_rate: 0.05,
             window: 100,
             learning_period: 1,
             actor_start_step: 1000,

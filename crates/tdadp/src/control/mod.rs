@@ -5,11 +5,45 @@
 //! - [`open_loop::OpenLoop`]: a torque schedule, for model validation.
 
 pub mod adp_regulator;
+pub mod adp_tracker;
 pub mod open_loop;
 pub mod pid;
 
 use crate::Real;
 use crate::reference::Reference;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Periodic state resets for excitation: every `every` steps a fresh episode starts from
+/// `centre + U(−amplitude, amplitude)ⁿ` (a lab operator re-placing the system).
+#[derive(Debug, Clone)]
+pub struct EpisodeResets {
+    every: usize,
+    amplitude: Real,
+    rng: ChaCha8Rng,
+}
+
+impl EpisodeResets {
+    /// Resets every `every` steps (0: never), seeded.
+    pub fn new(every: usize, amplitude: Real, seed: u64) -> Self {
+        EpisodeResets {
+            every,
+            amplitude,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    /// At a reset step, writes the new state around `centre` and returns true.
+    pub fn draw(&mut self, step: usize, centre: &[Real], state: &mut [Real]) -> bool {
+        if self.every == 0 || step == 0 || step % self.every != 0 {
+            return false;
+        }
+        for (s, c) in state.iter_mut().zip(centre) {
+            *s = c + self.rng.random_range(-self.amplitude..=self.amplitude);
+        }
+        true
+    }
+}
 
 /// What a controller sees at step k: its measurement ξ(k) and the known reference (which it may
 /// evaluate at any step, e.g. ahead of k for preview). It remembers its own past commands

@@ -16,11 +16,34 @@
 
 use crate::Real;
 
+/// How the critic's weights are updated from the window.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CriticLaw {
+    /// Eq. (22)/(53): the normalized gradient step on the windowed Bellman residual.
+    Gradient,
+    /// Least-squares policy evaluation (TDADP-4 of docs/method.md): recursive least squares
+    /// on the Bellman equation `ŵᵀΔφ = −r` with exponential forgetting λ, i.e. the weights
+    /// minimize `Σ_i λ^{k−i} (ŵᵀΔφ_i + r_i)²`. Scale-invariant, so tiny Δφ (T = 1 ms) do not
+    /// stall it. The covariance trace is capped at `max_trace` against wind-up when the
+    /// excitation fades.
+    LeastSquares {
+        /// Forgetting factor λ in (0, 1].
+        forgetting: Real,
+        /// Cap on trace(P).
+        max_trace: Real,
+        /// Initial covariance P(0) = `initial_covariance` · I.
+        initial_covariance: Real,
+    },
+}
+
 /// The windowed critic of eq. (21)–(22) (and (53) on the error coordinates).
 #[derive(Debug, Clone)]
 pub struct Critic {
     weights: Vec<Real>,
     rate: Real,
+    law: CriticLaw,
+    covariance: Vec<Real>,
+    gain: Vec<Real>,
     capacity: usize,
     columns: Vec<Real>,
     costs: Vec<Real>,
@@ -44,6 +67,9 @@ impl Critic {
         Critic {
             weights: initial,
             rate,
+            law: CriticLaw::Gradient,
+            covariance: Vec::new(),
+            gain: Vec::new(),
             capacity: window,
             columns: vec![0.0; window * l],
             costs: vec![0.0; window],
@@ -54,6 +80,23 @@ impl Critic {
             pushes: 0,
             scratch: vec![0.0; l],
         }
+    }
+
+    /// Switches to `law` (resetting the least-squares covariance).
+    pub fn with_law(mut self, law: CriticLaw) -> Self {
+        let l = self.len();
+        if let CriticLaw::LeastSquares {
+            initial_covariance, ..
+        } = law
+        {
+            self.covariance = vec![0.0; l * l];
+            for i in 0..l {
+                self.covariance[i * l + i] = initial_covariance;
+            }
+            self.gain = vec![0.0; l];
+        }
+        self.law = law;
+        self
     }
 
     /// Number of weights L.
@@ -170,9 +213,20 @@ impl Critic {
         s.sqrt()
     }
 
-    /// The weight update of eq. (22) on the current window. No-op on an empty window.
+    /// The weight update on the current window: eq. (22) for [`CriticLaw::Gradient`], one
+    /// recursive least-squares step on the newest column for [`CriticLaw::LeastSquares`].
+    /// No-op on an empty window.
     pub fn update(&mut self) {
         if self.count == 0 {
+            return;
+        }
+        if let CriticLaw::LeastSquares {
+            forgetting,
+            max_trace,
+            ..
+        } = self.law
+        {
+            self.least_squares_step(forgetting, max_trace);
             return;
         }
         let l = self.len();
@@ -187,16 +241,56 @@ impl Critic {
         }
     }
 
+    fn least_squares_step(&mut self, forgetting: Real, max_trace: Real) {
+        let l = self.len();
+        let newest = (self.next + self.capacity - 1) % self.capacity;
+        let col = &self.columns[newest * l..(newest + 1) * l];
+        let residual = dot(&self.weights, col) + self.costs[newest];
+        // k = P Δφ / (λ + Δφᵀ P Δφ);  ŵ ← ŵ − k e;  P ← (P − k Δφᵀ P) / λ.
+        for i in 0..l {
+            self.gain[i] = dot(&self.covariance[i * l..(i + 1) * l], col);
+        }
+        let denom = forgetting + dot(col, &self.gain);
+        for g in &mut self.gain {
+            *g /= denom;
+        }
+        for i in 0..l {
+            self.weights[i] -= self.gain[i] * residual;
+        }
+        // P Δφ was gain · denom; P is symmetric so Δφᵀ P = (P Δφ)ᵀ.
+        let mut trace = 0.0;
+        for i in 0..l {
+            for j in 0..l {
+                let pd_j = self.gain[j] * denom;
+                self.covariance[i * l + j] =
+                    (self.covariance[i * l + j] - self.gain[i] * pd_j) / forgetting;
+            }
+            trace += self.covariance[i * l + i];
+        }
+        if trace > max_trace {
+            let scale = max_trace / trace;
+            for p in &mut self.covariance {
+                *p *= scale;
+            }
+        }
+    }
+
     /// RMS of the Bellman residual E_J over the window, column by column (O(L · window): exact
     /// even when the residual is far below the costs, where ŵᵀGŵ + 2ŵᵀb + c would cancel).
     pub fn residual_rms(&self) -> Real {
+        self.residual_rms_with(&self.weights)
+    }
+
+    /// RMS of the Bellman residual over the window for other weights (e.g. the initial ones:
+    /// the ratio to [`Critic::residual_rms`] on the same data is what learning bought).
+    pub fn residual_rms_with(&self, weights: &[Real]) -> Real {
         if self.count == 0 {
             return 0.0;
         }
         let l = self.len();
         let sq: Real = (0..self.count)
             .map(|s| {
-                let e = dot(&self.weights, &self.columns[s * l..(s + 1) * l]) + self.costs[s];
+                let e = dot(weights, &self.columns[s * l..(s + 1) * l]) + self.costs[s];
                 e * e
             })
             .sum();
@@ -291,5 +385,50 @@ mod tests {
         for i in 0..2 {
             assert!((c.weights()[i] - (w0[i] - 0.7 * grad[i] / norm)).abs() < 1e-14);
         }
+    }
+}
+
+#[cfg(test)]
+mod least_squares_tests {
+    use super::*;
+
+    #[test]
+    fn least_squares_recovers_the_exact_bellman_weights_from_tiny_columns() {
+        // Columns of size 1e-3 (as at T = 1 ms) with costs r = −w*ᵀΔφ: the gradient law barely
+        // moves (the +I of its normalizer dominates) while least squares solves the equations.
+        let w_star = [2.0, -1.0, 0.5];
+        let mut ls = Critic::new(vec![0.0; 3], 0.5, 30).with_law(CriticLaw::LeastSquares {
+            forgetting: 1.0,
+            max_trace: 1e12,
+            initial_covariance: 1e10,
+        });
+        let mut gd = Critic::new(vec![0.0; 3], 0.5, 30);
+        for k in 0..300 {
+            let t = k as Real;
+            let col = [
+                1e-3 * t.sin(),
+                1e-3 * (1.7 * t).cos(),
+                1e-3 * (0.3 * t).sin(),
+            ];
+            let r = -dot(&w_star, &col);
+            for c in [&mut ls, &mut gd] {
+                c.push(&col, r);
+                c.update();
+            }
+        }
+        // The prior P(0) = p0·I biases RLS by a factor 1/(1 + p0·λ_min(ΣΔφΔφᵀ)); with
+        // p0 = 1e10 and λ_min ≈ 1e-5 (300 columns of size 1e-3) that is ≈ 1e-5 relative.
+        for i in 0..3 {
+            assert!(
+                (ls.weights()[i] - w_star[i]).abs() < 1e-4 * w_star[i].abs(),
+                "{:?}",
+                ls.weights()
+            );
+        }
+        assert!(
+            gd.norm() < 0.01 * 2.3,
+            "the gradient law should stall here: {:?}",
+            gd.weights()
+        );
     }
 }

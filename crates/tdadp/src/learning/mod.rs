@@ -4,10 +4,13 @@
 //!   eq. (53) (tracking, the same law on the error coordinates);
 //! - [`regression::TargetRegression`]: the normalized regression of a network's output toward
 //!   a target built from the critic's gradient: the action network, eq. (26)–(28) and (55)–(56),
-//!   and the resistance network, eq. (34)–(37) and (58)–(59).
+//!   and the resistance network, eq. (34)–(37) and (58)–(59);
+//! - [`identifier::IdentifierChannel`]: the online identifier of the internal dynamics,
+//!   eq. (61)–(65), behind the feedforward (66).
 //!
 //! Every law is applied with the causal, lagged timing of RESOLVED-7.12: at step k a learner
 //! uses the sample k − 1 and the measured ξ(k) (see `docs/method.md`).
 
 pub mod critic;
+pub mod identifier;
 pub mod regression;

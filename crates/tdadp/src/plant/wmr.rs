@@ -204,6 +204,21 @@ impl WmrParams {
         (upsilon_xi, gamma_tau, omega)
     }
 
+    /// Nominal acceleration ξ̇ = Υξ + Γτ + Ω at state `xi` under torque `tau`, on flat ground
+    /// with the nominal soil (no lug ripple), no delay: the model a designer may linearize.
+    pub fn nominal_accel(&self, xi: [Real; 2], tau: [Real; 2]) -> [Real; 2] {
+        let t_de = self.resistance_torque(0.0, xi, 0.0, [0.0; 2], false);
+        let (u, g, o) = self.rates(xi, xi, tau, t_de, 0.0);
+        [u[0] + g[0] + o[0], u[1] + g[1] + o[1]]
+    }
+
+    /// The input gain of the sampled model, g = T Γ = T M⁻¹ B (eq. 73), row-major 2 × 2.
+    pub fn input_gain(&self, dt_s: Real) -> [[Real; 2]; 2] {
+        let c1 = self.input_accel([1.0, 0.0]);
+        let c2 = self.input_accel([0.0, 1.0]);
+        [[dt_s * c1[0], dt_s * c2[0]], [dt_s * c1[1], dt_s * c2[1]]]
+    }
+
     /// Nominal inverse dynamics: the torque that gives acceleration `accel` at state `xi` on
     /// flat ground with the nominal soil (no lug ripple, no soil change), no delay.
     /// This is the model a model-based feedforward may know.

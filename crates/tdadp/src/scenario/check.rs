@@ -557,6 +557,7 @@ pub(super) fn check(s: &Scenario) -> Result<Vec<Warning>, ConfigError> {
             };
             check_regulator(c, l, &mut warnings)?;
         }
+        ControllerConfig::AdpTracker(c) => super::tracker::check_tracker(c, s, &mut warnings)?,
         ControllerConfig::OpenLoop(c) => {
             if c.times_s.len() != c.torques.len() {
                 return Err(ConfigError::invalid(

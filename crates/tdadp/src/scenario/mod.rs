@@ -14,6 +14,7 @@
 mod check;
 mod parse;
 pub mod presets;
+pub mod tracker;
 
 use crate::Real;
 use crate::control::Controller;
@@ -218,6 +219,8 @@ pub enum ControllerConfig {
     OpenLoop(OpenLoopConfig),
     /// `kind = "adp-regulator"`: the Section III learners on a linear plant.
     AdpRegulator(Box<AdpRegulatorConfig>),
+    /// `kind = "adp-tracker"`: the Section IV tracker.
+    AdpTracker(Box<tracker::TrackerConfig>),
 }
 
 impl ControllerConfig {
@@ -227,6 +230,7 @@ impl ControllerConfig {
             ControllerConfig::Pid(_) => "pid",
             ControllerConfig::OpenLoop(_) => "open-loop",
             ControllerConfig::AdpRegulator(_) => "adp-regulator",
+            ControllerConfig::AdpTracker(_) => "adp-tracker",
         }
     }
 }
@@ -384,10 +388,14 @@ fn parse_controller(value: Value) -> Result<ControllerConfig, ConfigError> {
             value,
             "controller",
         )?))),
+        "adp-tracker" => Ok(ControllerConfig::AdpTracker(Box::new(parse::from_value(
+            value,
+            "controller",
+        )?))),
         other => Err(ConfigError::invalid(
             "controller.kind",
             format!("\"{other}\""),
-            "\"pid\", \"open-loop\" or \"adp-regulator\"",
+            "\"pid\", \"open-loop\", \"adp-regulator\" or \"adp-tracker\"",
         )),
     }
 }
@@ -420,6 +428,17 @@ impl CheckedScenario {
 
     /// Builds the simulation, recording the trajectory if `record` is true.
     pub fn build(&self, record: bool) -> Result<Simulation, ConfigError> {
+        self.build_with_weights(record, None)
+    }
+
+    /// Builds the simulation with a learning controller starting from `weights` (the
+    /// `weights.json` of an earlier run; required when the scenario names
+    /// `controller.initial_weights`, whose file the caller reads).
+    pub fn build_with_weights(
+        &self,
+        record: bool,
+        weights: Option<&serde_json::Value>,
+    ) -> Result<Simulation, ConfigError> {
         let s = &self.scenario;
         let (plant, delay): (Box<dyn Plant>, &DelayConfig) = match &s.plant {
             PlantConfig::Wmr(w) => (
@@ -442,25 +461,7 @@ impl CheckedScenario {
             ),
         };
         let n = plant.state_dim();
-        let reference: Box<dyn Reference> = match s.reference.kind {
-            ReferenceKind::Paper => Box::new(Sinusoid::paper(s.dt_s)),
-            ReferenceKind::Constant => {
-                Box::new(Sinusoid::constant(s.dt_s, s.reference.value.clone()))
-            }
-            ReferenceKind::Zero => Box::new(Sinusoid::constant(s.dt_s, vec![0.0; n])),
-            ReferenceKind::Sinusoid => Box::new(Sinusoid {
-                dt_s: s.dt_s,
-                offset: s.reference.offset.clone(),
-                amplitude: s.reference.amplitude.clone(),
-                frequency_rad_s: s.reference.frequency_rad_s.clone(),
-                phase_rad: s.reference.phase_rad.clone(),
-            }),
-            ReferenceKind::FigureEight => Box::new(FigureEight {
-                dt_s: s.dt_s,
-                size_m: s.reference.size_m,
-                period_s: s.reference.period_s,
-            }),
-        };
+        let reference = build_reference(s, n);
         if record {
             // The recorded trajectory is held in memory until the run ends: refuse a recording
             // that would not fit rather than abort on an allocation failure.
@@ -493,6 +494,27 @@ impl CheckedScenario {
                     unreachable!("check() requires the linear plant for adp-regulator")
                 };
                 Box::new(build_regulator(c, l, s.dt_s, stream_seed(s.seed, 3)))
+            }
+            ControllerConfig::AdpTracker(c) => {
+                let mut t = tracker::build_tracker(c, s, stream_seed(s.seed, 4))?;
+                match (weights, &c.initial_weights) {
+                    (Some(w), _) => t.load_weights(w).map_err(|e| {
+                        ConfigError::invalid(
+                            "controller.initial_weights",
+                            c.initial_weights.as_deref().unwrap_or("(given)"),
+                            format!("weights for this controller's bases: {e}"),
+                        )
+                    })?,
+                    (None, Some(path)) => {
+                        return Err(ConfigError::invalid(
+                            "controller.initial_weights",
+                            path,
+                            "a weights.json read by the caller (build_with_weights)",
+                        ));
+                    }
+                    (None, None) => {}
+                }
+                Box::new(t)
             }
             ControllerConfig::OpenLoop(c) => Box::new(OpenLoop {
                 dt_s: s.dt_s,
@@ -538,6 +560,27 @@ impl CheckedScenario {
             input_delay,
             settings,
         ))
+    }
+}
+
+/// The desired trajectory of a scenario for an n-state plant.
+pub fn build_reference(s: &Scenario, n: usize) -> Box<dyn Reference> {
+    match s.reference.kind {
+        ReferenceKind::Paper => Box::new(Sinusoid::paper(s.dt_s)),
+        ReferenceKind::Constant => Box::new(Sinusoid::constant(s.dt_s, s.reference.value.clone())),
+        ReferenceKind::Zero => Box::new(Sinusoid::constant(s.dt_s, vec![0.0; n])),
+        ReferenceKind::Sinusoid => Box::new(Sinusoid {
+            dt_s: s.dt_s,
+            offset: s.reference.offset.clone(),
+            amplitude: s.reference.amplitude.clone(),
+            frequency_rad_s: s.reference.frequency_rad_s.clone(),
+            phase_rad: s.reference.phase_rad.clone(),
+        }),
+        ReferenceKind::FigureEight => Box::new(FigureEight {
+            dt_s: s.dt_s,
+            size_m: s.reference.size_m,
+            period_s: s.reference.period_s,
+        }),
     }
 }
 

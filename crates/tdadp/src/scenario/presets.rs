@@ -1,46 +1,222 @@
-//! Built-in scenarios, shipped as TOML files in `scenarios/` and compiled into the binary.
+//! Built-in scenarios. The base presets are TOML files shipped in `scenarios/` and compiled
+//! into the binary; the robustness presets derive from `paper` by a few documented overrides.
 
-use super::Scenario;
+use super::{Scenario, parse_override_value};
 use crate::error::ConfigError;
 
-/// A built-in scenario: its name, one-line summary and TOML text.
+/// Where a preset's TOML comes from.
+#[derive(Debug, Clone, Copy)]
+pub enum Source {
+    /// A shipped TOML file.
+    File(&'static str),
+    /// Another preset with `key = value` overrides (values in TOML syntax).
+    Derived {
+        /// The preset it starts from.
+        base: &'static str,
+        /// The keys it changes.
+        overrides: &'static [(&'static str, &'static str)],
+    },
+}
+
+/// A built-in scenario.
 #[derive(Debug, Clone, Copy)]
 pub struct Preset {
     /// Name (`tdadp run NAME`).
     pub name: &'static str,
     /// One-line summary.
     pub summary: &'static str,
-    /// The TOML text, as printed by `tdadp scenario show NAME`.
-    pub toml: &'static str,
+    /// Its TOML.
+    pub source: Source,
 }
 
 /// All built-in scenarios; the first is the default of `tdadp run`.
 pub const PRESETS: &[Preset] = &[
     Preset {
         name: "paper",
-        summary: "The seed paper's Section V: WMR on sand, delays 18/12 estimated, v_d = 1.2, ω_d = 1.2 cos(kT)",
-        toml: include_str!("../../../../scenarios/paper.toml"),
+        summary: "Section V with the ADP tracker (practical profile): WMR on sand, v_d = 1.2, ω_d = 1.2 cos(kT), delays 18/12 estimated",
+        source: Source::File(include_str!("../../../../scenarios/paper.toml")),
+    },
+    Preset {
+        name: "paper-literal",
+        summary: "Section V as printed: the ADP tracker with the paper's numbers, no fixes, no actuator limit",
+        source: Source::File(include_str!("../../../../scenarios/paper-literal.toml")),
+    },
+    Preset {
+        name: "paper-pid",
+        summary: "The paper scenario under the PID baseline with nominal-model feedforward",
+        source: Source::File(include_str!("../../../../scenarios/paper-pid.toml")),
+    },
+    Preset {
+        name: "paper-mismatch",
+        summary: "paper, true delays above the estimates: T1 = 20, T2 = 14 samples (estimates 18, 12)",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-mismatch\""),
+                ("plant.delay.profile", "\"constant\""),
+                ("plant.delay.state_min", "20"),
+                ("plant.delay.state_max", "20"),
+                ("plant.delay.input_min", "14"),
+                ("plant.delay.input_max", "14"),
+            ],
+        },
+    },
+    Preset {
+        name: "paper-fast-delays",
+        summary: "paper, the uncertain delay parts jumping inside their bounds every 5 samples",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-fast-delays\""),
+                ("plant.delay.profile", "\"jump\""),
+                ("plant.delay.hold_steps", "5"),
+            ],
+        },
+    },
+    Preset {
+        name: "paper-hill",
+        summary: "paper on a hill: slope 10° · sin(2π t / 10 s)",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-hill\""),
+                ("plant.slope.kind", "\"sine\""),
+                ("plant.slope.amplitude_deg", "10.0"),
+                ("plant.slope.period_s", "10.0"),
+            ],
+        },
+    },
+    Preset {
+        name: "paper-soil-change",
+        summary: "paper with the soil changing at t = 10 s: k_RC 0.064 → 0.2",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-soil-change\""),
+                ("plant.soil.k_rc_step_time_s", "10.0"),
+                ("plant.soil.k_rc_after_step", "0.2"),
+            ],
+        },
+    },
+    Preset {
+        name: "paper-2x-delays",
+        summary: "paper with every delay doubled: true T1 ∈ [32, 40], T2 ∈ [20, 28], estimates 36, 24",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-2x-delays\""),
+                ("plant.delay.state_nominal", "30"),
+                ("plant.delay.state_min", "32"),
+                ("plant.delay.state_max", "40"),
+                ("plant.delay.input_nominal", "20"),
+                ("plant.delay.input_min", "20"),
+                ("plant.delay.input_max", "28"),
+                ("controller.state_delay_estimate", "36"),
+                ("controller.input_delay_estimate", "24"),
+            ],
+        },
+    },
+    Preset {
+        name: "paper-3x-delays",
+        summary: "paper with every delay tripled: true T1 ∈ [48, 60], T2 ∈ [30, 42], estimates 54, 36",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-3x-delays\""),
+                ("plant.delay.state_nominal", "45"),
+                ("plant.delay.state_min", "48"),
+                ("plant.delay.state_max", "60"),
+                ("plant.delay.input_nominal", "30"),
+                ("plant.delay.input_min", "30"),
+                ("plant.delay.input_max", "42"),
+                ("controller.state_delay_estimate", "54"),
+                ("controller.input_delay_estimate", "36"),
+            ],
+        },
     },
     Preset {
         name: "open-loop",
         summary: "Model validation: the WMR under a torque schedule, no feedback",
-        toml: include_str!("../../../../scenarios/open-loop.toml"),
+        source: Source::File(include_str!("../../../../scenarios/open-loop.toml")),
     },
     Preset {
         name: "figure-eight",
         summary: "The WMR on sand following a closed figure-eight path under the PID baseline",
-        toml: include_str!("../../../../scenarios/figure-eight.toml"),
+        source: Source::File(include_str!("../../../../scenarios/figure-eight.toml")),
     },
     Preset {
         name: "lq-check",
         summary: "ADP core sanity case: the Section III learners find the LQR of a double integrator online",
-        toml: include_str!("../../../../scenarios/lq-check.toml"),
+        source: Source::File(include_str!("../../../../scenarios/lq-check.toml")),
     },
+];
+
+/// The names of the robustness presets (derived from `paper`).
+pub const ROBUSTNESS: &[&str] = &[
+    "paper-mismatch",
+    "paper-fast-delays",
+    "paper-hill",
+    "paper-soil-change",
+    "paper-2x-delays",
+    "paper-3x-delays",
 ];
 
 /// The preset called `name`.
 pub fn find(name: &str) -> Option<&'static Preset> {
     PRESETS.iter().find(|p| p.name == name)
+}
+
+impl Preset {
+    /// The overrides of a derived preset, parsed.
+    fn overrides(&self) -> Vec<(String, toml::Value)> {
+        match self.source {
+            Source::File(_) => Vec::new(),
+            Source::Derived { overrides, .. } => overrides
+                .iter()
+                .map(|(k, v)| (k.to_string(), parse_override_value(v)))
+                .collect(),
+        }
+    }
+
+    /// The preset as TOML a user can copy, edit and run (`tdadp scenario show NAME`): the
+    /// shipped file, or for a derived preset the resolved scenario with a header naming its
+    /// base and overrides.
+    pub fn text(&self) -> String {
+        match self.source {
+            Source::File(t) => t.to_string(),
+            Source::Derived { base, overrides } => {
+                let mut head = format!("# {}: the `{base}` preset with\n", self.name);
+                for (k, v) in overrides {
+                    head.push_str(&format!("#   {k} = {v}\n"));
+                }
+                let s = self.load().expect("built-in presets parse");
+                head + &s.to_toml()
+            }
+        }
+    }
+
+    /// Parses the preset, applying `extra` overrides after its own.
+    pub fn load_with(&self, extra: &[(String, toml::Value)]) -> Result<Scenario, ConfigError> {
+        let (text, mut overrides) = match self.source {
+            Source::File(t) => (t, Vec::new()),
+            Source::Derived { base, .. } => (
+                find(base)
+                    .and_then(|b| match b.source {
+                        Source::File(t) => Some(t),
+                        Source::Derived { .. } => None,
+                    })
+                    .expect("a derived preset's base is a shipped file"),
+                self.overrides(),
+            ),
+        };
+        overrides.extend_from_slice(extra);
+        Scenario::from_toml(text, self.name, &overrides)
+    }
+
+    /// Parses the preset.
+    pub fn load(&self) -> Result<Scenario, ConfigError> {
+        self.load_with(&[])
+    }
 }
 
 /// Parses the preset called `name`.
@@ -53,7 +229,7 @@ pub fn load(name: &str) -> Result<Scenario, ConfigError> {
             format!("a file or a built-in preset: {}", names.join(", ")),
         )
     })?;
-    Scenario::from_toml(preset.toml, name, &[])
+    preset.load()
 }
 
 #[cfg(test)]
@@ -71,6 +247,13 @@ mod tests {
             assert_eq!(
                 s, again,
                 "{}: the resolved TOML must parse back to the same scenario",
+                p.name
+            );
+            let shown = Scenario::from_toml(&p.text(), "shown", &[])
+                .unwrap_or_else(|e| panic!("{}: {e}", p.name));
+            assert_eq!(
+                s, shown,
+                "{}: `scenario show` must print this scenario",
                 p.name
             );
             s.check().unwrap_or_else(|e| panic!("{}: {e}", p.name));

@@ -1,0 +1,730 @@
+//! The near-optimal tracker of Section IV, eq. (42)–(69): critic-e, action-e and
+//! resistance-e networks on the tracking error, an online identifier of the internal dynamics
+//! on the delay-augmented state, and the feedforward it feeds, combined in eq. (67).
+//!
+//! Per step k, with ξ(k) measured and ξ_d known (docs/method.md §6, the paper's per-step
+//! algorithm with the lagged timing of RESOLVED-7.12):
+//!
+//! 1. `e(k) = ξ(k) − ξ_d(k)` (44); identifier error `ξ̃(k) = ξ(k) − ξ̂(k)`;
+//! 2. identifier update (65) on `φ_d(z(k−1))` with `ξ̃(k) − K_d ξ̃(k−1)`;
+//! 3. per channel i the stage cost `r_e,i(k−1)` of (46), split additively over channels;
+//! 4. critic-e update (53) per channel on the column `(φ_ce,i(e(k)) − φ_ce,i(e(k−1)), r_e,i)`;
+//! 5. `∇Ĵ_e(e(k)) = Σ_i J_φce,i(e(k))ᵀ ŵ_ce,i`;
+//! 6. action-e update (56) on the sample k−1 toward `−½ Ĥ2⁻¹ ĝ0ᵀ ∇Ĵ_e(e(k))`;
+//! 7. resistance-e update (59) on the sample k−1 toward `+½ P0⁻¹ ∇Ĵ_e(e(k))`;
+//! 8. feedback `τ̂_e(k)` (55), feedforward `τ̂_d(k)` (66) evaluated on the desired trajectory
+//!    (optionally previewed by T̂2, RESOLVED-7.15), total `τ(k) = τ̂_d + τ̂_e (+ n(k))` (67) and
+//!    `Δ̂(k) = Δ̂_e(e(k))` (68, with Δ̂_d = 0: RESOLVED-7.14);
+//! 9. prediction `ξ̂(k+1) = ξ(k) + ĝ0 τ̂(k − T̂2) + ŵ_dᵀφ_d(z(k)) + Δ̂(k) − K_d ξ̃(k)` (63).
+//!
+//! `z(k) = [ξ(k); ξ(k − T̂1)]`, `ĝ0 = g` and `Ĥ2 = S1 + S2 + S2ᵀ + S3` (RESOLVED-7.6, 7.9, 7.11).
+
+use super::{Controller, EpisodeResets, Observation};
+use crate::Real;
+use crate::approx::Basis;
+use crate::delay::DelayLine;
+use crate::learning::critic::Critic;
+use crate::learning::identifier::IdentifierChannel;
+use crate::learning::regression::TargetRegression;
+use nalgebra::DMatrix;
+use serde_json::json;
+
+/// Which networks learn online (all true: the method; all false: frozen at the initial design).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearningSwitches {
+    /// Critic-e, eq. (53).
+    pub critic: bool,
+    /// Action-e, eq. (56).
+    pub action: bool,
+    /// Resistance-e, eq. (59).
+    pub resistance: bool,
+    /// Identifier, eq. (65).
+    pub identifier: bool,
+}
+
+impl LearningSwitches {
+    /// Everything learns.
+    pub const ALL: Self = LearningSwitches {
+        critic: true,
+        action: true,
+        resistance: true,
+        identifier: true,
+    };
+}
+
+/// Per-channel weights of the tracking cost (46), diagonal: channel i takes `e_i`, `e_i(k−T̂1)`,
+/// `τ_e,i`, `τ_e,i(k−T̂2)` and `Δ̂_e,i`.
+#[derive(Debug, Clone)]
+pub struct TrackingCost {
+    /// P1, P2, P3 diagonals.
+    pub p: [Vec<Real>; 3],
+    /// S1, S2, S3 diagonals.
+    pub s: [Vec<Real>; 3],
+    /// P0 diagonal.
+    pub p0: Vec<Real>,
+}
+
+impl TrackingCost {
+    /// r_e,i of eq. (46) for channel i.
+    pub fn channel(&self, i: usize, e: Real, e_del: Real, u: Real, u_del: Real, d: Real) -> Real {
+        self.p[0][i] * e * e
+            + 2.0 * self.p[1][i] * e * e_del
+            + self.p[2][i] * e_del * e_del
+            + self.s[0][i] * u * u
+            + 2.0 * self.s[1][i] * u * u_del
+            + self.s[2][i] * u_del * u_del
+            - self.p0[i] * d * d
+    }
+}
+
+/// One channel's networks.
+#[derive(Debug)]
+pub struct TrackerChannel {
+    /// φ_ce,i on e.
+    pub critic_basis: Box<dyn Basis>,
+    /// Critic-e channel i.
+    pub critic: Critic,
+    /// φ_tae,i on e.
+    pub action_basis: Box<dyn Basis>,
+    /// Action-e channel i (one output).
+    pub action: TargetRegression,
+    /// φ_De,i on e.
+    pub resistance_basis: Box<dyn Basis>,
+    /// Resistance-e channel i (one output).
+    pub resistance: TargetRegression,
+    /// Identifier channel i on z.
+    pub identifier: IdentifierChannel,
+}
+
+/// Settings of the tracker, already checked.
+#[derive(Debug, Clone)]
+pub struct TrackerSettings {
+    /// T̂1, T̂2 (samples).
+    pub delay_estimates: (usize, usize),
+    /// K_d of the identifier, (63).
+    pub identifier_gain: Real,
+    /// Normalize the identifier step by 1 + φᵀφ (RESOLVED-7.25).
+    pub identifier_normalized: bool,
+    /// The identifier learns the increment f − ξ(k) (true, RESOLVED-7.9) or f itself.
+    pub identifier_increment: bool,
+    /// Preview of the reference in the feedforward, samples (RESOLVED-7.15; 0 = literal).
+    pub preview_steps: usize,
+    /// Learning period n_L (RESOLVED-7.16).
+    pub learning_period: usize,
+    /// Action-e and resistance-e learn from this step on (the critic first).
+    pub actor_start_step: usize,
+    /// Which networks learn.
+    pub learn: LearningSwitches,
+    /// Probing noise amplitude per sinusoid, input units, active for k < `noise_until_step`.
+    pub noise_amplitude: Real,
+    /// Last step with probing noise.
+    pub noise_until_step: usize,
+    /// Actuator limit the controller knows (its identifier uses the saturated command).
+    pub torque_limit: Option<Real>,
+    /// Steps planned (for the learning diagnostics over the head and tail of the run).
+    pub steps: usize,
+    /// Excitation by periodic error resets (0: none).
+    pub reset_every: usize,
+    /// Reset amplitude around the reference.
+    pub reset_amplitude: Real,
+    /// Seed of noise phases and resets.
+    pub seed: u64,
+    /// Sampling period, s.
+    pub dt_s: Real,
+}
+
+/// What [`AdpTracker::new`] needs besides the settings.
+pub struct TrackerParts {
+    /// The per-channel networks with their initial weights.
+    pub channels: Vec<TrackerChannel>,
+    /// The known input gain g (n × n, invertible).
+    pub g: DMatrix<Real>,
+    /// The cost weights.
+    pub cost: TrackingCost,
+}
+
+/// Snapshots for the learning diagnostics of the tail of the run.
+#[derive(Debug, Clone, Default)]
+struct LearningLog {
+    tail_weights: Option<Vec<Vec<Real>>>,
+    initial_critic: Vec<Vec<Real>>,
+    residual_tail_initial_weights: (Real, usize),
+    residual_all: (Real, usize),
+    residual_all_initial_weights: (Real, usize),
+    residual_head: (Real, usize),
+    residual_tail: (Real, usize),
+    ident_head: (Real, usize),
+    ident_tail: (Real, usize),
+}
+
+/// The adp-tracker controller (eq. 67).
+pub struct AdpTracker {
+    settings: TrackerSettings,
+    cost: TrackingCost,
+    channels: Vec<TrackerChannel>,
+    n: usize,
+    g: DMatrix<Real>,
+    g_inv: DMatrix<Real>,
+    /// −½ Ĥ2⁻¹ ĝ0ᵀ: action target = this · ∇Ĵ_e.
+    action_map: DMatrix<Real>,
+    resets: EpisodeResets,
+    noise_phases: [Real; 4],
+    states: DelayLine,
+    errors: DelayLine,
+    feedbacks: DelayLine,
+    commands: DelayLine,
+    have_previous: bool,
+    prediction: Vec<Real>,
+    ident_error: Vec<Real>,
+    ident_error_prev: Vec<Real>,
+    dhat_prev: Vec<Real>,
+    // Scratch, one per channel where the bases differ.
+    phi_c: Vec<Vec<Real>>,
+    phi_c_prev: Vec<Vec<Real>>,
+    phi_a: Vec<Vec<Real>>,
+    phi_a_prev: Vec<Vec<Real>>,
+    phi_r: Vec<Vec<Real>>,
+    phi_r_prev: Vec<Vec<Real>>,
+    phi_d: Vec<Vec<Real>>,
+    phi_d_prev: Vec<Vec<Real>>,
+    jac: Vec<Real>,
+    grad: Vec<Real>,
+    target: Vec<Real>,
+    z: Vec<Real>,
+    xd: Vec<Real>,
+    xd_next: Vec<Real>,
+    xd_del: Vec<Real>,
+    e: Vec<Real>,
+    tau_e: Vec<Real>,
+    tau: Vec<Real>,
+    dhat: Vec<Real>,
+    work: Vec<Real>,
+    updates: usize,
+    residual: Vec<Real>,
+    excitation: Vec<Real>,
+    log: LearningLog,
+}
+
+fn mat_vec(m: &DMatrix<Real>, v: &[Real], out: &mut [Real]) {
+    for i in 0..m.nrows() {
+        out[i] = (0..m.ncols()).map(|j| m[(i, j)] * v[j]).sum();
+    }
+}
+
+impl AdpTracker {
+    /// Assembles the tracker (g and Ĥ2 already checked invertible).
+    pub fn new(settings: TrackerSettings, parts: TrackerParts) -> Self {
+        let n = parts.g.nrows();
+        let h2 = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                parts.cost.s[0][i] + 2.0 * parts.cost.s[1][i] + parts.cost.s[2][i]
+            } else {
+                0.0
+            }
+        });
+        let action_map =
+            -0.5 * h2.try_inverse().expect("checked: Ĥ2 invertible") * parts.g.transpose();
+        let g_inv = parts
+            .g
+            .clone()
+            .try_inverse()
+            .expect("checked: g invertible");
+        let (t1, t2) = settings.delay_estimates;
+        let vecs = |f: &dyn Fn(&TrackerChannel) -> usize| {
+            parts
+                .channels
+                .iter()
+                .map(|c| vec![0.0; f(c)])
+                .collect::<Vec<_>>()
+        };
+        let phi_c = vecs(&|c| c.critic_basis.len());
+        let phi_a = vecs(&|c| c.action_basis.len());
+        let phi_r = vecs(&|c| c.resistance_basis.len());
+        let phi_d = vecs(&|c| c.identifier.basis.len());
+        let max_critic = parts
+            .channels
+            .iter()
+            .map(|c| c.critic_basis.len())
+            .max()
+            .unwrap_or(0);
+        let mut rng_phase = crate::scenario::stream_seed(settings.seed, 11);
+        let mut noise_phases = [0.0; 4];
+        for p in &mut noise_phases {
+            rng_phase = crate::scenario::stream_seed(rng_phase, 1);
+            *p = (rng_phase >> 11) as Real / (1u64 << 53) as Real * 2.0 * std::f64::consts::PI;
+        }
+        AdpTracker {
+            resets: EpisodeResets::new(
+                settings.reset_every,
+                settings.reset_amplitude,
+                crate::scenario::stream_seed(settings.seed, 12),
+            ),
+            noise_phases,
+            states: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
+            errors: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
+            feedbacks: DelayLine::new(n, t2 + 1, &vec![0.0; n]),
+            commands: DelayLine::new(n, t2 + 1, &vec![0.0; n]),
+            have_previous: false,
+            prediction: vec![0.0; n],
+            ident_error: vec![0.0; n],
+            ident_error_prev: vec![0.0; n],
+            dhat_prev: vec![0.0; n],
+            phi_c_prev: phi_c.clone(),
+            phi_c,
+            phi_a_prev: phi_a.clone(),
+            phi_a,
+            phi_r_prev: phi_r.clone(),
+            phi_r,
+            phi_d_prev: phi_d.clone(),
+            phi_d,
+            jac: vec![0.0; max_critic * n],
+            grad: vec![0.0; n],
+            target: vec![0.0; n],
+            z: vec![0.0; 2 * n],
+            xd: vec![0.0; n],
+            xd_next: vec![0.0; n],
+            xd_del: vec![0.0; n],
+            e: vec![0.0; n],
+            tau_e: vec![0.0; n],
+            tau: vec![0.0; n],
+            dhat: vec![0.0; n],
+            work: vec![0.0; n],
+            updates: 0,
+            residual: vec![0.0; n],
+            excitation: vec![0.0; n],
+            log: LearningLog {
+                initial_critic: parts
+                    .channels
+                    .iter()
+                    .map(|c| c.critic.weights().to_vec())
+                    .collect(),
+                ..LearningLog::default()
+            },
+            action_map,
+            g_inv,
+            g: parts.g,
+            cost: parts.cost,
+            channels: parts.channels,
+            n,
+            settings,
+        }
+    }
+
+    /// The per-channel networks.
+    pub fn channels(&self) -> &[TrackerChannel] {
+        &self.channels
+    }
+
+    /// All weights, per network and channel, as JSON (the content of `weights.json`).
+    pub fn weights_json(&self) -> serde_json::Value {
+        let per = |f: &dyn Fn(&TrackerChannel) -> Vec<Real>| {
+            self.channels.iter().map(f).collect::<Vec<_>>()
+        };
+        json!({
+            "critic": per(&|c| c.critic.weights().to_vec()),
+            "action": per(&|c| c.action.weights().to_vec()),
+            "resistance": per(&|c| c.resistance.weights().to_vec()),
+            "identifier": per(&|c| c.identifier.weights.clone()),
+        })
+    }
+
+    /// Replaces the weights from [`AdpTracker::weights_json`] output; checks every length.
+    pub fn load_weights(&mut self, w: &serde_json::Value) -> Result<(), String> {
+        let n = self.n;
+        let get = |net: &str| -> Result<Vec<Vec<Real>>, String> {
+            let v: Vec<Vec<Real>> =
+                serde_json::from_value(w[net].clone()).map_err(|e| format!("`{net}`: {e}"))?;
+            if v.len() != n {
+                return Err(format!(
+                    "`{net}`: {} channels, the controller has {n}",
+                    v.len()
+                ));
+            }
+            Ok(v)
+        };
+        let (critic, action, resistance, identifier) = (
+            get("critic")?,
+            get("action")?,
+            get("resistance")?,
+            get("identifier")?,
+        );
+        for (i, ch) in self.channels.iter().enumerate() {
+            for (net, have, want) in [
+                ("critic", critic[i].len(), ch.critic.len()),
+                ("action", action[i].len(), ch.action.weights().len()),
+                (
+                    "resistance",
+                    resistance[i].len(),
+                    ch.resistance.weights().len(),
+                ),
+                (
+                    "identifier",
+                    identifier[i].len(),
+                    ch.identifier.weights.len(),
+                ),
+            ] {
+                if have != want {
+                    return Err(format!(
+                        "`{net}` channel {}: {have} weights, the controller's basis has {want}",
+                        i + 1
+                    ));
+                }
+            }
+        }
+        for (i, ch) in self.channels.iter_mut().enumerate() {
+            ch.critic.set_weights(&critic[i]);
+            ch.action.set_weights(&action[i]);
+            ch.resistance.set_weights(&resistance[i]);
+            ch.identifier.weights.copy_from_slice(&identifier[i]);
+        }
+        Ok(())
+    }
+
+    fn all_weights(&self) -> Vec<Vec<Real>> {
+        self.channels
+            .iter()
+            .flat_map(|c| {
+                [
+                    c.critic.weights().to_vec(),
+                    c.action.weights().to_vec(),
+                    c.resistance.weights().to_vec(),
+                    c.identifier.weights.clone(),
+                ]
+            })
+            .collect()
+    }
+
+    /// Steps 2–7 of the per-step algorithm: learning from the sample k − 1.
+    fn learn(&mut self, k: usize) {
+        let n = self.n;
+        let (t1, t2) = self.settings.delay_estimates;
+        let s = &self.settings;
+        // 2. Identifier, eq. (65).
+        if s.learn.identifier {
+            for i in 0..n {
+                let innovation = self.ident_error[i] - s.identifier_gain * self.ident_error_prev[i];
+                self.channels[i].identifier.update(
+                    &self.phi_d_prev[i],
+                    innovation,
+                    s.identifier_normalized,
+                );
+            }
+        }
+        if (k % s.learning_period) != 0 {
+            return;
+        }
+        // 3.–4. Critic-e per channel, eq. (53), on the lagged column.
+        let e_prev = self.errors.delayed(0);
+        let e_prev_del = self.errors.delayed(t1);
+        let u_prev = self.feedbacks.delayed(0);
+        let u_prev_del = self.feedbacks.delayed(t2);
+        for i in 0..n {
+            let cost = self.cost.channel(
+                i,
+                e_prev[i],
+                e_prev_del[i],
+                u_prev[i],
+                u_prev_del[i],
+                self.dhat_prev[i],
+            );
+            // Δφ = φ_ce,i(e(k)) − φ_ce,i(e(k−1)), written over the stored φ(e(k−1)) (the
+            // buffers swap at the end of the step, so nothing else needs it).
+            for (prev, now) in self.phi_c_prev[i].iter_mut().zip(&self.phi_c[i]) {
+                *prev = now - *prev;
+            }
+            let critic = &mut self.channels[i].critic;
+            critic.push(&self.phi_c_prev[i], cost);
+            if s.learn.critic {
+                critic.update();
+            }
+        }
+        self.updates += 1;
+        // 5. ∇Ĵ_e(e(k)) = Σ_i J_φce,i(e(k))ᵀ ŵ_ce,i.
+        self.grad.fill(0.0);
+        for i in 0..n {
+            let ch = &self.channels[i];
+            let l = ch.critic_basis.len();
+            ch.critic_basis.jacobian(&self.e, &mut self.jac[..l * n]);
+            ch.critic.gradient(&self.jac[..l * n], &mut self.work);
+            for j in 0..n {
+                self.grad[j] += self.work[j];
+            }
+        }
+        if k < s.actor_start_step {
+            return;
+        }
+        // 6. Action-e, eq. (56), toward −½ Ĥ2⁻¹ ĝ0ᵀ ∇Ĵ_e.
+        if s.learn.action {
+            mat_vec(&self.action_map, &self.grad, &mut self.target);
+            for i in 0..n {
+                self.channels[i]
+                    .action
+                    .update(&self.phi_a_prev[i], &self.target[i..=i]);
+            }
+        }
+        // 7. Resistance-e, eq. (59), toward +½ P0⁻¹ ∇Ĵ_e.
+        if s.learn.resistance {
+            for i in 0..n {
+                let t = 0.5 * self.grad[i] / self.cost.p0[i];
+                self.channels[i]
+                    .resistance
+                    .update(&self.phi_r_prev[i], &[t]);
+            }
+        }
+    }
+
+    fn diagnostics_schedule(&mut self, k: usize) {
+        let n = self.n;
+        let head_end = self.settings.steps / 10;
+        let tail_start = self.settings.steps - self.settings.steps / 4;
+        if k % 1000 == 0 {
+            for i in 0..n {
+                self.excitation[i] = self.channels[i].critic.excitation();
+            }
+        }
+        if k >= tail_start && self.log.tail_weights.is_none() {
+            self.log.tail_weights = Some(self.all_weights());
+        }
+        let id: Real = self.ident_error.iter().map(|x| x * x).sum();
+        add(&mut self.log.ident_head, id, k < head_end);
+        add(&mut self.log.ident_tail, id, k >= tail_start);
+        // The Bellman residual every 10 updates (O(L · window)), with the learned weights and
+        // with the initial ones on the same window: their ratio is what learning bought.
+        if self.updates % 10 == 1 {
+            let mut r0 = 0.0;
+            for i in 0..n {
+                let critic = &self.channels[i].critic;
+                self.residual[i] = critic.residual_rms();
+                r0 += critic.residual_rms_with(&self.log.initial_critic[i]);
+            }
+            let r: Real = self.residual.iter().sum();
+            add(&mut self.log.residual_head, r, k < head_end);
+            add(&mut self.log.residual_tail, r, k >= tail_start);
+            add(
+                &mut self.log.residual_tail_initial_weights,
+                r0,
+                k >= tail_start,
+            );
+            add(&mut self.log.residual_all, r, true);
+            add(&mut self.log.residual_all_initial_weights, r0, true);
+        }
+    }
+}
+
+/// Adds `v` to a (sum, count) accumulator when `when`.
+fn add(acc: &mut (Real, usize), v: Real, when: bool) {
+    if when {
+        acc.0 += v;
+        acc.1 += 1;
+    }
+}
+
+impl Controller for AdpTracker {
+    fn name(&self) -> &str {
+        "adp-tracker"
+    }
+
+    /// Excitation resets perturb the current state by U(−a, a) per component.
+    fn episode_reset(&mut self, step: usize, state: &mut [Real]) -> bool {
+        self.xd.copy_from_slice(state);
+        if !self.resets.draw(step, &self.xd, state) {
+            return false;
+        }
+        self.have_previous = false;
+        true
+    }
+
+    fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
+        let n = self.n;
+        let k = obs.step;
+        let x = obs.state;
+        let (t1, t2) = self.settings.delay_estimates;
+        obs.reference.desired(k, &mut self.xd);
+        for i in 0..n {
+            self.e[i] = x[i] - self.xd[i];
+        }
+        if !self.have_previous {
+            // A fresh episode: histories restart from the current sample.
+            for _ in 0..=self.states.max_delay() {
+                self.states.push(x);
+                self.errors.push(&self.e);
+            }
+            self.tau.fill(0.0);
+            for _ in 0..=self.commands.max_delay() {
+                self.commands.push(&self.tau);
+                self.feedbacks.push(&self.tau);
+            }
+            self.prediction.copy_from_slice(x);
+            self.ident_error_prev.fill(0.0);
+        }
+        // 1. Identifier error ξ̃(k) = ξ(k) − ξ̂(k).
+        for i in 0..n {
+            self.ident_error[i] = x[i] - self.prediction[i];
+        }
+        // Bases at e(k) (and z(k)), needed by learning and control alike.
+        for i in 0..n {
+            let ch = &self.channels[i];
+            ch.critic_basis.eval(&self.e, &mut self.phi_c[i]);
+            ch.action_basis.eval(&self.e, &mut self.phi_a[i]);
+            ch.resistance_basis.eval(&self.e, &mut self.phi_r[i]);
+        }
+        if self.have_previous {
+            self.learn(k);
+        }
+        // 8. τ̂_e(k) (55), Δ̂(k) = Δ̂_e(e(k)) (68).
+        for i in 0..n {
+            let ch = &self.channels[i];
+            ch.action.predict(&self.phi_a[i], &mut self.tau_e[i..=i]);
+            ch.resistance.predict(&self.phi_r[i], &mut self.dhat[i..=i]);
+        }
+        // Feedforward (66) on the desired trajectory, previewed by p samples.
+        let p = self.settings.preview_steps;
+        obs.reference.desired(k + p, &mut self.work);
+        obs.reference.desired(k + p + 1, &mut self.xd_next);
+        obs.reference
+            .desired((k + p).saturating_sub(t1), &mut self.xd_del);
+        self.z[..n].copy_from_slice(&self.work);
+        self.z[n..].copy_from_slice(&self.xd_del);
+        for i in 0..n {
+            let ch = &self.channels[i];
+            ch.identifier.basis.eval(&self.z, &mut self.phi_d[i]);
+            let f_hat = ch.identifier.output(&self.phi_d[i]);
+            let base = if self.settings.identifier_increment {
+                self.work[i]
+            } else {
+                0.0
+            };
+            self.target[i] = self.xd_next[i] - base - f_hat;
+        }
+        mat_vec(&self.g_inv, &self.target, &mut self.tau);
+        let noisy = self.settings.noise_amplitude > 0.0 && k < self.settings.noise_until_step;
+        for i in 0..n {
+            self.tau[i] += self.tau_e[i];
+            if noisy {
+                let t = k as Real * self.settings.dt_s;
+                const FREQS: [Real; 4] = [1.3, 3.7, 7.1, 13.9];
+                let mut s = 0.0;
+                for (l, f) in FREQS.iter().enumerate() {
+                    s += (f * t + self.noise_phases[l] + i as Real).sin();
+                }
+                self.tau[i] += self.settings.noise_amplitude * s;
+            }
+        }
+        command[..n].copy_from_slice(&self.tau);
+        // 9. Prediction ξ̂(k+1), eq. (63), with the command the plant is believed to receive.
+        self.states.push(x);
+        self.commands.push(&self.tau);
+        let x_del = self.states.delayed(t1);
+        self.z[..n].copy_from_slice(x);
+        self.z[n..].copy_from_slice(x_del);
+        let applied = self.commands.delayed(t2);
+        for i in 0..n {
+            self.work[i] = match self.settings.torque_limit {
+                Some(limit) => applied[i].clamp(-limit, limit),
+                None => applied[i],
+            };
+        }
+        // ĝ0 τ̂_applied into `target` (free after the feedforward).
+        mat_vec(&self.g, &self.work, &mut self.target);
+        for i in 0..n {
+            let ch = &self.channels[i];
+            ch.identifier.basis.eval(&self.z, &mut self.phi_d_prev[i]);
+            let f_hat = ch.identifier.output(&self.phi_d_prev[i]);
+            let base = if self.settings.identifier_increment {
+                x[i]
+            } else {
+                0.0
+            };
+            self.prediction[i] = base + self.target[i] + f_hat + self.dhat[i]
+                - self.settings.identifier_gain * self.ident_error[i];
+        }
+        // 10. Push the histories of the sample k (the learners' "k − 1" at the next step).
+        self.errors.push(&self.e);
+        self.feedbacks.push(&self.tau_e);
+        self.dhat_prev.copy_from_slice(&self.dhat);
+        self.ident_error_prev.copy_from_slice(&self.ident_error);
+        for i in 0..n {
+            std::mem::swap(&mut self.phi_c[i], &mut self.phi_c_prev[i]);
+            std::mem::swap(&mut self.phi_a[i], &mut self.phi_a_prev[i]);
+            std::mem::swap(&mut self.phi_r[i], &mut self.phi_r_prev[i]);
+        }
+        self.have_previous = true;
+        self.diagnostics_schedule(k);
+    }
+
+    fn diagnostic_names(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        for net in ["critic", "action", "resistance", "identifier"] {
+            for i in 1..=self.n {
+                v.push(format!("norm_{net}_{i}"));
+            }
+        }
+        for i in 1..=self.n {
+            v.push(format!("residual_critic_{i}"));
+        }
+        for i in 1..=self.n {
+            v.push(format!("excitation_critic_{i}"));
+        }
+        for i in 1..=self.n {
+            v.push(format!("ident_error_{i}"));
+        }
+        v
+    }
+
+    fn diagnostics(&self, out: &mut [Real]) {
+        let n = self.n;
+        for (i, ch) in self.channels.iter().enumerate() {
+            out[i] = ch.critic.norm();
+            out[n + i] = ch.action.norm();
+            out[2 * n + i] = ch.resistance.norm();
+            out[3 * n + i] = ch.identifier.norm();
+            out[4 * n + i] = self.residual[i];
+            out[5 * n + i] = self.excitation[i];
+            out[6 * n + i] = self.ident_error[i].abs();
+        }
+    }
+
+    fn report(&self) -> serde_json::Value {
+        let mean = |(s, c): (Real, usize)| if c > 0 { Some(s / c as Real) } else { None };
+        let rms = |(s, c): (Real, usize)| {
+            if c > 0 {
+                Some((s / c as Real).sqrt())
+            } else {
+                None
+            }
+        };
+        let now = self.all_weights();
+        let names = ["critic", "action", "resistance", "identifier"];
+        let mut change = serde_json::Map::new();
+        if let Some(tail) = &self.log.tail_weights {
+            for (idx, (w_now, w_tail)) in now.iter().zip(tail).enumerate() {
+                let (net, ch) = (names[idx % 4], idx / 4 + 1);
+                let diff: Real = w_now
+                    .iter()
+                    .zip(w_tail)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<Real>()
+                    .sqrt();
+                let base: Real = w_tail.iter().map(|a| a * a).sum::<Real>().sqrt();
+                change.insert(
+                    format!("{net}_{ch}"),
+                    json!(if base > 0.0 { diff / base } else { diff }),
+                );
+            }
+        }
+        json!({
+            "weights": self.weights_json(),
+            "learning": {
+                "bellman_residual_mean_head": mean(self.log.residual_head),
+                "bellman_residual_mean_tail": mean(self.log.residual_tail),
+                "bellman_residual_mean_tail_initial_critic": mean(self.log.residual_tail_initial_weights),
+                "bellman_residual_mean_run": mean(self.log.residual_all),
+                "bellman_residual_mean_run_initial_critic": mean(self.log.residual_all_initial_weights),
+                "identifier_error_rms_head": rms(self.log.ident_head),
+                "identifier_error_rms_tail": rms(self.log.ident_tail),
+                "relative_weight_change_tail": change,
+            },
+        })
+    }
+}
