@@ -109,39 +109,66 @@ pub fn figures(traj: &Trajectory, name: &str) -> Vec<(&'static str, Figure)> {
         "torques",
         Figure::new(format!("{name}: control inputs"), panels),
     ));
-    // (column prefix, axis label, log10 scale: residuals and errors span decades)
-    let groups = [
-        ("norm_", "weight 2-norm (-)", false),
-        ("residual_", "log10 Bellman residual RMS", true),
-        ("excitation_", "excitation λmin/‖ΔΦΔΦᵀ+I‖ (-)", false),
-        ("ident_", "log10 identifier error", true),
-    ];
+    // Fig. 5: one panel of weight norms per network (their scales differ by decades), then the
+    // learning diagnostics. (column prefix, axis label, log10 scale)
+    let mut groups: Vec<(String, String, bool)> = Vec::new();
+    for c in traj.columns.iter().filter(|c| c.starts_with("norm_")) {
+        let network = c
+            .trim_start_matches("norm_")
+            .trim_end_matches(|ch: char| ch.is_ascii_digit() || ch == '_');
+        let prefix = format!("norm_{network}");
+        if !groups.iter().any(|g| g.0 == prefix) {
+            groups.push((prefix, format!("‖W‖ {network} (-)"), false));
+        }
+    }
+    groups.push((
+        "residual_".into(),
+        "log10 Bellman residual RMS".into(),
+        true,
+    ));
+    groups.push((
+        "excitation_".into(),
+        "log10 excitation λmin/‖ΔΦΔΦᵀ+I‖".into(),
+        true,
+    ));
+    groups.push(("ident_".into(), "log10 identifier error".into(), true));
     let panels: Vec<Panel> = groups
         .iter()
         .filter_map(|(prefix, ylabel, log)| {
             let series: Vec<Series> = traj
                 .columns
                 .iter()
-                .filter(|c| c.starts_with(prefix))
+                .filter(|c| c.starts_with(prefix.as_str()))
                 .enumerate()
                 .filter_map(|(i, c)| {
                     let mut pts = points(traj, "t_s", c)?;
                     if *log {
+                        // Zero means "not computed yet": leave it out of a log axis.
+                        pts.retain(|p| p.1 > 0.0);
                         for p in &mut pts {
-                            p.1 = p.1.max(1e-300).log10();
+                            p.1 = p.1.log10();
                         }
                     }
+                    let label = c
+                        .trim_start_matches(prefix.as_str())
+                        .trim_start_matches('_')
+                        .replace('_', " ");
+                    let label = if prefix.starts_with("norm_") {
+                        format!("channel {label}")
+                    } else {
+                        label
+                    };
                     Some(Series::solid(
-                        c.trim_start_matches(prefix).replace('_', " "),
+                        if label.is_empty() { c.clone() } else { label },
                         pts,
                         i,
                     ))
                 })
                 .collect();
-            (!series.is_empty()).then(|| Panel::new("", "time (s)", *ylabel, series))
+            (!series.is_empty()).then(|| Panel::new("", "time (s)", ylabel.clone(), series))
         })
         .collect();
-    if panels.iter().any(|p| p.y_label.starts_with("weight")) {
+    if panels.iter().any(|p| p.y_label.starts_with('‖')) {
         out.push((
             "weights",
             Figure::new(

@@ -32,8 +32,61 @@ pub fn overrides(set: &[String], seed: Option<u64>) -> Result<Vec<(String, toml:
     Ok(out)
 }
 
-/// Loads, overrides and checks a scenario. Every problem is bad input (exit code 2).
-pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<CheckedScenario, Failure> {
+/// A checked scenario with the learned weights it starts from, if it names any.
+pub struct Loaded {
+    /// The scenario.
+    pub checked: CheckedScenario,
+    /// The content of `controller.initial_weights`.
+    pub weights: Option<serde_json::Value>,
+}
+
+impl Loaded {
+    /// Builds the simulation (bad weights are bad input).
+    pub fn build(&self, record: bool) -> Result<tdadp::sim::Simulation, Failure> {
+        self.checked
+            .build_with_weights(record, self.weights.as_ref())
+            .map_err(Failure::input)
+    }
+}
+
+/// Loads, overrides and checks a scenario, and reads the weights file it names (relative to
+/// the scenario file's folder). Every problem is bad input (exit code 2).
+pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<Loaded, Failure> {
+    let checked = load_checked(what, set, seed)?;
+    let weights = match &checked.scenario().controller {
+        tdadp::scenario::ControllerConfig::AdpTracker(c) => match &c.initial_weights {
+            Some(file) => {
+                let base = std::path::Path::new(what)
+                    .parent()
+                    .filter(|_| std::path::Path::new(what).is_file());
+                let path = base.map_or_else(|| std::path::PathBuf::from(file), |b| b.join(file));
+                let text = std::fs::read_to_string(&path).map_err(|e| {
+                    Failure::input(anyhow!(
+                        "`controller.initial_weights`: cannot read {}: {e}",
+                        path.display()
+                    ))
+                })?;
+                let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+                    Failure::input(anyhow!(
+                        "`controller.initial_weights`: {} is not JSON: {e}",
+                        path.display()
+                    ))
+                })?;
+                Some(value)
+            }
+            None => None,
+        },
+        _ => None,
+    };
+    Ok(Loaded { checked, weights })
+}
+
+/// Loads, overrides and checks a scenario.
+pub fn load_checked(
+    what: &str,
+    set: &[String],
+    seed: Option<u64>,
+) -> Result<CheckedScenario, Failure> {
     let overrides = overrides(set, seed)?;
     let path = std::path::Path::new(what);
     let scenario = if path.is_file() {

@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 an I/O or internal error, 2 bad input (nothing written),
 //! 3 the run diverged (what ran is written, the step and signal are in `summary.json`).
 
+mod compare;
 mod figures;
 mod load;
 mod output;
@@ -42,6 +43,24 @@ enum Command {
         /// Also write SVG figures.
         #[arg(long)]
         svg: bool,
+    },
+    /// Run several controllers on one scenario (the ADP tracker and its ablations, tuned PID
+    /// baselines, feedforward only) and write a table (compare.md, compare.json) and overlays.
+    Compare {
+        /// A scenario file or preset name (default: paper).
+        scenario: Option<String>,
+        /// Output folder (default: runs/compare-NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Repeat every controller over this many seeds (scenario seed, seed + 1, …).
+        #[arg(long, default_value_t = 1)]
+        seeds: usize,
+        /// Replace the output folder if it exists.
+        #[arg(long)]
+        force: bool,
     },
     /// Validate a scenario without running it.
     Check {
@@ -122,6 +141,19 @@ fn main() -> ExitCode {
             svg,
         ),
         Command::Check { scenario, set } => run::check(&scenario, &set),
+        Command::Compare {
+            scenario,
+            out,
+            set,
+            seeds,
+            force,
+        } => compare::compare(
+            scenario.as_deref().unwrap_or("paper"),
+            out,
+            &set,
+            seeds,
+            force,
+        ),
         Command::Scenario {
             action: ScenarioAction::List,
         } => {

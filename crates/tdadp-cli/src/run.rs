@@ -73,17 +73,18 @@ pub fn run(
     force: bool,
     svg: bool,
 ) -> Result<u8, Failure> {
-    let checked = load::load(what, set, seed)?;
+    let loaded = load::load(what, set, seed)?;
+    let checked = &loaded.checked;
     for w in checked.warnings() {
         eprintln!("warning: `{}`: {}", w.key, w.message);
     }
     let scenario = checked.scenario();
     let out_dir = output::choose_out_dir(out, &scenario.name, force)?;
-    let mut sim = checked.build(true).map_err(Failure::input)?;
+    let mut sim = loaded.build(true)?;
     run_with_progress(&mut sim, &scenario.name);
     let result = sim.finish();
     let staging = output::Staging::new(&out_dir).map_err(Failure::other)?;
-    output::write_run(staging.path(), &checked, &result).map_err(Failure::other)?;
+    output::write_run(staging.path(), checked, &result).map_err(Failure::other)?;
     if let Some(traj) = &result.trajectory {
         figures::draw_all(traj, staging.path(), &scenario.name, svg).map_err(Failure::other)?;
     }
@@ -111,13 +112,14 @@ pub fn run(
 
 /// `tdadp check`.
 pub fn check(what: &str, set: &[String]) -> Result<u8, Failure> {
-    let checked = load::load(what, set, None)?;
+    let loaded = load::load(what, set, None)?;
+    let checked = &loaded.checked;
     for w in checked.warnings() {
         eprintln!("warning: `{}`: {}", w.key, w.message);
     }
     let s = checked.scenario();
-    // Building catches the rules that need the assembled parts (e.g. a stabilizing gain).
-    checked.build(false).map_err(Failure::input)?;
+    // Building catches the rules that need the assembled parts (e.g. the weights file).
+    loaded.build(false)?;
     println!(
         "{}: ok ({} steps of {} s, controller {})",
         s.name,

@@ -41,13 +41,16 @@ fn run_writes_every_file_and_the_resolved_scenario_reproduces_it_byte_for_byte()
     ] {
         assert!(dir.path().join("a").join(f).is_file(), "missing {f}");
     }
-    // No learning controller: no weights figure.
-    assert!(!dir.path().join("a/weights.png").exists());
+    // The default controller learns: Fig. 5 and the learned weights are written.
+    for f in ["weights.png", "weights.json"] {
+        assert!(dir.path().join("a").join(f).is_file(), "missing {f}");
+    }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("a/summary.json")).unwrap())
             .unwrap();
     assert_eq!(summary["scenario"], "paper");
-    assert_eq!(summary["controller"], "pid");
+    assert_eq!(summary["controller"], "adp-tracker");
+    assert!(summary["learning"]["identifier_error_rms_head"].is_number());
     assert_eq!(summary["steps"], 3000);
     assert_eq!(summary["termination"]["status"], "completed");
     assert!(summary["tool"]["version"].is_string() && summary["schema_version"].is_number());
@@ -246,7 +249,7 @@ fn divergence_stops_the_run_keeps_what_ran_and_exits_3() {
     let o = tdadp(
         &[
             "run",
-            "paper",
+            "paper-pid",
             "--out",
             "d",
             "--set",
@@ -347,4 +350,106 @@ fn the_readme_lq_scenario_runs_as_written_and_reports_p_and_k() {
             < s["critic"]["bellman_residual_rms_start"].as_f64().unwrap()
     );
     assert!(dir.path().join("lq/weights.png").is_file());
+}
+
+#[test]
+fn a_run_can_start_from_the_weights_of_an_earlier_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tdadp(
+        &["run", "paper", "--out", "a", "--set", "steps=2000"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // Resolved relative to the scenario file: a/scenario.toml names a/weights.json.
+    let o = tdadp(
+        &[
+            "run",
+            "a/scenario.toml",
+            "--out",
+            "b",
+            "--set",
+            "controller.initial_weights=\"weights.json\"",
+            "--set",
+            "controller.learn_critic=false",
+            "--set",
+            "controller.learn_action=false",
+            "--set",
+            "controller.learn_resistance=false",
+            "--set",
+            "controller.learn_identifier=false",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // Nothing learns in b, so it ends with exactly the weights it started from.
+    let (wa, wb) = (
+        std::fs::read(dir.path().join("a/weights.json")).unwrap(),
+        std::fs::read(dir.path().join("b/weights.json")).unwrap(),
+    );
+    assert!(wa == wb, "a frozen run must keep the loaded weights");
+    std::fs::write(dir.path().join("a/bad.json"), "{\"critic\": [[1.0]]}").unwrap();
+    for (file, needle) in [
+        ("missing.json", "cannot read"),
+        ("bad.json", "controller.initial_weights"),
+    ] {
+        let o = tdadp(
+            &[
+                "run",
+                "a/scenario.toml",
+                "--out",
+                "c",
+                "--set",
+                &format!("controller.initial_weights=\"{file}\""),
+            ],
+            dir.path(),
+        );
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains(needle) && stderr(&o).contains("initial_weights"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(!dir.path().join("c").exists());
+    }
+}
+
+#[test]
+fn compare_writes_a_table_with_every_variant() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tdadp(
+        &[
+            "compare",
+            "paper",
+            "--out",
+            "cmp",
+            "--set",
+            "steps=2000",
+            "--seeds",
+            "2",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let table = stdout(&o);
+    for v in [
+        "adp",
+        "adp-ls",
+        "adp-frozen",
+        "adp-identifier-only",
+        "adp-no-delay-comp",
+        "pid",
+        "pid-preview",
+        "feedforward-only",
+    ] {
+        assert!(table.contains(&format!("| {v} |")), "no row {v} in {table}");
+    }
+    let doc: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("cmp/compare.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(doc["seeds"], 2);
+    assert_eq!(doc["variants"].as_array().unwrap().len(), 8);
+    for f in ["compare.md", "compare_errors.png", "compare_torques.png"] {
+        assert!(dir.path().join("cmp").join(f).is_file(), "missing {f}");
+    }
 }

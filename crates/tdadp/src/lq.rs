@@ -135,6 +135,25 @@ pub fn spectral_radius(m: &DMatrix<Real>) -> Real {
         .fold(0.0, Real::max)
 }
 
+/// The solution P of the discrete Lyapunov equation `P = Aᵀ P A + Q` for a Schur-stable A, by
+/// doubling (Smith's method): `P = Σ_k (Aᵀ)^k Q A^k`, summed 2^j terms at a time.
+pub fn lyapunov(a: &DMatrix<Real>, q: &DMatrix<Real>) -> Result<DMatrix<Real>, RiccatiError> {
+    let mut p = q.clone();
+    let mut ak = a.clone();
+    for _ in 0..64 {
+        let next = &p + ak.transpose() * &p * &ak;
+        ak = &ak * &ak;
+        if !next.iter().all(|v| v.is_finite()) {
+            return Err(RiccatiError::NoConvergence(64));
+        }
+        if converged(&next, &p) {
+            return Ok(next);
+        }
+        p = next;
+    }
+    Err(RiccatiError::NoConvergence(64))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,23 +198,4 @@ mod tests {
         // A small γ² gives no saddle point.
         assert!(game_dare(&a, &b, &DMatrix::identity(2, 2), &q, &r, 1.0).is_err());
     }
-}
-
-/// The solution P of the discrete Lyapunov equation `P = Aᵀ P A + Q` for a Schur-stable A, by
-/// doubling (Smith's method): `P = Σ_k (Aᵀ)^k Q A^k`, summed 2^j terms at a time.
-pub fn lyapunov(a: &DMatrix<Real>, q: &DMatrix<Real>) -> Result<DMatrix<Real>, RiccatiError> {
-    let mut p = q.clone();
-    let mut ak = a.clone();
-    for _ in 0..64 {
-        let next = &p + ak.transpose() * &p * &ak;
-        ak = &ak * &ak;
-        if !next.iter().all(|v| v.is_finite()) {
-            return Err(RiccatiError::NoConvergence(64));
-        }
-        if converged(&next, &p) {
-            return Ok(next);
-        }
-        p = next;
-    }
-    Err(RiccatiError::NoConvergence(64))
 }
