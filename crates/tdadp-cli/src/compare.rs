@@ -7,6 +7,8 @@
 //!   learning period and a slower actor;
 //! - `adp-frozen` — no network learns (the initial design alone);
 //! - `adp-identifier-only` — only the identifier learns;
+//! - `adp-no-NET-learning` — everything learns but NET (critic, action, resistance, identifier):
+//!   the ablation;
 //! - `adp-no-delay-comp` — T̂1 = T̂2 = 0 and no preview (delay-unaware);
 //! - `pid` — the PID baseline with nominal feedforward, gains tuned for this scenario;
 //! - `pid-preview` — the same, tuned again with the feedforward previewing the reference by T̂2;
@@ -264,6 +266,13 @@ pub fn compare(
             learning: "identifier",
             overrides: vec![off("critic"), off("action"), off("resistance")],
         });
+        for net in ["critic", "action", "resistance", "identifier"] {
+            variants.push(Variant {
+                name: format!("adp-no-{net}-learning"),
+                learning: "all but one",
+                overrides: vec![off(net)],
+            });
+        }
         variants.push(Variant {
             name: "adp-no-delay-comp".into(),
             learning: "all",

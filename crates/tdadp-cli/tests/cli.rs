@@ -448,7 +448,7 @@ fn compare_writes_a_table_with_every_variant() {
     )
     .unwrap();
     assert_eq!(doc["seeds"], 2);
-    assert_eq!(doc["variants"].as_array().unwrap().len(), 8);
+    assert_eq!(doc["variants"].as_array().unwrap().len(), 12);
     for f in ["compare.md", "compare_errors.png", "compare_torques.png"] {
         assert!(dir.path().join("cmp").join(f).is_file(), "missing {f}");
     }

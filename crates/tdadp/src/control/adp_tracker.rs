@@ -114,6 +114,9 @@ pub struct TrackerSettings {
     pub learning_period: usize,
     /// Action-e and resistance-e learn from this step on (the critic first).
     pub actor_start_step: usize,
+    /// Pair the critic's target at e(k) with the regressor of the command that produced it,
+    /// φ(e(k − 1 − T̂2)), instead of φ(e(k − 1)) (TDADP-7).
+    pub delay_aligned_actor: bool,
     /// Which networks learn.
     pub learn: LearningSwitches,
     /// Probing noise amplitude per sinusoid, input units, active for k < `noise_until_step`.
@@ -183,9 +186,9 @@ pub struct AdpTracker {
     phi_c: Vec<Vec<Real>>,
     phi_c_prev: Vec<Vec<Real>>,
     phi_a: Vec<Vec<Real>>,
-    phi_a_prev: Vec<Vec<Real>>,
+    phi_a_hist: Vec<DelayLine>,
     phi_r: Vec<Vec<Real>>,
-    phi_r_prev: Vec<Vec<Real>>,
+    phi_r_hist: Vec<DelayLine>,
     phi_d: Vec<Vec<Real>>,
     phi_d_prev: Vec<Vec<Real>>,
     jac: Vec<Real>,
@@ -272,9 +275,15 @@ impl AdpTracker {
             dhat_prev: vec![0.0; n],
             phi_c_prev: phi_c.clone(),
             phi_c,
-            phi_a_prev: phi_a.clone(),
+            phi_a_hist: phi_a
+                .iter()
+                .map(|p| DelayLine::new(p.len(), t2 + 1, p))
+                .collect(),
             phi_a,
-            phi_r_prev: phi_r.clone(),
+            phi_r_hist: phi_r
+                .iter()
+                .map(|p| DelayLine::new(p.len(), t2 + 1, p))
+                .collect(),
             phi_r,
             phi_d_prev: phi_d.clone(),
             phi_d,
@@ -454,13 +463,16 @@ impl AdpTracker {
         if k < s.actor_start_step {
             return;
         }
+        // The sample whose command the measured e(k) answers: k − 1 (lagged, RESOLVED-7.12), or
+        // k − 1 − T̂2 when the input delay is accounted for (TDADP-7).
+        let lag = if s.delay_aligned_actor { t2 } else { 0 };
         // 6. Action-e, eq. (56), toward −½ Ĥ2⁻¹ ĝ0ᵀ ∇Ĵ_e.
         if s.learn.action {
             mat_vec(&self.action_map, &self.grad, &mut self.target);
             for i in 0..n {
                 self.channels[i]
                     .action
-                    .update(&self.phi_a_prev[i], &self.target[i..=i]);
+                    .update(self.phi_a_hist[i].delayed(lag), &self.target[i..=i]);
             }
         }
         // 7. Resistance-e, eq. (59), toward +½ P0⁻¹ ∇Ĵ_e.
@@ -469,7 +481,7 @@ impl AdpTracker {
                 let t = 0.5 * self.grad[i] / self.cost.p0[i];
                 self.channels[i]
                     .resistance
-                    .update(&self.phi_r_prev[i], &[t]);
+                    .update(self.phi_r_hist[i].delayed(lag), &[t]);
             }
         }
     }
@@ -568,6 +580,10 @@ impl Controller for AdpTracker {
             ch.critic_basis.eval(&self.e, &mut self.phi_c[i]);
             ch.action_basis.eval(&self.e, &mut self.phi_a[i]);
             ch.resistance_basis.eval(&self.e, &mut self.phi_r[i]);
+            if !self.have_previous {
+                self.phi_a_hist[i].fill(&self.phi_a[i]);
+                self.phi_r_hist[i].fill(&self.phi_r[i]);
+            }
         }
         if self.have_previous {
             self.learn(k);
@@ -646,8 +662,8 @@ impl Controller for AdpTracker {
         self.ident_error_prev.copy_from_slice(&self.ident_error);
         for i in 0..n {
             std::mem::swap(&mut self.phi_c[i], &mut self.phi_c_prev[i]);
-            std::mem::swap(&mut self.phi_a[i], &mut self.phi_a_prev[i]);
-            std::mem::swap(&mut self.phi_r[i], &mut self.phi_r_prev[i]);
+            self.phi_a_hist[i].push(&self.phi_a[i]);
+            self.phi_r_hist[i].push(&self.phi_r[i]);
         }
         self.have_previous = true;
         self.diagnostics_schedule(k);

@@ -70,6 +70,8 @@ pub struct TrackerConfig {
     pub error_box: Vec<Real>,
     /// Width of the e-network RBFs (default 1.0).
     pub error_width: Real,
+    /// Identifier basis on z: `rbf` (the paper), `linear` or `linear+rbf`.
+    pub identifier_terms: BasisChoice,
     /// Identifier RBF centres: lower corner per state, for both halves of z (default [−0.5, −1.5]).
     pub identifier_box_lo: Vec<Real>,
     /// Upper corner (default [2.0, 1.5]).
@@ -87,6 +89,9 @@ pub struct TrackerConfig {
     pub critic_from_design: bool,
     /// The action-e and resistance-e networks learn from this step on (default 0).
     pub actor_start_step: usize,
+    /// Train action-e and resistance-e on the sample whose command the measured error answers,
+    /// k − 1 − T̂2, instead of k − 1 (TDADP-7, default false = the paper's timing).
+    pub delay_aligned_actor: bool,
     /// Initial critic weight per channel (initial_policy = paper; paper: [0.02, 0.02]).
     pub initial_critic: Vec<Real>,
     /// Initial action weight per channel (initial_policy = paper; paper: [0.02, 0.04]).
@@ -166,6 +171,7 @@ impl Default for TrackerConfig {
             critic_flat_at_zero: false,
             error_box: vec![1.5, 1.5],
             error_width: 1.0,
+            identifier_terms: BasisChoice::Rbf,
             identifier_box_lo: vec![-0.5, -1.5],
             identifier_box_hi: vec![2.0, 1.5],
             identifier_width: 0.8,
@@ -174,6 +180,7 @@ impl Default for TrackerConfig {
             initial_policy: InitialPolicy::Paper,
             critic_from_design: true,
             actor_start_step: 0,
+            delay_aligned_actor: false,
             initial_critic: vec![0.02, 0.02],
             initial_action: vec![0.02, 0.04],
             initial_resistance: vec![0.02, 0.02],
@@ -514,6 +521,7 @@ pub(super) fn check_tracker(
     for (key, b) in [
         ("controller.action_terms", c.action_terms),
         ("controller.resistance_terms", c.resistance_terms),
+        ("controller.identifier_terms", c.identifier_terms),
     ] {
         if matches!(b, BasisChoice::Quadratic | BasisChoice::QuadraticRbf) {
             return Err(ConfigError::invalid(
@@ -638,14 +646,20 @@ fn identifier_basis(c: &TrackerConfig, n: usize, channel: usize) -> Box<dyn Basi
         .chain(&c.identifier_box_hi)
         .copied()
         .collect();
-    debug_assert_eq!(lo.len(), 2 * n);
-    Box::new(GaussianRbf::on_halton(
-        c.identifier_nodes[channel],
-        &lo,
-        &hi,
-        c.identifier_width,
-        false,
-    ))
+    let rbf = || {
+        Box::new(GaussianRbf::on_halton(
+            c.identifier_nodes[channel],
+            &lo,
+            &hi,
+            c.identifier_width,
+            false,
+        )) as Box<dyn Basis>
+    };
+    match c.identifier_terms {
+        BasisChoice::Linear => Box::new(Linear::new(2 * n)),
+        BasisChoice::LinearRbf => Box::new(Stacked::new(vec![Box::new(Linear::new(2 * n)), rbf()])),
+        _ => rbf(),
+    }
 }
 
 /// Least-squares fit of weights w with wᵀφ(x) ≈ f(x) over Halton points of the error box
@@ -791,6 +805,7 @@ pub(super) fn build_tracker(
         preview_steps: if c.preview { c.input_delay_estimate } else { 0 },
         learning_period: c.learning_period,
         actor_start_step: c.actor_start_step,
+        delay_aligned_actor: c.delay_aligned_actor,
         learn: LearningSwitches {
             critic: c.learn_critic,
             action: c.learn_action,

@@ -1,0 +1,79 @@
+//! The checkable claims of Theorem 2 (docs/method.md §6.3) on the `paper` preset: everything
+//! stays finite and bounded (weights, state, tracking error), the tracking error enters a small
+//! set, and the identifier error shrinks; and the same run ten times longer stays bounded.
+
+use tdadp::scenario::{parse_override_value, presets};
+use tdadp::sim::{RunResult, Trajectory};
+
+fn run(overrides: &[(&str, &str)]) -> RunResult {
+    let o: Vec<_> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
+        .collect();
+    let s = presets::find("paper").unwrap().load_with(&o).unwrap();
+    let mut sim = s.check().unwrap().build(true).unwrap();
+    sim.run();
+    sim.finish()
+}
+
+/// Max |column| over the rows in [from, to) (fractions of the run).
+fn max_over(t: &Trajectory, col: &str, from: f64, to: f64) -> f64 {
+    let v = t.column(col).unwrap_or_else(|| panic!("no column {col}"));
+    let (a, b) = (
+        (from * v.len() as f64) as usize,
+        (to * v.len() as f64) as usize,
+    );
+    v[a..b].iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+fn check_bounded(r: &RunResult) {
+    // Nothing non-finite: the simulation stops at the first non-finite or out-of-bound signal
+    // (state 1e3, command 1e4, every weight norm 1e8), so completion proves it.
+    assert!(!r.termination.diverged(), "{:?}", r.termination);
+    let t = r.trajectory.as_ref().unwrap();
+    // Uniformly ultimately bounded: no signal grows. The max over the second half stays
+    // within twice the max over the first half (which holds the start-up transient).
+    for col in t
+        .columns
+        .iter()
+        .filter(|c| c.starts_with("norm_") || c.starts_with("e_") || *c == "v" || *c == "omega")
+    {
+        let (first, second) = (max_over(t, col, 0.0, 0.5), max_over(t, col, 0.5, 1.0));
+        assert!(
+            second.is_finite() && second <= 2.0 * first + 1e-12,
+            "{col} grew: {first} then {second}"
+        );
+    }
+}
+
+#[test]
+fn paper_preset_satisfies_the_theorem_claims() {
+    let r = run(&[("output.record_every", "10")]);
+    check_bounded(&r);
+    let m = &r.metrics;
+    // §6.3 item 3: the tail max of ‖e‖ is below 5 % of ‖e(0)‖ (= 1.2·√2).
+    let tail_max = m.tail_max_error_norm.unwrap();
+    assert!(
+        tail_max < 0.05 * m.initial_error_norm,
+        "tail max {tail_max} vs ‖e(0)‖ {}",
+        m.initial_error_norm
+    );
+    // ... and below the max over the first 10 % of the run.
+    let t = r.trajectory.as_ref().unwrap();
+    assert!(tail_max < max_over(t, "e_v", 0.0, 0.1).max(max_over(t, "e_omega", 0.0, 0.1)));
+    // §6.3 item 5: the identifier error shrinks (tail RMS below the RMS over the first 10 %).
+    let learning = &r.controller_report["learning"];
+    let (head, tail) = (
+        learning["identifier_error_rms_head"].as_f64().unwrap(),
+        learning["identifier_error_rms_tail"].as_f64().unwrap(),
+    );
+    assert!(tail < head, "identifier error: head {head}, tail {tail}");
+}
+
+#[test]
+fn paper_preset_stays_bounded_ten_times_longer() {
+    let r = run(&[("steps", "200000"), ("output.record_every", "100")]);
+    check_bounded(&r);
+    let m = &r.metrics;
+    assert!(m.tail_max_error_norm.unwrap() < 0.05 * m.initial_error_norm);
+}
