@@ -17,8 +17,8 @@
 //! PID tuning (documented search): per channel, a log grid of Kp ∈ 2^0 … 2^14 (1/s) times
 //! Ki/Kp ∈ {0, 1, 3, 10, 30, 100, 300, 1000} (1/s), extended while the best point lies on its
 //! edge, then refined around the best point; the channels are tuned in turn (v, ω, v). The
-//! objective is the tail RMS error of the tuned channel divided by its target 0.01; a
-//! diverged run scores infinity.
+//! objective is the tail RMS error of the tuned channel divided by its target 0.01, averaged
+//! over the compared seeds; a diverged run scores infinity.
 
 use crate::{Failure, load, output};
 use anyhow::anyhow;
@@ -89,19 +89,25 @@ struct Tuned {
     at_search_limit: [bool; 2],
 }
 
-fn tune_pid(base: &str, preview: usize) -> Result<Tuned, Failure> {
+fn tune_pid(base: &str, preview: usize, seeds: &[u64]) -> Result<Tuned, Failure> {
     const RATIOS: [f64; 8] = [0.0, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0];
     let mut kp = [40.0, 40.0];
     let mut ki = [400.0, 400.0];
     let mut best_obj = [f64::INFINITY; 2];
     let mut runs = 0;
     let mut limit = [false; 2];
+    // Mean over the compared seeds, so the gains are tuned for the scenario, not for one draw
+    // of its time-varying delays; any divergence scores infinity.
     let evaluate = |kp: [f64; 2], ki: [f64; 2], ch: usize| -> f64 {
-        let o = vec![
-            ("controller".to_string(), pid_table(kp, ki, preview, true)),
-            ("output.record_every".to_string(), v("1000")),
-        ];
-        run_once(base, &o, false).map_or(f64::INFINITY, |r| tail_rms(&r, ch) / 0.01)
+        let mut total = 0.0;
+        for seed in seeds {
+            let o = vec![
+                ("controller".to_string(), pid_table(kp, ki, preview, true)),
+                ("seed".to_string(), Value::Integer(*seed as i64)),
+            ];
+            total += run_once(base, &o, false).map_or(f64::INFINITY, |r| tail_rms(&r, ch) / 0.01);
+        }
+        total / seeds.len() as f64
     };
     for ch in [0usize, 1, 0] {
         let (mut lo, mut hi) = (0i32, 14i32);
@@ -287,8 +293,9 @@ pub fn compare(
         "tuning the PID baseline for {} (no preview, then preview {t2})…",
         scenario.name
     );
-    let tuned = tune_pid(&base, 0)?;
-    let tuned_preview = tune_pid(&base, t2)?;
+    let seed_list: Vec<u64> = (0..seeds as u64).map(|s| scenario.seed + s).collect();
+    let tuned = tune_pid(&base, 0, &seed_list)?;
+    let tuned_preview = tune_pid(&base, t2, &seed_list)?;
     variants.push(Variant {
         name: "pid".into(),
         learning: "–",
