@@ -3,11 +3,13 @@
 //! Exit codes: 0 success, 1 an I/O or internal error, 2 bad input (nothing written),
 //! 3 the run diverged (what ran is written, the step and signal are in `summary.json`).
 
+mod bench;
 mod compare;
 mod figures;
 mod load;
 mod output;
 mod run;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -61,6 +63,38 @@ enum Command {
         /// Replace the output folder if it exists.
         #[arg(long)]
         force: bool,
+    },
+    /// Measure closed-loop steps per second for the paper preset and each controller.
+    Bench {
+        /// Runs per case (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
+    /// Run a parameter sweep (a grid and/or seeded random samples over scenario keys) in
+    /// parallel; resumable; one row per run in results.csv.
+    Sweep {
+        /// The sweep file.
+        file: PathBuf,
+        /// Output folder (default: runs/sweep-NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only shard I of N (default: SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT if set).
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Write a ready `sbatch --array` script instead of running.
+        #[arg(long)]
+        slurm: bool,
+        /// With --slurm: runs per array task.
+        #[arg(long, default_value_t = 50)]
+        runs_per_task: usize,
+    },
+    /// Join the shard outputs of a sweep into results.csv (in the first folder).
+    Merge {
+        /// Sweep output folders.
+        dirs: Vec<PathBuf>,
     },
     /// Validate a scenario without running it.
     Check {
@@ -141,6 +175,16 @@ fn main() -> ExitCode {
             svg,
         ),
         Command::Check { scenario, set } => run::check(&scenario, &set),
+        Command::Bench { repeats } => bench::bench(repeats),
+        Command::Sweep {
+            file,
+            out,
+            jobs,
+            shard,
+            slurm,
+            runs_per_task,
+        } => sweep::sweep(&file, out, jobs, shard.as_deref(), slurm, runs_per_task),
+        Command::Merge { dirs } => sweep::merge(&dirs),
         Command::Compare {
             scenario,
             out,

@@ -301,13 +301,9 @@ impl AdpRegulator {
         self.critic_basis.eval(x, &mut self.anchor_phi);
         self.column_cost = 0.0;
         self.column_steps = 0;
-        let zero_u = vec![0.0; self.m_u];
-        for _ in 0..=self.states.max_delay() {
-            self.states.push(x);
-        }
-        for _ in 0..=self.commands.max_delay() {
-            self.commands.push(&zero_u);
-        }
+        self.states.fill(x);
+        self.u.fill(0.0);
+        self.commands.fill(&self.u);
     }
 }
 
@@ -323,8 +319,8 @@ impl Controller for AdpRegulator {
     }
 
     fn episode_reset(&mut self, step: usize, state: &mut [Real]) -> bool {
-        let zero = vec![0.0; state.len()];
-        if !self.resets.draw(step, &zero, state) {
+        self.grad.fill(0.0);
+        if !self.resets.draw(step, &self.grad, state) {
             return false;
         }
         self.have_previous = false;
@@ -396,7 +392,7 @@ impl Controller for AdpRegulator {
             "weights": self.critic.weights(),
             "bellman_residual_rms_start": self.residual_first,
             "bellman_residual_rms_end": self.critic.residual_rms(),
-            "excitation_end": self.critic.excitation(),
+            "excitation_end": self.excitation,
             "updates": self.updates,
         });
         if self.critic_basis.len() == self.n * (self.n + 1) / 2

@@ -150,7 +150,9 @@ pub struct TrackerParts {
 /// Snapshots for the learning diagnostics of the tail of the run.
 #[derive(Debug, Clone, Default)]
 struct LearningLog {
-    tail_weights: Option<Vec<Vec<Real>>>,
+    /// The weights at the start of the tail (sized at set-up, filled once).
+    tail_weights: Vec<Vec<Real>>,
+    tail_saved: bool,
     initial_critic: Vec<Vec<Real>>,
     residual_tail_initial_weights: (Real, usize),
     residual_all: (Real, usize),
@@ -307,6 +309,19 @@ impl AdpTracker {
                     .channels
                     .iter()
                     .map(|c| c.critic.weights().to_vec())
+                    .collect(),
+                tail_weights: parts
+                    .channels
+                    .iter()
+                    .flat_map(|c| {
+                        [
+                            c.critic.len(),
+                            c.action.weights().len(),
+                            c.resistance.weights().len(),
+                            c.identifier.weights.len(),
+                        ]
+                    })
+                    .map(|len| vec![0.0; len])
                     .collect(),
                 ..LearningLog::default()
             },
@@ -495,8 +510,20 @@ impl AdpTracker {
                 self.excitation[i] = self.channels[i].critic.excitation();
             }
         }
-        if k >= tail_start && self.log.tail_weights.is_none() {
-            self.log.tail_weights = Some(self.all_weights());
+        if k >= tail_start && !self.log.tail_saved {
+            let mut slot = 0;
+            for c in &self.channels {
+                for w in [
+                    c.critic.weights(),
+                    c.action.weights(),
+                    c.resistance.weights(),
+                    &c.identifier.weights,
+                ] {
+                    self.log.tail_weights[slot].copy_from_slice(w);
+                    slot += 1;
+                }
+            }
+            self.log.tail_saved = true;
         }
         let id: Real = self.ident_error.iter().map(|x| x * x).sum();
         add(&mut self.log.ident_head, id, k < head_end);
@@ -713,8 +740,8 @@ impl Controller for AdpTracker {
         let now = self.all_weights();
         let names = ["critic", "action", "resistance", "identifier"];
         let mut change = serde_json::Map::new();
-        if let Some(tail) = &self.log.tail_weights {
-            for (idx, (w_now, w_tail)) in now.iter().zip(tail).enumerate() {
+        if self.log.tail_saved {
+            for (idx, (w_now, w_tail)) in now.iter().zip(&self.log.tail_weights).enumerate() {
                 let (net, ch) = (names[idx % 4], idx / 4 + 1);
                 let diff: Real = w_now
                     .iter()

@@ -44,6 +44,7 @@ pub struct Critic {
     law: CriticLaw,
     covariance: Vec<Real>,
     gain: Vec<Real>,
+    eigen_scratch: Vec<Real>,
     capacity: usize,
     columns: Vec<Real>,
     costs: Vec<Real>,
@@ -70,6 +71,7 @@ impl Critic {
             law: CriticLaw::Gradient,
             covariance: Vec::new(),
             gain: Vec::new(),
+            eigen_scratch: vec![0.0; l * l],
             capacity: window,
             columns: vec![0.0; window * l],
             costs: vec![0.0; window],
@@ -298,15 +300,12 @@ impl Critic {
     }
 
     /// The excitation measure of §6.3, `λ_min(ΔΦΔΦᵀ) / ‖ΔΦΔΦᵀ + I‖_F`: learning is meaningful
-    /// only while it is bounded away from 0. O(L³): call it on a schedule, not every step.
-    pub fn excitation(&self) -> Real {
+    /// only while it is bounded away from 0. O(L³) (cyclic Jacobi in a preallocated buffer, no
+    /// allocation): call it on a schedule, not every step.
+    pub fn excitation(&mut self) -> Real {
         let l = self.len();
-        let g = nalgebra::DMatrix::from_row_slice(l, l, &self.gram);
-        let lambda_min = g
-            .symmetric_eigenvalues()
-            .iter()
-            .copied()
-            .fold(Real::INFINITY, Real::min);
+        self.eigen_scratch.copy_from_slice(&self.gram);
+        let lambda_min = symmetric_min_eigenvalue(&mut self.eigen_scratch, l);
         lambda_min.max(0.0) / self.normalizer()
     }
 
@@ -314,6 +313,47 @@ impl Critic {
     pub fn norm(&self) -> Real {
         dot(&self.weights, &self.weights).sqrt()
     }
+}
+
+/// The smallest eigenvalue of the symmetric `l × l` matrix `a` (row-major, overwritten), by
+/// cyclic Jacobi rotations until the off-diagonal mass is below 1e-14 of the total.
+fn symmetric_min_eigenvalue(a: &mut [Real], l: usize) -> Real {
+    let total: Real = a.iter().map(|x| x * x).sum();
+    for _sweep in 0..60 {
+        let mut off = 0.0;
+        for p in 0..l {
+            for q in (p + 1)..l {
+                off += a[p * l + q] * a[p * l + q];
+            }
+        }
+        if off <= 1e-28 * total || total == 0.0 {
+            break;
+        }
+        for p in 0..l {
+            for q in (p + 1)..l {
+                let apq = a[p * l + q];
+                if apq.abs() <= Real::MIN_POSITIVE {
+                    continue;
+                }
+                let theta = (a[q * l + q] - a[p * l + p]) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..l {
+                    let (akp, akq) = (a[k * l + p], a[k * l + q]);
+                    a[k * l + p] = c * akp - s * akq;
+                    a[k * l + q] = s * akp + c * akq;
+                }
+                for k in 0..l {
+                    let (apk, aqk) = (a[p * l + k], a[q * l + k]);
+                    a[p * l + k] = c * apk - s * aqk;
+                    a[q * l + k] = s * apk + c * aqk;
+                }
+            }
+        }
+    }
+    (0..l).map(|i| a[i * l + i]).fold(Real::INFINITY, Real::min)
 }
 
 /// Σ a_i b_i.
@@ -353,6 +393,28 @@ mod tests {
                     assert!((x - y).abs() < 1e-10, "{x} vs {y}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn jacobi_smallest_eigenvalue_matches_nalgebra() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for l in [1usize, 2, 5, 33] {
+            let b =
+                nalgebra::DMatrix::<Real>::from_fn(l, l + 3, |_, _| rng.random_range(-1.0..1.0));
+            let g = &b * b.transpose();
+            let want = g
+                .symmetric_eigenvalues()
+                .iter()
+                .copied()
+                .fold(Real::INFINITY, Real::min);
+            let mut a: Vec<Real> = g.transpose().iter().copied().collect();
+            let got = symmetric_min_eigenvalue(&mut a, l);
+            // Jacobi is backward stable: errors of a few ulps of ‖G‖ ≈ l.
+            assert!(
+                (got - want).abs() < 1e-12 * g.norm(),
+                "l = {l}: {got} vs {want}"
+            );
         }
     }
 

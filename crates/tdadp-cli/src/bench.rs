@@ -1,0 +1,88 @@
+//! `tdadp bench`: closed-loop steps per second on this machine, for the paper preset and for
+//! each controller, measured in one process against the plant alone (the same plant, delays
+//! and loop under a zero open-loop command), so the ratios are comparable across machines.
+
+use crate::Failure;
+use std::time::Instant;
+use tdadp::scenario::{parse_override_value, presets};
+
+/// Median steps per second of `repeats` runs of `preset` with `overrides`, without recording.
+fn steps_per_second(
+    preset: &str,
+    overrides: &[(&str, &str)],
+    repeats: usize,
+) -> Result<(f64, usize), Failure> {
+    let o: Vec<_> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
+        .collect();
+    let checked = presets::find(preset)
+        .expect("a built-in preset")
+        .load_with(&o)
+        .and_then(|s| s.check())
+        .map_err(Failure::input)?;
+    let steps = checked.scenario().steps;
+    let mut rates = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        let mut sim = checked.build(false).map_err(Failure::input)?;
+        let start = Instant::now();
+        sim.run();
+        let secs = start.elapsed().as_secs_f64();
+        std::hint::black_box(sim.finish());
+        rates.push(steps as f64 / secs);
+    }
+    rates.sort_by(f64::total_cmp);
+    Ok((rates[rates.len() / 2], steps))
+}
+
+/// A benchmark case: label, preset, overrides.
+type Case<'a> = (&'a str, &'a str, &'a [(&'a str, &'a str)]);
+
+/// `tdadp bench`.
+pub fn bench(repeats: usize) -> Result<u8, Failure> {
+    let repeats = repeats.max(1);
+    let plant_only: &[(&str, &str)] = &[(
+        "controller",
+        "{ kind = \"open-loop\", times_s = [0.0], torques = [[0.0, 0.0]] }",
+    )];
+    let cases: &[Case] = &[
+        (
+            "plant only (paper plant, delays, zero command)",
+            "paper",
+            plant_only,
+        ),
+        ("paper preset: adp-tracker, law (53)", "paper", &[]),
+        (
+            "adp-tracker, least-squares critic",
+            "paper",
+            &[("controller.critic_law", "\"least-squares\"")],
+        ),
+        (
+            "adp-tracker, frozen",
+            "paper",
+            &[
+                ("controller.learn_critic", "false"),
+                ("controller.learn_action", "false"),
+                ("controller.learn_resistance", "false"),
+                ("controller.learn_identifier", "false"),
+            ],
+        ),
+        ("pid (paper-pid)", "paper-pid", &[]),
+        ("adp-regulator (lq-check, 2 states)", "lq-check", &[]),
+    ];
+    println!(
+        "{:<52} {:>14} {:>12} {:>14}",
+        "case", "steps/s", "µs/step", "× plant-only"
+    );
+    let mut base = None;
+    for (label, preset, overrides) in cases {
+        let (rate, _) = steps_per_second(preset, overrides, repeats)?;
+        let base_rate = *base.get_or_insert(rate);
+        println!(
+            "{label:<52} {rate:>14.0} {:>12.3} {:>14.1}",
+            1e6 / rate,
+            base_rate / rate
+        );
+    }
+    Ok(0)
+}

@@ -1,0 +1,65 @@
+//! The closed-loop step allocates nothing: plant, delay lines, every controller with all its
+//! networks and updates, and in-memory recording. A counting global allocator counts every
+//! allocation made while whole runs step, after set-up.
+//!
+//! This file holds one test on purpose: the counter is global to the process.
+
+// A global allocator is unsafe to implement; this wrapper only counts and defers to System.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use tdadp::scenario::{parse_override_value, presets};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn whole_runs_allocate_nothing_after_set_up() {
+    // Every controller kind, with recording on (the trajectory is sized at set-up) and off.
+    for (preset, steps) in [
+        ("paper", "20000"),
+        ("paper-literal", "3000"),
+        ("paper-pid", "20000"),
+        ("lq-check", "20000"),
+        ("open-loop", "15000"),
+        ("paper-fast-delays", "20000"),
+    ] {
+        for record in [false, true] {
+            let o = vec![("steps".to_string(), parse_override_value(steps))];
+            let checked = presets::find(preset)
+                .unwrap()
+                .load_with(&o)
+                .unwrap()
+                .check()
+                .unwrap();
+            let mut sim = checked.build(record).unwrap();
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            sim.run();
+            let during = ALLOCATIONS.load(Ordering::SeqCst) - before;
+            assert!(!sim.finish().termination.diverged(), "{preset}");
+            assert_eq!(
+                during, 0,
+                "{preset} (record = {record}) allocated {during} times while running"
+            );
+        }
+    }
+}
