@@ -29,6 +29,12 @@ pub trait Basis: Send + Sync + std::fmt::Debug {
     fn eval(&self, x: &[Real], out: &mut [Real]);
     /// Writes the Jacobian ∂φ/∂x, row-major L × n: `out[j * n + i] = ∂φ_j/∂x_i`.
     fn jacobian(&self, x: &[Real], out: &mut [Real]);
+    /// φ(x) and its Jacobian together (a basis may share work between them, e.g. the
+    /// exponentials of Gaussians); the same values as [`Basis::eval`] and [`Basis::jacobian`].
+    fn eval_with_jacobian(&self, x: &[Real], out: &mut [Real], jac: &mut [Real]) {
+        self.eval(x, out);
+        self.jacobian(x, jac);
+    }
 }
 
 /// Gaussian radial basis functions, optionally shifted so that φ(0) = 0.
@@ -130,6 +136,25 @@ impl Basis for GaussianRbf {
                     out[j * n + i] -= self.slopes[j * n + i];
                 }
             }
+        }
+    }
+    fn eval_with_jacobian(&self, x: &[Real], out: &mut [Real], jac: &mut [Real]) {
+        let n = self.dim;
+        for j in 0..self.len() {
+            let g = self.raw(j, x);
+            let c = self.centre(j);
+            let mut v = g - self.offsets[j];
+            for i in 0..n {
+                let mut d = -2.0 * self.inv_width2 * (x[i] - c[i]) * g;
+                if !self.slopes.is_empty() {
+                    d -= self.slopes[j * n + i];
+                }
+                jac[j * n + i] = d;
+            }
+            if !self.slopes.is_empty() {
+                v -= (0..n).map(|i| self.slopes[j * n + i] * x[i]).sum::<Real>();
+            }
+            out[j] = v;
         }
     }
 }
@@ -284,6 +309,18 @@ impl Basis for Stacked {
             at += p.len();
         }
     }
+    fn eval_with_jacobian(&self, x: &[Real], out: &mut [Real], jac: &mut [Real]) {
+        let n = self.input_dim();
+        let mut at = 0;
+        for p in &self.parts {
+            p.eval_with_jacobian(
+                x,
+                &mut out[at..at + p.len()],
+                &mut jac[at * n..(at + p.len()) * n],
+            );
+            at += p.len();
+        }
+    }
 }
 
 #[cfg(test)]
@@ -340,6 +377,20 @@ mod tests {
             check_jacobian(&shifted, &x[..2]);
             check_jacobian(&stacked, &x[..2]);
             check_jacobian(&flat, &x[..2]);
+            for b in [&rbf as &dyn Basis, &stacked, &flat] {
+                // The fused evaluation gives exactly the separate ones.
+                let (l, n) = (b.len(), b.input_dim());
+                let (mut p1, mut j1, mut p2, mut j2) = (
+                    vec![0.0; l],
+                    vec![0.0; l * n],
+                    vec![0.0; l],
+                    vec![0.0; l * n],
+                );
+                b.eval(&x[..n], &mut p1);
+                b.jacobian(&x[..n], &mut j1);
+                b.eval_with_jacobian(&x[..n], &mut p2, &mut j2);
+                assert_eq!((p1, j1), (p2, j2));
+            }
         }
     }
 

@@ -93,6 +93,8 @@ pub struct TrackerChannel {
     pub resistance_basis: Box<dyn Basis>,
     /// Resistance-e channel i (one output).
     pub resistance: TargetRegression,
+    /// φ_De,i is the same function as φ_tae,i (same terms and nodes): evaluate it once.
+    pub resistance_shares_action_basis: bool,
     /// Identifier channel i on z.
     pub identifier: IdentifierChannel,
 }
@@ -193,7 +195,7 @@ pub struct AdpTracker {
     phi_r_hist: Vec<DelayLine>,
     phi_d: Vec<Vec<Real>>,
     phi_d_prev: Vec<Vec<Real>>,
-    jac: Vec<Real>,
+    jac: Vec<Vec<Real>>,
     grad: Vec<Real>,
     target: Vec<Real>,
     z: Vec<Real>,
@@ -247,12 +249,6 @@ impl AdpTracker {
         let phi_a = vecs(&|c| c.action_basis.len());
         let phi_r = vecs(&|c| c.resistance_basis.len());
         let phi_d = vecs(&|c| c.identifier.basis.len());
-        let max_critic = parts
-            .channels
-            .iter()
-            .map(|c| c.critic_basis.len())
-            .max()
-            .unwrap_or(0);
         let mut rng_phase = crate::scenario::stream_seed(settings.seed, 11);
         let mut noise_phases = [0.0; 4];
         for p in &mut noise_phases {
@@ -289,7 +285,11 @@ impl AdpTracker {
             phi_r,
             phi_d_prev: phi_d.clone(),
             phi_d,
-            jac: vec![0.0; max_critic * n],
+            jac: parts
+                .channels
+                .iter()
+                .map(|c| vec![0.0; c.critic_basis.len() * n])
+                .collect(),
             grad: vec![0.0; n],
             target: vec![0.0; n],
             z: vec![0.0; 2 * n],
@@ -468,9 +468,7 @@ impl AdpTracker {
         self.grad.fill(0.0);
         for i in 0..n {
             let ch = &self.channels[i];
-            let l = ch.critic_basis.len();
-            ch.critic_basis.jacobian(&self.e, &mut self.jac[..l * n]);
-            ch.critic.gradient(&self.jac[..l * n], &mut self.work);
+            ch.critic.gradient(&self.jac[i], &mut self.work);
             for j in 0..n {
                 self.grad[j] += self.work[j];
             }
@@ -505,7 +503,8 @@ impl AdpTracker {
         let n = self.n;
         let head_end = self.settings.steps / 10;
         let tail_start = self.settings.steps - self.settings.steps / 4;
-        if k % 1000 == 0 {
+        // The excitation measure needs an eigen-decomposition (O(L³)): every 5000 steps.
+        if k % 5000 == 0 {
             for i in 0..n {
                 self.excitation[i] = self.channels[i].critic.excitation();
             }
@@ -604,9 +603,16 @@ impl Controller for AdpTracker {
         // Bases at e(k) (and z(k)), needed by learning and control alike.
         for i in 0..n {
             let ch = &self.channels[i];
-            ch.critic_basis.eval(&self.e, &mut self.phi_c[i]);
+            // φ_ce and its Jacobian share their exponentials; a resistance basis identical to
+            // the action's is evaluated once.
+            ch.critic_basis
+                .eval_with_jacobian(&self.e, &mut self.phi_c[i], &mut self.jac[i]);
             ch.action_basis.eval(&self.e, &mut self.phi_a[i]);
-            ch.resistance_basis.eval(&self.e, &mut self.phi_r[i]);
+            if ch.resistance_shares_action_basis {
+                self.phi_r[i].copy_from_slice(&self.phi_a[i]);
+            } else {
+                ch.resistance_basis.eval(&self.e, &mut self.phi_r[i]);
+            }
             if !self.have_previous {
                 self.phi_a_hist[i].fill(&self.phi_a[i]);
                 self.phi_r_hist[i].fill(&self.phi_r[i]);

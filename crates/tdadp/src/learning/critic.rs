@@ -45,6 +45,7 @@ pub struct Critic {
     covariance: Vec<Real>,
     gain: Vec<Real>,
     eigen_scratch: Vec<Real>,
+    reference_arithmetic: bool,
     capacity: usize,
     columns: Vec<Real>,
     costs: Vec<Real>,
@@ -72,6 +73,7 @@ impl Critic {
             covariance: Vec::new(),
             gain: Vec::new(),
             eigen_scratch: vec![0.0; l * l],
+            reference_arithmetic: false,
             capacity: window,
             columns: vec![0.0; window * l],
             costs: vec![0.0; window],
@@ -98,6 +100,14 @@ impl Critic {
             self.gain = vec![0.0; l];
         }
         self.law = law;
+        self
+    }
+
+    /// Uses the straightforward loops of the equations instead of the fast ones (fused window
+    /// update, four-way dot products). Results agree to rounding (a test checks 1e-12 on whole
+    /// runs); the straightforward loops are the reference for the fast path.
+    pub fn with_reference_arithmetic(mut self, on: bool) -> Self {
+        self.reference_arithmetic = on;
         self
     }
 
@@ -146,6 +156,27 @@ impl Critic {
     pub fn push(&mut self, delta_phi: &[Real], cost: Real) {
         let l = self.len();
         let slot = self.next;
+        if self.count == self.capacity && !self.reference_arithmetic {
+            // One pass over G: G += Δφ Δφᵀ − old oldᵀ.
+            let old = &self.columns[slot * l..(slot + 1) * l];
+            let old_cost = self.costs[slot];
+            for ((row, &di), &oi) in self.gram.chunks_exact_mut(l).zip(delta_phi).zip(old) {
+                for ((g, &dj), &oj) in row.iter_mut().zip(delta_phi).zip(old) {
+                    *g += di * dj - oi * oj;
+                }
+            }
+            for ((c, &d), &o) in self.cross.iter_mut().zip(delta_phi).zip(old) {
+                *c += d * cost - o * old_cost;
+            }
+            self.columns[slot * l..(slot + 1) * l].copy_from_slice(delta_phi);
+            self.costs[slot] = cost;
+            self.next = (self.next + 1) % self.capacity;
+            self.pushes += 1;
+            if self.pushes % Self::REFRESH == 0 {
+                self.recompute_sums();
+            }
+            return;
+        }
         if self.count == self.capacity {
             let old = &self.columns[slot * l..(slot + 1) * l];
             let old_cost = self.costs[slot];
@@ -205,6 +236,11 @@ impl Critic {
     /// ‖G + I‖_F, the normalizer of eq. (22).
     pub fn normalizer(&self) -> Real {
         let l = self.len();
+        if !self.reference_arithmetic {
+            // ‖G + I‖² = ‖G‖² + 2 tr G + L.
+            let trace: Real = (0..l).map(|i| self.gram[i * l + i]).sum();
+            return (dot_fast(&self.gram, &self.gram) + 2.0 * trace + l as Real).sqrt();
+        }
         let mut s = 0.0;
         for i in 0..l {
             for j in 0..l {
@@ -234,9 +270,20 @@ impl Critic {
         let l = self.len();
         let step = self.rate / self.normalizer();
         // scratch = G ŵ + b = ΔΦ E_Jᵀ.
-        for i in 0..l {
-            let row = &self.gram[i * l..(i + 1) * l];
-            self.scratch[i] = dot(row, &self.weights) + self.cross[i];
+        if self.reference_arithmetic {
+            for i in 0..l {
+                let row = &self.gram[i * l..(i + 1) * l];
+                self.scratch[i] = dot(row, &self.weights) + self.cross[i];
+            }
+        } else {
+            for ((s, row), c) in self
+                .scratch
+                .iter_mut()
+                .zip(self.gram.chunks_exact(l))
+                .zip(&self.cross)
+            {
+                *s = dot_fast(row, &self.weights) + c;
+            }
         }
         for (w, g) in self.weights.iter_mut().zip(&self.scratch) {
             *w -= step * g;
@@ -354,6 +401,23 @@ fn symmetric_min_eigenvalue(a: &mut [Real], l: usize) -> Real {
         }
     }
     (0..l).map(|i| a[i * l + i]).fold(Real::INFINITY, Real::min)
+}
+
+/// Σ a_i b_i with four independent partial sums (so the compiler can vectorize it).
+pub(crate) fn dot_fast(a: &[Real], b: &[Real]) -> Real {
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut acc = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
 }
 
 /// Σ a_i b_i.

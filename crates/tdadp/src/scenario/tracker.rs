@@ -145,6 +145,9 @@ pub struct TrackerConfig {
     pub reset_every: usize,
     /// Perturbation amplitude, state units (default 0.1).
     pub reset_amplitude: Real,
+    /// Use the straightforward loops of the learning laws instead of the fast path (slower;
+    /// the reference the fast path is tested against, default false).
+    pub reference_arithmetic: bool,
     /// Start from the weights of an earlier run's `weights.json` (path; read by the CLI).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_weights: Option<String>,
@@ -207,6 +210,7 @@ impl Default for TrackerConfig {
             noise_fraction: 0.5,
             reset_every: 0,
             reset_amplitude: 0.1,
+            reference_arithmetic: false,
             initial_weights: None,
         }
     }
@@ -773,7 +777,8 @@ pub(super) fn build_tracker(
             c.window
         };
         let critic = Critic::new(critic_w, c.critic_rate[i], window)
-            .with_law(critic_law(c, critic_basis.len()));
+            .with_law(critic_law(c, critic_basis.len()))
+            .with_reference_arithmetic(c.reference_arithmetic);
         channels.push(TrackerChannel {
             critic,
             action: TargetRegression::new(action_w, 1, c.action_rate[i]),
@@ -787,6 +792,8 @@ pub(super) fn build_tracker(
                 rate: c.identifier_rate[i],
                 basis: identifier,
             },
+            resistance_shares_action_basis: c.resistance_terms == c.action_terms
+                && c.resistance_nodes[i] == c.action_nodes[i],
             critic_basis,
             action_basis,
             resistance_basis,

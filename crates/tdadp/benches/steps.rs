@@ -1,0 +1,100 @@
+//! Criterion benchmarks: one plant step, one closed-loop step per controller (plant, delay
+//! lines, controller with all its networks and updates), and the whole paper preset.
+//!
+//! `cargo bench -p tdadp` (the `tdadp bench` command prints the same as steps per second).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use tdadp::plant::wmr::{Discretization, Wmr, WmrParams};
+use tdadp::plant::{Plant, PlantInput};
+use tdadp::scenario::{parse_override_value, presets};
+use tdadp::sim::Simulation;
+
+fn simulation(preset: &str, overrides: &[(&str, &str)]) -> Simulation {
+    let mut o: Vec<_> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
+        .collect();
+    o.push(("steps".into(), parse_override_value("1000000000")));
+    let checked = presets::find(preset)
+        .unwrap()
+        .load_with(&o)
+        .unwrap()
+        .check()
+        .unwrap();
+    let mut sim = checked.build(false).unwrap();
+    // Past the start-up transient.
+    sim.run_for(2000);
+    sim
+}
+
+fn plant_step(c: &mut Criterion) {
+    let plant = Wmr {
+        params: WmrParams::default(),
+        dt_s: 0.001,
+        discretization: Discretization::Euler,
+        initial_state: [0.0; 2],
+    };
+    let (x, xd, u) = ([1.2, 0.3], [1.19, 0.29], [1.3, 1.1]);
+    let (mut next, mut aux, mut sig) = ([0.0; 2], [0.0; 2], [0.0; 3]);
+    let mut k = 0;
+    c.bench_function("plant step (WMR, eq. 72)", |b| {
+        b.iter(|| {
+            k += 1;
+            let input = PlantInput {
+                step: k,
+                state: black_box(&x),
+                delayed_state: &xd,
+                applied_input: &u,
+            };
+            plant.step(&input, &mut aux, &mut next, &mut sig);
+            black_box(next)
+        })
+    });
+}
+
+fn closed_loop_steps(c: &mut Criterion) {
+    let zero = "{ kind = \"open-loop\", times_s = [0.0], torques = [[0.0, 0.0]] }";
+    for (label, preset, overrides) in [
+        (
+            "closed-loop step: plant only (zero command)",
+            "paper",
+            vec![("controller", zero)],
+        ),
+        ("closed-loop step: adp-tracker (paper)", "paper", vec![]),
+        (
+            "closed-loop step: adp-tracker, least-squares critic",
+            "paper",
+            vec![
+                ("controller.critic_law", "\"least-squares\""),
+                ("controller.ls_initial_covariance", "1.0"),
+            ],
+        ),
+        ("closed-loop step: pid (paper-pid)", "paper-pid", vec![]),
+        (
+            "closed-loop step: adp-regulator (lq-check)",
+            "lq-check",
+            vec![],
+        ),
+    ] {
+        let mut sim = simulation(preset, &overrides);
+        c.bench_function(label, |b| b.iter(|| black_box(sim.step())));
+    }
+}
+
+fn paper_preset(c: &mut Criterion) {
+    let checked = presets::load("paper").unwrap().check().unwrap();
+    let mut group = c.benchmark_group("paper preset");
+    group.sample_size(10);
+    group.bench_function("20,000 steps, no files", |b| {
+        b.iter(|| {
+            let mut sim = checked.build(false).unwrap();
+            sim.run();
+            black_box(sim.finish().metrics)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, plant_step, closed_loop_steps, paper_preset);
+criterion_main!(benches);

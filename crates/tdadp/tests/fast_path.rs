@@ -1,0 +1,42 @@
+//! The fast arithmetic of the learning laws (fused window update, four-way dot products)
+//! gives the results of the straightforward loops to rounding: on whole paper-preset runs every
+//! recorded signal agrees within 1e-12 (relative to the signal's scale).
+
+use tdadp::scenario::{parse_override_value, presets};
+use tdadp::sim::Trajectory;
+
+fn run(preset: &str, reference: bool) -> Trajectory {
+    let o = vec![
+        (
+            "controller.reference_arithmetic".to_string(),
+            parse_override_value(if reference { "true" } else { "false" }),
+        ),
+        ("output.record_every".to_string(), parse_override_value("7")),
+    ];
+    let s = presets::find(preset).unwrap().load_with(&o).unwrap();
+    let mut sim = s.check().unwrap().build(true).unwrap();
+    sim.run();
+    sim.finish().trajectory.unwrap()
+}
+
+#[test]
+fn fast_and_straightforward_arithmetic_agree_on_whole_runs() {
+    for preset in ["paper", "paper-hill"] {
+        let (fast, slow) = (run(preset, false), run(preset, true));
+        assert_eq!(fast.columns, slow.columns);
+        for (j, col) in fast.columns.iter().enumerate() {
+            let (a, b): (Vec<f64>, Vec<f64>) = (0..fast.len())
+                .map(|i| (fast.row(i)[j], slow.row(i)[j]))
+                .unzip();
+            let scale = b.iter().fold(0.0_f64, |m, x| m.max(x.abs())).max(1e-300);
+            let worst = a
+                .iter()
+                .zip(&b)
+                .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(
+                worst <= 1e-12 * scale,
+                "{preset}: {col} differs by {worst:e} (scale {scale:e})"
+            );
+        }
+    }
+}
