@@ -160,9 +160,12 @@ impl Critic {
             // One pass over G: G += Δφ Δφᵀ − old oldᵀ.
             let old = &self.columns[slot * l..(slot + 1) * l];
             let old_cost = self.costs[slot];
-            for ((row, &di), &oi) in self.gram.chunks_exact_mut(l).zip(delta_phi).zip(old) {
-                for ((g, &dj), &oj) in row.iter_mut().zip(delta_phi).zip(old) {
-                    *g += di * dj - oi * oj;
+            let (d, o) = (&delta_phi[..l], &old[..l]);
+            for (i, row) in self.gram.chunks_exact_mut(l).enumerate() {
+                let (di, oi) = (d[i], o[i]);
+                let row = &mut row[..l];
+                for j in 0..l {
+                    row[j] += di * d[j] - oi * o[j];
                 }
             }
             for ((c, &d), &o) in self.cross.iter_mut().zip(delta_phi).zip(old) {

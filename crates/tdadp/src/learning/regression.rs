@@ -67,6 +67,17 @@ impl TargetRegression {
     /// One step of the law toward `target` with regressor φ.
     pub fn update(&mut self, phi: &[Real], target: &[Real]) {
         let m = self.outputs;
+        if m == 1 {
+            // A single output (the tracker's per-channel networks): the same law, without the
+            // output index.
+            let w = &mut self.weights[..phi.len()];
+            let err = w.iter().zip(phi).map(|(a, b)| a * b).sum::<Real>() - target[0];
+            let step = self.rate / (1.0 + phi.iter().map(|p| p * p).sum::<Real>());
+            for (wj, pj) in w.iter_mut().zip(phi) {
+                *wj -= step * pj * err;
+            }
+            return;
+        }
         let mut err = std::mem::take(&mut self.error);
         self.predict(phi, &mut err);
         for c in 0..m {
