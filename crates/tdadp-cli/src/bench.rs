@@ -30,7 +30,9 @@ fn steps_per_second(
         let secs = start.elapsed().as_secs_f64();
         let result = std::hint::black_box(sim.finish());
         if let tdadp::sim::Termination::Diverged { step, signal, .. } = &result.termination {
-            return Err(Failure::other(anyhow::anyhow!("{preset}: the benchmark run diverged at step {step} ({signal})")));
+            return Err(Failure::other(anyhow::anyhow!(
+                "{preset}: the benchmark run diverged at step {step} ({signal})"
+            )));
         }
         rates.push(steps as f64 / secs);
     }
@@ -58,7 +60,10 @@ pub fn bench(repeats: usize) -> Result<u8, Failure> {
         (
             "adp-tracker, least-squares critic",
             "paper",
-            &[("controller.critic_law", "\"least-squares\""), ("controller.ls_initial_covariance", "1.0")],
+            &[
+                ("controller.critic_law", "\"least-squares\""),
+                ("controller.ls_initial_covariance", "1.0"),
+            ],
         ),
         (
             "adp-tracker, frozen",

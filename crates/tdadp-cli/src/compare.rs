@@ -109,29 +109,30 @@ fn tune_pid(base: &str, preview: usize, seeds: &[u64]) -> Result<Tuned, Failure>
         }
         total / seeds.len() as f64
     };
+    // Scores every (Kp, Ki/Kp) candidate for channel `ch` in parallel; the best index and score.
+    let best = |cands: &[(f64, f64)], kp: [f64; 2], ki: [f64; 2], ch: usize| -> (usize, f64) {
+        let scores: Vec<f64> = cands
+            .par_iter()
+            .map(|&(p, r)| {
+                let (mut kp2, mut ki2) = (kp, ki);
+                kp2[ch] = p;
+                ki2[ch] = p * r;
+                evaluate(kp2, ki2, ch)
+            })
+            .collect();
+        scores.iter().enumerate().fold(
+            (0, f64::INFINITY),
+            |b, (i, s)| if *s < b.1 { (i, *s) } else { b },
+        )
+    };
     for ch in [0usize, 1, 0] {
         let (mut lo, mut hi) = (0i32, 14i32);
         loop {
             let cands: Vec<(f64, f64)> = (lo..=hi)
                 .flat_map(|e| RATIOS.iter().map(move |r| (2f64.powi(e), *r)))
                 .collect();
-            let scores: Vec<f64> = cands
-                .par_iter()
-                .map(|&(p, r)| {
-                    let (mut kp2, mut ki2) = (kp, ki);
-                    kp2[ch] = p;
-                    ki2[ch] = p * r;
-                    evaluate(kp2, ki2, ch)
-                })
-                .collect();
             runs += cands.len();
-            let (idx, score) = scores
-                .iter()
-                .enumerate()
-                .fold(
-                    (0, f64::INFINITY),
-                    |b, (i, s)| if *s < b.1 { (i, *s) } else { b },
-                );
+            let (idx, score) = best(&cands, kp, ki, ch);
             let (p, r) = cands[idx];
             kp[ch] = p;
             ki[ch] = p * r;
@@ -163,21 +164,8 @@ fn tune_pid(base: &str, preview: usize, seeds: &[u64]) -> Result<Tuned, Failure>
                 })
             })
             .collect();
-        let scores: Vec<f64> = cands
-            .par_iter()
-            .map(|&(p, r)| {
-                let (mut kp2, mut ki2) = (kp, ki);
-                kp2[ch] = p;
-                ki2[ch] = p * r;
-                evaluate(kp2, ki2, ch)
-            })
-            .collect();
         runs += cands.len();
-        let (idx, score) =
-            scores.iter().enumerate().fold(
-                (0, f64::INFINITY),
-                |b, (i, s)| if *s < b.1 { (i, *s) } else { b },
-            );
+        let (idx, score) = best(&cands, kp, ki, ch);
         if score < best_obj[ch] {
             kp[ch] = cands[idx].0;
             ki[ch] = cands[idx].0 * cands[idx].1;

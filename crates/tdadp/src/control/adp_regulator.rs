@@ -68,40 +68,10 @@ impl StageCost {
     }
 }
 
-/// Settings of the regulator, already checked.
-#[derive(Debug, Clone)]
-pub struct RegulatorSettings {
-    /// α_J.
-    pub critic_rate: Real,
-    /// α_τ.
-    pub action_rate: Real,
-    /// α_Δ.
-    pub resistance_rate: Real,
-    /// Window length j + 1.
-    pub window: usize,
-    /// Learning period n_L (1 = every sample, the literal paper).
-    pub learning_period: usize,
-    /// The action network starts learning at this step (the critic learns alone before).
-    pub actor_start_step: usize,
-    /// Reset the state every this many steps (0: never).
-    pub reset_every: usize,
-    /// Resets draw each state component uniformly from ±this.
-    pub reset_amplitude: Real,
-    /// Probing noise amplitude (input units), uniform in ±a.
-    pub noise_amplitude: Real,
-    /// Time constant of the noise decay, s (None: no decay).
-    pub noise_decay_s: Option<Real>,
-    /// T̂1, T̂2.
-    pub delay_estimates: (usize, usize),
-    /// Sampling period, s.
-    pub dt_s: Real,
-    /// Seed of resets and noise.
-    pub seed: u64,
-}
-
 /// The adp-regulator controller.
 pub struct AdpRegulator {
-    settings: RegulatorSettings,
+    settings: AdpRegulatorConfig,
+    dt_s: Real,
     cost: StageCost,
     critic_basis: Box<dyn Basis>,
     action_basis: Box<dyn Basis>,
@@ -141,7 +111,7 @@ pub struct AdpRegulator {
     updates: usize,
 }
 
-/// What [`AdpRegulator::new`] needs besides the settings.
+/// What [`AdpRegulator::new`] needs besides the (checked) settings.
 pub struct RegulatorParts {
     /// Critic basis φ_c on ξ.
     pub critic_basis: Box<dyn Basis>,
@@ -165,7 +135,14 @@ pub struct RegulatorParts {
 
 impl AdpRegulator {
     /// Assembles the regulator. The matrices must already be checked (Ĥ1 and Q0 invertible).
-    pub fn new(settings: RegulatorSettings, parts: RegulatorParts) -> Self {
+    /// `settings` must have passed the scenario checks; `seed` drives resets and noise.
+    pub fn new(
+        settings: &AdpRegulatorConfig,
+        dt_s: Real,
+        seed: u64,
+        parts: RegulatorParts,
+    ) -> Self {
+        let settings = settings.clone();
         let n = parts.g.nrows();
         let m_u = parts.g.ncols();
         let h1 =
@@ -180,16 +157,16 @@ impl AdpRegulator {
             .resistance_basis
             .as_ref()
             .map(|b| TargetRegression::new(vec![0.0; b.len() * q], q, settings.resistance_rate));
-        let (t1, t2) = settings.delay_estimates;
+        let (t1, t2) = (settings.state_delay_estimate, settings.input_delay_estimate);
         let l_c = parts.critic_basis.len();
         AdpRegulator {
             critic: Critic::new(parts.critic_initial, settings.critic_rate, settings.window),
             action: TargetRegression::new(parts.action_initial, m_u, settings.action_rate),
-            rng: ChaCha8Rng::seed_from_u64(settings.seed),
+            rng: ChaCha8Rng::seed_from_u64(seed),
             resets: EpisodeResets::new(
                 settings.reset_every,
                 settings.reset_amplitude,
-                settings.seed ^ 0x5EED,
+                seed ^ 0x5EED,
             ),
             states: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
             commands: DelayLine::new(m_u, t2 + 1, &vec![0.0; m_u]),
@@ -220,6 +197,7 @@ impl AdpRegulator {
             drives_disturbance: parts.drives_disturbance,
             cost: parts.cost,
             settings,
+            dt_s,
             n,
             m_u,
         }
@@ -241,7 +219,10 @@ impl AdpRegulator {
     }
 
     fn learn(&mut self, k: usize, x: &[Real]) {
-        let (t1, t2) = self.settings.delay_estimates;
+        let (t1, t2) = (
+            self.settings.state_delay_estimate,
+            self.settings.input_delay_estimate,
+        );
         // r(k−1) from the stored sample k−1 (buffers hold it at delay 0).
         let cost = self.cost.eval(
             self.states.delayed(0),
@@ -339,7 +320,7 @@ impl Controller for AdpRegulator {
         self.action_basis.eval(x, &mut self.phi_a);
         self.action.predict(&self.phi_a, &mut self.u);
         if self.settings.noise_amplitude > 0.0 {
-            let t = k as Real * self.settings.dt_s;
+            let t = k as Real * self.dt_s;
             let scale = self.settings.noise_amplitude
                 * self
                     .settings

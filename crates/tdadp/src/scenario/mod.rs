@@ -19,7 +19,7 @@ pub mod tracker;
 use crate::Real;
 use crate::control::Controller;
 use crate::control::adp_regulator::{
-    AdpRegulator, AdpRegulatorConfig, RegulatorParts, RegulatorSettings, StageCost, make_basis,
+    AdpRegulator, AdpRegulatorConfig, RegulatorParts, StageCost, make_basis,
 };
 use crate::control::open_loop::OpenLoop;
 use crate::control::pid::{Pid, PidConfig};
@@ -630,23 +630,10 @@ fn build_regulator(
         ],
         q0: c.q0.as_ref().map(|m| check::matrix(m)),
     };
-    let settings = RegulatorSettings {
-        critic_rate: c.critic_rate,
-        action_rate: c.action_rate,
-        resistance_rate: c.resistance_rate,
-        window: c.window,
-        learning_period: c.learning_period,
-        actor_start_step: c.actor_start_step,
-        reset_every: c.reset_every,
-        reset_amplitude: c.reset_amplitude,
-        noise_amplitude: c.noise_amplitude,
-        noise_decay_s: c.noise_decay_s,
-        delay_estimates: (c.state_delay_estimate, c.input_delay_estimate),
+    AdpRegulator::new(
+        c,
         dt_s,
         seed,
-    };
-    AdpRegulator::new(
-        settings,
         RegulatorParts {
             critic_basis,
             action_basis,
