@@ -143,11 +143,15 @@ pub fn figures(traj: &Trajectory, name: &str) -> Vec<(&'static str, Figure)> {
                 .filter_map(|(i, c)| {
                     let mut pts = points(traj, "t_s", c)?;
                     if *log {
-                        // Zero means "not computed yet": leave it out of a log axis.
+                        // Zero means "not computed yet" (or exactly zero): leave it out of a
+                        // log axis, and the series out if nothing is left.
                         pts.retain(|p| p.1 > 0.0);
                         for p in &mut pts {
                             p.1 = p.1.log10();
                         }
+                    }
+                    if pts.is_empty() {
+                        return None;
                     }
                     let label = c
                         .trim_start_matches(prefix.as_str())
