@@ -18,8 +18,11 @@
 //! |---|---|
 //! | [`plant`] | the [`plant::Plant`] trait; the WMR (eq. 70–73), soil and slope; linear plants |
 //! | [`delay`] | ring-buffer delay lines, bounded time-varying delay profiles |
-//! | [`reference`] | desired trajectories (the paper's v_d = 1.2, ω_d = 1.2 cos(kT), …) |
-//! | [`control`] | the [`control::Controller`] trait; PID baseline, open loop |
+//! | [`approx`] | bases (Gaussian RBF, zero-shifted, quadratic, linear) with Jacobians |
+//! | [`learning`] | the update laws: critic (21–22, 53), action/resistance (28, 37, 56, 59), identifier (65) |
+//! | [`lq`] | Riccati references (LQR, LQ game, Lyapunov) |
+//! | [`mod@reference`] | desired trajectories (the paper's v_d = 1.2, ω_d = 1.2 cos(kT), …) |
+//! | [`control`] | the [`control::Controller`] trait; ADP regulator and tracker, PID baseline, open loop |
 //! | [`sim`] | the closed loop, termination, trajectories |
 //! | [`metrics`] | RMS/IAE/max tracking error per channel and window, control effort |
 //! | [`scenario`] | TOML scenarios: parse, check, build; built-in presets |
@@ -31,6 +34,15 @@
 //! | eq. (1) | [`sim::Simulation::step`] with [`plant::Plant::step`] |
 //! | eq. (70)–(71) | [`plant::wmr`] (M, A, G, B, F_R, Υ, Γ, Ω), [`plant::terrain`] (T_De) |
 //! | eq. (72)–(73) | [`plant::wmr::Discretization`] |
+//! | eq. (16)–(18), (49)–(52) | [`approx`] bases, [`learning::critic::Critic::value`] |
+//! | eq. (20), (46) | [`control::adp_regulator::StageCost`], [`control::adp_tracker::TrackingCost`] |
+//! | eq. (21)–(22), (53) | [`learning::critic::Critic::update`] |
+//! | eq. (26)–(28), (55)–(56) | [`learning::regression::TargetRegression`] (action) |
+//! | eq. (34)–(37), (58)–(59) | [`learning::regression::TargetRegression`] (resistance) |
+//! | eq. (61)–(65) | [`learning::identifier::IdentifierChannel`] |
+//! | eq. (66)–(68) | [`control::adp_tracker::AdpTracker`] (feedforward and total control) |
+//! | Section III per-step algorithm | [`control::adp_regulator::AdpRegulator`] |
+//! | Section IV per-step algorithm | [`control::adp_tracker::AdpTracker`] |
 //!
 //! ## Example
 //!
