@@ -313,8 +313,8 @@ impl Sweep {
         cols.join(",")
     }
 
-    /// Runs run i and returns its CSV row.
-    fn run(&self, i: usize, out_dir: &Path) -> String {
+    /// Runs run i and returns its CSV row (an invalid scenario is a row; a failed write an error).
+    fn run(&self, i: usize, out_dir: &Path) -> anyhow::Result<String> {
         let (c, values) = self.point(i);
         let mut fields = vec![i.to_string(), self.controllers[c].0.clone()];
         fields.extend(values.iter().map(value_text));
@@ -329,8 +329,9 @@ impl Sweep {
             Ok(r) => {
                 if let (true, Some(t)) = (self.trajectories, &r.trajectory) {
                     let dir = out_dir.join("runs");
-                    let _ = fs::create_dir_all(&dir);
-                    let _ = output::write_trajectory(&dir.join(format!("run-{i}.csv")), t);
+                    fs::create_dir_all(&dir)
+                        .with_context(|| format!("cannot create {}", dir.display()))?;
+                    output::write_trajectory(&dir.join(format!("run-{i}.csv")), t)?;
                 }
                 fields.extend(metric_fields(&r));
             }
@@ -339,7 +340,7 @@ impl Sweep {
                 fields.extend(std::iter::repeat_n(String::new(), METRICS.len() - 1));
             }
         }
-        fields.join(",")
+        Ok(fields.join(","))
     }
 }
 
@@ -569,7 +570,7 @@ pub fn sweep(
         .map_err(Failure::other)?;
     pool.install(|| {
         todo.par_iter().try_for_each(|&i| -> anyhow::Result<()> {
-            let row = sweep.run(i, &out_dir);
+            let row = sweep.run(i, &out_dir)?;
             let mut f = writer.lock().map_err(|_| anyhow!("a worker panicked"))?;
             writeln!(f, "{row}")?;
             f.sync_data()?;

@@ -232,3 +232,32 @@ fn bad_sweep_files_are_rejected_with_the_key_named() {
         assert!(err.contains(needle), "{text}: {err}");
     }
 }
+
+#[test]
+fn trajectories_are_written_only_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = "base = \"paper-pid\"\n[parameters]\nsteps = [500]\nseed = { range = [0, 2] }\n";
+    std::fs::write(dir.path().join("no.toml"), small).unwrap();
+    std::fs::write(
+        dir.path().join("yes.toml"),
+        format!("trajectories = true\n{small}"),
+    )
+    .unwrap();
+    assert_eq!(
+        tdadp(&["sweep", "no.toml", "--out", "no"], dir.path())
+            .status
+            .code(),
+        Some(0)
+    );
+    assert_eq!(
+        tdadp(&["sweep", "yes.toml", "--out", "yes"], dir.path())
+            .status
+            .code(),
+        Some(0)
+    );
+    assert!(!dir.path().join("no/runs").exists());
+    for i in 0..2 {
+        let t = std::fs::read_to_string(dir.path().join(format!("yes/runs/run-{i}.csv"))).unwrap();
+        assert_eq!(t.lines().count(), 501, "header and 500 steps");
+    }
+}
