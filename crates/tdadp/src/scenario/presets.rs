@@ -48,7 +48,7 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "paper-mismatch",
-        summary: "paper, true delays above the estimates: T1 = 20, T2 = 14 samples (estimates 18, 12)",
+        summary: "paper, true delays above the estimates: T1 = 20, T2 = 13 samples (estimates 18, 12)",
         source: Source::Derived {
             base: "paper",
             overrides: &[
@@ -56,8 +56,8 @@ pub const PRESETS: &[Preset] = &[
                 ("plant.delay.profile", "\"constant\""),
                 ("plant.delay.state_min", "20"),
                 ("plant.delay.state_max", "20"),
-                ("plant.delay.input_min", "14"),
-                ("plant.delay.input_max", "14"),
+                ("plant.delay.input_min", "13"),
+                ("plant.delay.input_max", "13"),
             ],
         },
     },
