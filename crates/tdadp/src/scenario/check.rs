@@ -245,13 +245,28 @@ fn check_regulator(
     rate("controller.critic_rate", c.critic_rate)?;
     rate("controller.action_rate", c.action_rate)?;
     rate("controller.resistance_rate", c.resistance_rate)?;
-    for (key, v) in [
-        ("controller.window", c.window),
-        ("controller.learning_period", c.learning_period),
-        ("controller.rbf_count", c.rbf_count),
+    // Upper bounds keep set-up memory sane (a window is stored, a delay is a buffer).
+    for (key, v, max) in [
+        ("controller.window", c.window, 100_000),
+        ("controller.learning_period", c.learning_period, 100_000),
+        ("controller.rbf_count", c.rbf_count, 10_000),
+        (
+            "controller.state_delay_estimate",
+            c.state_delay_estimate.max(1),
+            100_000,
+        ),
+        (
+            "controller.input_delay_estimate",
+            c.input_delay_estimate.max(1),
+            100_000,
+        ),
     ] {
-        if v == 0 {
-            return Err(ConfigError::invalid(key, v, "≥ 1"));
+        if v == 0 || v > max {
+            return Err(ConfigError::invalid(
+                key,
+                v,
+                format!("an integer in 1 ..= {max}"),
+            ));
         }
     }
     positive("controller.rbf_width", c.rbf_width)?;

@@ -484,6 +484,13 @@ pub(super) fn check_tracker(
             "λ in (0, 1]",
         ));
     }
+    if c.window > 100_000 {
+        return Err(ConfigError::invalid(
+            "controller.window",
+            c.window,
+            "at most 100000 columns (0 = the number of critic weights)",
+        ));
+    }
     if c.learning_period == 0 {
         return Err(ConfigError::invalid("controller.learning_period", 0, "≥ 1"));
     }
