@@ -58,9 +58,30 @@ reset_every = 100
 reset_amplitude = 1.0
 "#;
 
+/// The plant's A (as in SCENARIO).
+const A: [[f64; 2]; 2] = [[0.95, 0.1], [-0.05, 0.9]];
+
+/// Identifier weights that make it exact: the increment f(ξ) − ξ = (A − I) ξ, on the first
+/// half of z = [ξ; ξ(k − 0)].
+fn exact_identifier(a: &[[f64; 2]; 2]) -> Vec<Vec<f64>> {
+    (0..2)
+        .map(|i| {
+            (0..4)
+                .map(|j| {
+                    if j < 2 {
+                        a[i][j] - if i == j { 1.0 } else { 0.0 }
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
 #[test]
 fn tracking_learners_reach_the_error_lqr_on_a_linear_plant() {
-    let a = DMatrix::from_row_slice(2, 2, &[0.95, 0.1, -0.05, 0.9]);
+    let a = DMatrix::from_fn(2, 2, |i, j| A[i][j]);
     let b = DMatrix::from_row_slice(2, 2, &[0.5, 0.1, 0.0, 0.4]);
     let lqr = dare(&a, &b, &DMatrix::identity(2, 2), &DMatrix::identity(2, 2)).unwrap();
     // A stabilizing initial gain far from the optimum (a much cheaper-control design).
@@ -74,19 +95,7 @@ fn tracking_learners_reach_the_error_lqr_on_a_linear_plant() {
     .k;
     // Weights: critic 0 (quadratic: 3 per channel); action channel i = −K0 row i (linear);
     // identifier exact: increment f(ξ) − ξ = (A − I) ξ on z = [ξ; ξ(k − 0)] (first half).
-    let ident: Vec<Vec<f64>> = (0..2)
-        .map(|i| {
-            (0..4)
-                .map(|j| {
-                    if j < 2 {
-                        a[(i, j)] - if i == j { 1.0 } else { 0.0 }
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        })
-        .collect();
+    let ident = exact_identifier(&A);
     let action: Vec<Vec<f64>> = (0..2)
         .map(|i| (0..2).map(|j| -k0[(i, j)]).collect())
         .collect();
@@ -130,20 +139,7 @@ fn tracking_learners_reach_the_error_lqr_on_a_linear_plant() {
 fn exact_feedforward_keeps_a_plant_started_on_the_reference_on_it() {
     // τ_e = 0 and the identifier exact: e(k+1) = A e(k) from e(0) = 0 stays 0 up to rounding
     // (each step adds a few ulps of |ξ| ≈ 1: far below 1e-12 over 20,000 steps).
-    let a = [[0.95, 0.1], [-0.05, 0.9]];
-    let ident: Vec<Vec<f64>> = (0..2)
-        .map(|i| {
-            (0..4)
-                .map(|j| {
-                    if j < 2 {
-                        a[i][j] - if i == j { 1.0 } else { 0.0 }
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        })
-        .collect();
+    let ident = exact_identifier(&A);
     let weights = json!({
         "critic": [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
         "action": [[0.0, 0.0], [0.0, 0.0]],
