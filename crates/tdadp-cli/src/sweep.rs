@@ -766,13 +766,13 @@ pub fn merge(dirs: &[PathBuf]) -> Result<u8, Failure> {
                     .ok_or_else(|| {
                         Failure::input(anyhow!("{}: a row without a run number", s.display()))
                     })?;
-                if let Some(old) = rows.insert(run, line.clone()) {
-                    if old != line {
-                        return Err(Failure::input(anyhow!(
-                            "run {run} appears twice with different results ({})",
-                            s.display()
-                        )));
-                    }
+                if let Some(old) = rows.insert(run, line.clone())
+                    && old != line
+                {
+                    return Err(Failure::input(anyhow!(
+                        "run {run} appears twice with different results ({})",
+                        s.display()
+                    )));
                 }
             }
         }

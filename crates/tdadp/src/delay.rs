@@ -159,7 +159,7 @@ impl DelaySchedule {
     pub fn next_delay(&mut self) -> usize {
         let k = self.step;
         self.step += 1;
-        if k > 0 && k % self.hold_steps == 0 {
+        if k > 0 && k.is_multiple_of(self.hold_steps) {
             self.current = match self.profile {
                 DelayProfile::Constant => self.min,
                 DelayProfile::Jump => self.rng.random_range(self.min..=self.max),

@@ -52,7 +52,7 @@ impl GaussianRbf {
     /// each function is `φ_j(x) − φ_j(0)` (RESOLVED-7.7), so φ(0) = 0 exactly.
     pub fn new(dim: usize, centres: Vec<Real>, width: Real, shifted: bool) -> Self {
         assert!(
-            dim > 0 && centres.len() % dim == 0,
+            dim > 0 && centres.len().is_multiple_of(dim),
             "centres must be count × dim"
         );
         let mut rbf = GaussianRbf {

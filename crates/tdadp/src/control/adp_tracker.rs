@@ -435,7 +435,7 @@ impl AdpTracker {
                 );
             }
         }
-        if (k % s.learning_period) != 0 {
+        if !k.is_multiple_of(s.learning_period) {
             return;
         }
         // 3.–4. Critic-e per channel, eq. (53), on the lagged column.
@@ -504,7 +504,7 @@ impl AdpTracker {
         let head_end = self.settings.steps / 10;
         let tail_start = self.settings.steps - self.settings.steps / 4;
         // The excitation measure needs an eigen-decomposition (O(L³)): every 5000 steps.
-        if k % 5000 == 0 {
+        if k.is_multiple_of(5000) {
             for i in 0..n {
                 self.excitation[i] = self.channels[i].critic.excitation();
             }

@@ -35,7 +35,7 @@ impl EpisodeResets {
 
     /// At a reset step, writes the new state around `centre` and returns true.
     pub fn draw(&mut self, step: usize, centre: &[Real], state: &mut [Real]) -> bool {
-        if self.every == 0 || step == 0 || step % self.every != 0 {
+        if self.every == 0 || step == 0 || !step.is_multiple_of(self.every) {
             return false;
         }
         for (s, c) in state.iter_mut().zip(centre) {

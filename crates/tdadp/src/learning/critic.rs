@@ -175,7 +175,7 @@ impl Critic {
             self.costs[slot] = cost;
             self.next = (self.next + 1) % self.capacity;
             self.pushes += 1;
-            if self.pushes % Self::REFRESH == 0 {
+            if self.pushes.is_multiple_of(Self::REFRESH) {
                 self.recompute_sums();
             }
             return;
@@ -198,7 +198,7 @@ impl Critic {
         }
         self.next = (self.next + 1) % self.capacity;
         self.pushes += 1;
-        if self.pushes % Self::REFRESH == 0 {
+        if self.pushes.is_multiple_of(Self::REFRESH) {
             self.recompute_sums();
         }
     }

@@ -29,7 +29,7 @@ impl TargetRegression {
     /// A network of L = `initial.len() / outputs` basis functions and `outputs` outputs, with
     /// weights `initial` (row-major L × m: `initial[j * m + c]` = weight of φ_j in output c).
     pub fn new(initial: Vec<Real>, outputs: usize, rate: Real) -> Self {
-        assert!(outputs > 0 && initial.len() % outputs == 0);
+        assert!(outputs > 0 && initial.len().is_multiple_of(outputs));
         TargetRegression {
             weights: initial,
             outputs,

@@ -288,7 +288,7 @@ impl Simulation {
             .add(k, &self.error, &self.command, &self.applied);
         if let Some(traj) = &mut self.trajectory {
             let every = self.settings.record_every.unwrap_or(1);
-            if k % every == 0 {
+            if k.is_multiple_of(every) {
                 self.row.clear();
                 self.row.extend_from_slice(&[k as Real, k as Real * dt]);
                 self.row.extend_from_slice(&self.x);
