@@ -1,5 +1,5 @@
 //! Linear-quadratic reference solutions: the discrete algebraic Riccati equation (DARE) of the
-//! LQR and of the LQ zero-sum game (the sanity cases §8.1–8.2 of `docs/method.md`), solved by
+//! LQR and of the LQ zero-sum game (the sanity cases of `docs/method.md` §3), solved by
 //! iterating the Riccati difference equation to convergence (value iteration).
 //!
 //! The learners never use these; they serve the initial-policy recipe of the tracker, the
@@ -72,7 +72,7 @@ pub fn dare(
     Err(RiccatiError::NoConvergence(MAX_ITER))
 }
 
-/// The LQ zero-sum game `x⁺ = Ax + Bu + Ed`, cost `xᵀQx + uᵀRu − γ² dᵀd` (§8.2): `P` of the
+/// The LQ zero-sum game `x⁺ = Ax + Bu + Ed`, cost `xᵀQx + uᵀRu − γ² dᵀd` (docs/method.md §3): `P` of the
 /// game Riccati equation and the saddle-point gains `u = −K x`, `d = −K_d x`. Fails when
 /// `γ² I − EᵀPE` is not positive definite along the iteration (no saddle point: γ too small).
 pub fn game_dare(

@@ -20,7 +20,7 @@ fn pid_baseline_follows_the_paper_reference() {
     let r = run(&[]);
     assert!(!r.termination.diverged());
     let m = &r.metrics;
-    // The §6.3 criterion "the error enters a small set": the tail max of ‖e‖ is at most 5 %
+    // Theorem 2's "the error enters a small set" (docs/method.md §6): the tail max of ‖e‖ is at most 5 %
     // of ‖e(0)‖ = 1.2·√2.
     let tail_max = m.tail_max_error_norm.unwrap();
     assert!(

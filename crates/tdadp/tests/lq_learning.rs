@@ -1,4 +1,4 @@
-//! The Section III learners reproduce the LQ answers (docs/method.md §8.1–8.2): on linear
+//! The Section III learners reproduce the LQ answers (docs/method.md §3): on linear
 //! systems of sizes 1×1 up to 4×2, stable and unstable, the learned value matrix P and gain K
 //! come within 5 % (relative Frobenius norm) of the Riccati solution, with one set of default
 //! settings; and with a zero-sum resistance term they approach the game Riccati solution.
@@ -103,7 +103,7 @@ fn the_resistance_network_learns_the_zero_sum_game_solution() {
 
 #[test]
 fn bellman_residual_falls_during_learning() {
-    // §6.3 item 4: the residual at the end of learning is below the one at the start.
+    // The Bellman residual decreases (docs/method.md §6): the residual at the end of learning is below the one at the start.
     let case = &cases()[0];
     let s = Scenario::from_toml(&scenario(case, 20_000, ""), case.name, &[]).unwrap();
     let mut sim = s.check().unwrap().build(false).unwrap();

@@ -1,4 +1,4 @@
-//! The checkable claims of Theorem 2 (docs/method.md §6.3) on the `paper` preset: everything
+//! The checkable claims of Theorem 2 (docs/method.md §6) on the `paper` preset: everything
 //! stays finite and bounded (weights, state, tracking error), the tracking error enters a small
 //! set, and the identifier error shrinks; and the same run ten times longer stays bounded.
 
@@ -51,7 +51,7 @@ fn paper_preset_satisfies_the_theorem_claims() {
     let r = run(&[("output.record_every", "10")]);
     check_bounded(&r);
     let m = &r.metrics;
-    // §6.3 item 3: the tail max of ‖e‖ is below 5 % of ‖e(0)‖ (= 1.2·√2).
+    // The error enters a small set: the tail max of ‖e‖ is below 5 % of ‖e(0)‖ (= 1.2·√2).
     let tail_max = m.tail_max_error_norm.unwrap();
     assert!(
         tail_max < 0.05 * m.initial_error_norm,
@@ -61,7 +61,7 @@ fn paper_preset_satisfies_the_theorem_claims() {
     // ... and below the max over the first 10 % of the run.
     let t = r.trajectory.as_ref().unwrap();
     assert!(tail_max < max_over(t, "e_v", 0.0, 0.1).max(max_over(t, "e_omega", 0.0, 0.1)));
-    // §6.3 item 5: the identifier error shrinks (tail RMS below the RMS over the first 10 %).
+    // The identifier error shrinks (tail RMS below the RMS over the first 10 %).
     let learning = &r.controller_report["learning"];
     let (head, tail) = (
         learning["identifier_error_rms_head"].as_f64().unwrap(),

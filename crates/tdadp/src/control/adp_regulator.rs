@@ -468,7 +468,7 @@ pub struct AdpRegulatorConfig {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub q0: Option<Vec<Vec<Real>>>,
     /// Number of trailing plant inputs driven by the resistance network Δ̂ (a simulated
-    /// worst-case adversary, §8.2); 0 (default): Δ̂ only enters the cost.
+    /// worst-case adversary, the LQ game of docs/method.md §3); 0 (default): Δ̂ only enters the cost.
     pub disturbance_inputs: usize,
     /// K0 with τ = −K0 ξ at the start (m × n), required; must stabilize the plant.
     pub initial_gain: Vec<Vec<Real>>,

@@ -2,7 +2,7 @@
 //! resistance-e networks on the tracking error, an online identifier of the internal dynamics
 //! on the delay-augmented state, and the feedforward it feeds, combined in eq. (67).
 //!
-//! Per step k, with ξ(k) measured and ξ_d known (docs/method.md §6, the paper's per-step
+//! Per step k, with ξ(k) measured and ξ_d known (docs/method.md §5, the paper's per-step
 //! algorithm with the lagged timing of RESOLVED-7.12):
 //!
 //! 1. `e(k) = ξ(k) − ξ_d(k)` (44); identifier error `ξ̃(k) = ξ(k) − ξ̂(k)`;

@@ -349,7 +349,7 @@ impl Critic {
         (sq / self.count as Real).sqrt()
     }
 
-    /// The excitation measure of §6.3, `λ_min(ΔΦΔΦᵀ) / ‖ΔΦΔΦᵀ + I‖_F`: learning is meaningful
+    /// The excitation measure (docs/method.md §4), `λ_min(ΔΦΔΦᵀ) / ‖ΔΦΔΦᵀ + I‖_F`: learning is meaningful
     /// only while it is bounded away from 0. O(L³) (cyclic Jacobi in a preallocated buffer, no
     /// allocation): call it on a schedule, not every step.
     pub fn excitation(&mut self) -> Real {

@@ -309,7 +309,7 @@ fn per_channel_len(key: &str, v: &[impl std::fmt::Debug], n: usize) -> Result<()
 }
 
 /// Checks the tracker's settings; pushes the theorems' violated sufficient conditions as
-/// warnings (docs/method.md §6.3 item 1).
+/// warnings (docs/method.md §6).
 pub(super) fn check_tracker(
     c: &TrackerConfig,
     s: &Scenario,
