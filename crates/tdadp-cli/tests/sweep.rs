@@ -27,6 +27,16 @@ adp = "paper"
 pid = "paper-pid"
 "#;
 
+/// Asserts exit code 0, showing stderr otherwise.
+fn succeeded(o: &Output) {
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
@@ -40,12 +50,7 @@ fn results_are_byte_identical_whatever_the_number_of_jobs() {
             &["sweep", "s.toml", "--out", out, "--jobs", jobs],
             dir.path(),
         );
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        succeeded(&o);
     }
     let one = read(&dir.path().join("j1/results.csv"));
     // 2 controllers × 2 grid values × 3 seeds × 2 samples = 24 runs and a header.
@@ -108,12 +113,7 @@ fn a_killed_sweep_resumes_without_losing_or_repeating_runs() {
         &["sweep", "s.toml", "--out", "cut", "--jobs", "2"],
         dir.path(),
     );
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    succeeded(&o);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(
         err.contains(&format!("({} done", lines_before - 1)),
@@ -149,12 +149,7 @@ fn shards_merge_into_the_single_machine_results() {
             &["sweep", "s.toml", "--out", "sharded", "--shard", &shard],
             dir.path(),
         );
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        succeeded(&o);
     }
     // The environment of a Slurm array task selects the shard too.
     let o = Command::new(env!("CARGO_BIN_EXE_tdadp"))
@@ -173,12 +168,7 @@ fn shards_merge_into_the_single_machine_results() {
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
     let o = tdadp(&["merge", "sharded"], dir.path());
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    succeeded(&o);
     assert!(
         read(&dir.path().join("local/results.csv"))
             == read(&dir.path().join("sharded/results.csv"))

@@ -1,18 +1,12 @@
 //! The PID baseline on the paper scenario (`paper-pid`): it follows the reference, and previewing the known
 //! reference by the estimated input delay removes most of the delay's cost in ω.
 
-use tdadp::scenario::{parse_override_value, presets};
+mod common;
+
 use tdadp::sim::RunResult;
 
 fn run(overrides: &[(&str, &str)]) -> RunResult {
-    let o: Vec<_> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
-        .collect();
-    let s = presets::find("paper-pid").unwrap().load_with(&o).unwrap();
-    let mut sim = s.check().unwrap().build(false).unwrap();
-    sim.run();
-    sim.finish()
+    common::run_preset("paper-pid", overrides, false)
 }
 
 #[test]

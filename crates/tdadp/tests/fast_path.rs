@@ -2,21 +2,17 @@
 //! gives the results of the straightforward loops to rounding: on whole paper-preset runs every
 //! recorded signal agrees within 1e-12 (relative to the signal's scale).
 
-use tdadp::scenario::{parse_override_value, presets};
+mod common;
+
 use tdadp::sim::Trajectory;
 
 fn run(preset: &str, reference: bool) -> Trajectory {
-    let o = vec![
-        (
-            "controller.reference_arithmetic".to_string(),
-            parse_override_value(if reference { "true" } else { "false" }),
-        ),
-        ("output.record_every".to_string(), parse_override_value("7")),
+    let reference = if reference { "true" } else { "false" };
+    let o = [
+        ("controller.reference_arithmetic", reference),
+        ("output.record_every", "7"),
     ];
-    let s = presets::find(preset).unwrap().load_with(&o).unwrap();
-    let mut sim = s.check().unwrap().build(true).unwrap();
-    sim.run();
-    sim.finish().trajectory.unwrap()
+    common::run_preset(preset, &o, true).trajectory.unwrap()
 }
 
 #[test]

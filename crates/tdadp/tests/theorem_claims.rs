@@ -2,18 +2,12 @@
 //! stays finite and bounded (weights, state, tracking error), the tracking error enters a small
 //! set, and the identifier error shrinks; and the same run ten times longer stays bounded.
 
-use tdadp::scenario::{parse_override_value, presets};
+mod common;
+
 use tdadp::sim::{RunResult, Trajectory};
 
 fn run(overrides: &[(&str, &str)]) -> RunResult {
-    let o: Vec<_> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
-        .collect();
-    let s = presets::find("paper").unwrap().load_with(&o).unwrap();
-    let mut sim = s.check().unwrap().build(true).unwrap();
-    sim.run();
-    sim.finish()
+    common::run_preset("paper", overrides, true)
 }
 
 /// Max |column| over the rows in [from, to) (fractions of the run).

@@ -178,3 +178,18 @@ pub fn learn(case: &Case, steps: usize, extra: &str) -> (f64, f64, Option<usize>
     let (ep, ek) = errors(&r.controller_report);
     (ep, ek, reached)
 }
+
+/// Runs a built-in preset with `key = value` overrides (values in TOML syntax) to the end.
+pub fn run_preset(name: &str, overrides: &[(&str, &str)], record: bool) -> tdadp::sim::RunResult {
+    let o: Vec<_> = overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), tdadp::scenario::parse_override_value(v)))
+        .collect();
+    let s = tdadp::scenario::presets::find(name)
+        .unwrap()
+        .load_with(&o)
+        .unwrap();
+    let mut sim = s.check().unwrap().build(record).unwrap();
+    sim.run();
+    sim.finish()
+}
