@@ -6,7 +6,8 @@ use crate::Failure;
 use std::time::Instant;
 use tdadp::scenario::{parse_override_value, presets};
 
-/// Median steps per second of `repeats` runs of `preset` with `overrides`, without recording.
+/// Median steps per second of `repeats` runs of `preset` with `overrides`, without recording,
+/// after one untimed warm-up run.
 fn steps_per_second(
     preset: &str,
     overrides: &[(&str, &str)],
@@ -23,7 +24,8 @@ fn steps_per_second(
         .map_err(Failure::input)?;
     let steps = checked.scenario().steps;
     let mut rates = Vec::with_capacity(repeats);
-    for _ in 0..repeats {
+    // One untimed run first: the CPU's clock ramps up and the pages fault in.
+    for run in 0..=repeats {
         let mut sim = checked.build(false).map_err(Failure::input)?;
         let start = Instant::now();
         sim.run();
@@ -34,7 +36,9 @@ fn steps_per_second(
                 "{preset}: the benchmark run diverged at step {step} ({signal})"
             )));
         }
-        rates.push(steps as f64 / secs);
+        if run > 0 {
+            rates.push(steps as f64 / secs);
+        }
     }
     rates.sort_by(f64::total_cmp);
     Ok((rates[rates.len() / 2], steps))

@@ -69,6 +69,7 @@ pub mod approx;
 pub mod control;
 pub mod delay;
 pub mod error;
+mod kernels;
 pub mod learning;
 pub mod lq;
 pub mod metrics;

@@ -9,11 +9,14 @@
 //! - [`Linear`]: `φ(x) = x` (the LQ action: `u = Wᵀ x`);
 //! - [`Stacked`]: several bases side by side (e.g. quadratic + Gaussian).
 
+mod exp;
 mod halton;
 
+pub use exp::exp_poly;
 pub use halton::halton_points;
 
 use crate::Real;
+use crate::kernels;
 
 /// A basis `φ: ℝⁿ → ℝᴸ` with its Jacobian. Evaluation must not allocate.
 pub trait Basis: Send + Sync + std::fmt::Debug {
@@ -38,13 +41,24 @@ pub trait Basis: Send + Sync + std::fmt::Debug {
 }
 
 /// Gaussian radial basis functions, optionally shifted so that φ(0) = 0.
+///
+/// The exponentials of all nodes are taken in one batch ([`exp_poly`] in a loop compiled for
+/// the CPU's widest vector unit, chosen at run time). [`GaussianRbf::with_reference_loops`]
+/// evaluates node by node instead (the reference the batch is tested against), and
+/// [`GaussianRbf::with_library_exp`] node by node with the C library's `exp`.
 #[derive(Debug, Clone)]
 pub struct GaussianRbf {
     dim: usize,
+    /// Row-major `count × dim`.
     centres: Vec<Real>,
+    /// The same centres dimension-major, each dimension padded to whole batches of nodes
+    /// (`dim × padded count`): the batch loop runs over nodes.
+    centres_by_dim: Vec<Real>,
     inv_width2: Real,
     offsets: Vec<Real>,
     slopes: Vec<Real>,
+    reference_loops: bool,
+    library_exp: bool,
 }
 
 impl GaussianRbf {
@@ -55,39 +69,82 @@ impl GaussianRbf {
             dim > 0 && centres.len().is_multiple_of(dim),
             "centres must be count × dim"
         );
+        let count = centres.len() / dim;
+        let padded = kernels::padded(count, kernels::GAUSSIAN_BATCH);
+        let mut centres_by_dim = vec![0.0; dim * padded];
+        for j in 0..count {
+            for i in 0..dim {
+                centres_by_dim[i * padded + j] = centres[j * dim + i];
+            }
+        }
         let mut rbf = GaussianRbf {
             dim,
             centres,
+            centres_by_dim,
             inv_width2: 1.0 / (width * width),
-            offsets: Vec::new(),
+            offsets: vec![0.0; count],
             slopes: Vec::new(),
+            reference_loops: false,
+            library_exp: false,
         };
-        let count = rbf.centres.len() / dim;
-        rbf.offsets = vec![0.0; count];
         if shifted {
-            let zero = vec![0.0; dim];
-            let mut phi0 = vec![0.0; count];
-            rbf.eval(&zero, &mut phi0);
-            rbf.offsets = phi0;
+            rbf.set_offsets();
         }
         rbf
+    }
+
+    /// Evaluates node by node (the straightforward loop) instead of in vector batches; the
+    /// same [`exp_poly`], so the values agree to the last bit.
+    pub fn with_reference_loops(mut self, on: bool) -> Self {
+        self.reference_loops = on;
+        self.refresh_shift();
+        self
+    }
+
+    /// Takes the exponentials with the C library's `exp`, node by node, instead of
+    /// [`exp_poly`] (the two differ by at most one ulp; offsets and slopes are recomputed).
+    pub fn with_library_exp(mut self, on: bool) -> Self {
+        self.library_exp = on;
+        self.refresh_shift();
+        self
+    }
+
+    /// Recomputes the shift φ(0) and the slope at 0 (if any) with the current evaluation.
+    fn refresh_shift(&mut self) {
+        if self.offsets.iter().any(|o| *o != 0.0) {
+            self.set_offsets();
+        }
+        if !self.slopes.is_empty() {
+            self.set_slopes();
+        }
     }
 
     /// Also subtracts the slope at 0, `φ_j(x) − φ_j(0) − ∇φ_j(0)ᵀx`, so that both φ(0) = 0 and
     /// ∇φ(0) = 0 (TDADP-6: a value function with its minimum at e = 0 has no slope there).
     pub fn flat_at_zero(mut self) -> Self {
-        let (n, l) = (self.dim, self.len());
-        let zero = vec![0.0; n];
-        let mut jac = vec![0.0; l * n];
+        self.set_slopes();
+        if self.offsets.iter().all(|o| *o == 0.0) {
+            self.set_offsets();
+        }
+        self
+    }
+
+    fn set_offsets(&mut self) {
+        let zero = vec![0.0; self.dim];
+        let mut phi0 = vec![0.0; self.len()];
+        self.offsets.fill(0.0);
+        let slopes = std::mem::take(&mut self.slopes);
+        self.eval(&zero, &mut phi0);
+        self.slopes = slopes;
+        self.offsets = phi0;
+    }
+
+    fn set_slopes(&mut self) {
+        let zero = vec![0.0; self.dim];
+        let mut jac = vec![0.0; self.len() * self.dim];
         self.slopes = Vec::new();
         self.jacobian(&zero, &mut jac);
         self.slopes = jac;
-        if self.offsets.iter().all(|o| *o == 0.0) {
-            let mut phi0 = vec![0.0; l];
-            self.eval(&zero, &mut phi0);
-            self.offsets = phi0;
-        }
-        self
     }
 
     /// `count` RBFs with centres on the Halton set scaled into the box `[lo_i, hi_i]`.
@@ -100,10 +157,30 @@ impl GaussianRbf {
         &self.centres[j * self.dim..(j + 1) * self.dim]
     }
 
-    fn raw(&self, j: usize, x: &[Real]) -> Real {
-        let c = self.centre(j);
-        let d2: Real = x.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
-        (-d2 * self.inv_width2).exp()
+    /// The unshifted Gaussian of node j, alone.
+    fn gaussian(&self, j: usize, x: &[Real]) -> Real {
+        let d2: Real = x
+            .iter()
+            .zip(self.centre(j))
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum();
+        if self.library_exp {
+            (-d2 * self.inv_width2).exp()
+        } else {
+            exp_poly(-d2 * self.inv_width2)
+        }
+    }
+
+    /// The unshifted Gaussians `exp(−‖x − c_j‖² / w²)` of all nodes, into `out`.
+    fn gaussians(&self, x: &[Real], out: &mut [Real]) {
+        let out = &mut out[..self.len()];
+        if self.reference_loops || self.library_exp {
+            for (j, o) in out.iter_mut().enumerate() {
+                *o = self.gaussian(j, x);
+            }
+        } else {
+            kernels::gaussians(&self.centres_by_dim, x, self.inv_width2, out);
+        }
     }
 }
 
@@ -112,12 +189,13 @@ impl Basis for GaussianRbf {
         self.dim
     }
     fn len(&self) -> usize {
-        self.centres.len() / self.dim
+        self.offsets.len()
     }
     fn eval(&self, x: &[Real], out: &mut [Real]) {
         let n = self.dim;
+        self.gaussians(x, out);
         for (j, o) in out.iter_mut().enumerate().take(self.len()) {
-            *o = self.raw(j, x) - self.offsets[j];
+            *o -= self.offsets[j];
             if !self.slopes.is_empty() {
                 *o -= (0..n).map(|i| self.slopes[j * n + i] * x[i]).sum::<Real>();
             }
@@ -128,8 +206,8 @@ impl Basis for GaussianRbf {
     fn jacobian(&self, x: &[Real], out: &mut [Real]) {
         let n = self.dim;
         for j in 0..self.len() {
-            let g = self.raw(j, x);
             let c = self.centre(j);
+            let g = self.gaussian(j, x);
             for i in 0..n {
                 out[j * n + i] = -2.0 * self.inv_width2 * (x[i] - c[i]) * g;
                 if !self.slopes.is_empty() {
@@ -140,8 +218,9 @@ impl Basis for GaussianRbf {
     }
     fn eval_with_jacobian(&self, x: &[Real], out: &mut [Real], jac: &mut [Real]) {
         let n = self.dim;
+        self.gaussians(x, out);
         for j in 0..self.len() {
-            let g = self.raw(j, x);
+            let g = out[j];
             let c = self.centre(j);
             let mut v = g - self.offsets[j];
             for i in 0..n {

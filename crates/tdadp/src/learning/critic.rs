@@ -9,12 +9,17 @@
 //! ```
 //!
 //! With `G = ΔΦ ΔΦᵀ = Σ_i Δφ_i Δφ_iᵀ` and `b = Σ_i Δφ_i r_i` the step is
-//! `ŵ_c ← ŵ_c − α_J (G ŵ_c + b) / ‖G + I‖_F`. G and b are
-//! window sums, updated incrementally as a column enters and the oldest leaves (O(L²) per
-//! step, independent of the window length), and recomputed from the stored window every
-//! [`Critic::REFRESH`] pushes so that rounding cannot accumulate.
+//! `ŵ_c ← ŵ_c − α_J (G ŵ_c + b) / ‖G + I‖_F`. G and b are window sums, updated incrementally
+//! as a column enters and the oldest leaves (O(L²) per step, independent of the window length),
+//! and recomputed from the stored window every [`Critic::REFRESH`] pushes so that rounding
+//! cannot accumulate. The fast path keeps G row-major with rows padded to whole vector batches
+//! (zeros beyond L) and runs the rank-two update and `G ŵ` with `‖G‖_F` through the vector
+//! kernels; [`Critic::with_reference_arithmetic`] instead evaluates eq. (22) literally from
+//! the stored columns every step (`E_J` column by column, `ΔΦ E_Jᵀ`, and `ΔΦ ΔΦᵀ` formed
+//! afresh for the norm), the reference the fast path is tested against.
 
 use crate::Real;
+use crate::kernels::{self, LANES};
 
 /// How the critic's weights are updated from the window.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,6 +44,8 @@ pub enum CriticLaw {
 /// The windowed critic of eq. (21)–(22) (and (53) on the error coordinates).
 #[derive(Debug, Clone)]
 pub struct Critic {
+    len: usize,
+    /// ŵ_c, padded with zeros to `stride`.
     weights: Vec<Real>,
     rate: Real,
     law: CriticLaw,
@@ -46,15 +53,28 @@ pub struct Critic {
     gain: Vec<Real>,
     eigen_scratch: Vec<Real>,
     reference_arithmetic: bool,
+    /// L rounded up to whole vector batches: the length of every stored vector and G's row stride.
+    stride: usize,
     capacity: usize,
+    /// The window's columns Δφ (slot-major, each `stride` long, zero-padded).
     columns: Vec<Real>,
     costs: Vec<Real>,
     next: usize,
     count: usize,
+    /// G = Σ Δφ Δφᵀ, row-major `L × stride`, zero beyond column L.
     gram: Vec<Real>,
+    /// b = Σ Δφ r.
     cross: Vec<Real>,
     pushes: usize,
+    /// The newest column and the one it replaced (padded), while their rank-two update of G is
+    /// pending: it is applied in the same sweep of G as the weight update.
+    incoming: Vec<Real>,
+    outgoing: Vec<Real>,
+    pending: bool,
+    zeros: Vec<Real>,
+    /// `G ŵ + b` (padded), and the Bellman residuals of the window (reference path).
     scratch: Vec<Real>,
+    residuals: Vec<Real>,
 }
 
 impl Critic {
@@ -66,23 +86,33 @@ impl Critic {
     pub fn new(initial: Vec<Real>, rate: Real, window: usize) -> Self {
         let l = initial.len();
         assert!(window >= 1);
+        let stride = kernels::padded(l.max(1), LANES);
+        let mut weights = initial;
+        weights.resize(stride, 0.0);
         Critic {
-            weights: initial,
+            len: l,
+            weights,
             rate,
             law: CriticLaw::Gradient,
             covariance: Vec::new(),
             gain: Vec::new(),
             eigen_scratch: vec![0.0; l * l],
             reference_arithmetic: false,
+            stride,
             capacity: window,
-            columns: vec![0.0; window * l],
+            columns: vec![0.0; window * stride],
             costs: vec![0.0; window],
             next: 0,
             count: 0,
-            gram: vec![0.0; l * l],
+            gram: vec![0.0; l * stride],
             cross: vec![0.0; l],
             pushes: 0,
-            scratch: vec![0.0; l],
+            incoming: vec![0.0; stride],
+            outgoing: vec![0.0; stride],
+            pending: false,
+            zeros: vec![0.0; stride],
+            scratch: vec![0.0; stride],
+            residuals: vec![0.0; window],
         }
     }
 
@@ -103,9 +133,9 @@ impl Critic {
         self
     }
 
-    /// Uses the straightforward loops of the equations instead of the fast ones (fused window
-    /// update, four-way dot products). Results agree to rounding (a test checks 1e-12 on whole
-    /// runs); the straightforward loops are the reference for the fast path.
+    /// Evaluates eq. (22) literally from the stored columns every step instead of through the
+    /// incremental window sums and the vector kernels. Results agree to rounding (a test checks
+    /// 1e-12 on whole runs); this is the reference for the fast path, O(L² · window) per step.
     pub fn with_reference_arithmetic(mut self, on: bool) -> Self {
         self.reference_arithmetic = on;
         self
@@ -113,22 +143,22 @@ impl Critic {
 
     /// Number of weights L.
     pub fn len(&self) -> usize {
-        self.weights.len()
+        self.len
     }
 
     /// Whether the critic has no weights.
     pub fn is_empty(&self) -> bool {
-        self.weights.is_empty()
+        self.len == 0
     }
 
     /// ŵ_c.
     pub fn weights(&self) -> &[Real] {
-        &self.weights
+        &self.weights[..self.len]
     }
 
     /// Replaces ŵ_c (e.g. from a saved run).
     pub fn set_weights(&mut self, w: &[Real]) {
-        self.weights.copy_from_slice(w);
+        self.weights[..self.len].copy_from_slice(w);
     }
 
     /// Columns currently in the window.
@@ -138,116 +168,121 @@ impl Critic {
 
     /// Ĵ = ŵ_cᵀ φ.
     pub fn value(&self, phi: &[Real]) -> Real {
-        dot(&self.weights, phi)
+        dot(self.weights(), phi)
     }
 
     /// ∇Ĵ(x) = J_φ(x)ᵀ ŵ_c from the basis Jacobian (row-major L × n), into `out` (length n).
     pub fn gradient(&self, jacobian: &[Real], out: &mut [Real]) {
         let n = out.len();
         out.fill(0.0);
-        for (j, w) in self.weights.iter().enumerate() {
+        for (j, w) in self.weights().iter().enumerate() {
             for i in 0..n {
                 out[i] += jacobian[j * n + i] * w;
             }
         }
     }
 
+    /// The stored column of window slot `s` (length L).
+    fn column(&self, s: usize) -> &[Real] {
+        &self.columns[s * self.stride..s * self.stride + self.len]
+    }
+
     /// Adds the column (Δφ, r) to the window, dropping the oldest when full.
     pub fn push(&mut self, delta_phi: &[Real], cost: Real) {
-        let l = self.len();
+        let (l, p) = (self.len, self.stride);
+        self.apply_pending();
         let slot = self.next;
-        if self.count == self.capacity && !self.reference_arithmetic {
-            // One pass over G: G += Δφ Δφᵀ − old oldᵀ.
-            let old = &self.columns[slot * l..(slot + 1) * l];
-            let old_cost = self.costs[slot];
-            let (d, o) = (&delta_phi[..l], &old[..l]);
-            for (i, row) in self.gram.chunks_exact_mut(l).enumerate() {
-                let (di, oi) = (d[i], o[i]);
-                let row = &mut row[..l];
-                for j in 0..l {
-                    row[j] += di * d[j] - oi * o[j];
-                }
-            }
+        if self.count < self.capacity {
+            self.count += 1;
+        }
+        // A slot not yet used holds zeros (column and cost): replacing it removes nothing.
+        let old_cost = self.costs[slot];
+        let old = &self.columns[slot * p..(slot + 1) * p];
+        if !self.reference_arithmetic {
             for ((c, &d), &o) in self.cross.iter_mut().zip(delta_phi).zip(old) {
                 *c += d * cost - o * old_cost;
             }
-            self.columns[slot * l..(slot + 1) * l].copy_from_slice(delta_phi);
-            self.costs[slot] = cost;
-            self.next = (self.next + 1) % self.capacity;
-            self.pushes += 1;
-            if self.pushes.is_multiple_of(Self::REFRESH) {
-                self.recompute_sums();
-            }
-            return;
+            self.outgoing.copy_from_slice(old);
+            self.incoming[..l].copy_from_slice(&delta_phi[..l]);
+            self.pending = true;
         }
-        if self.count == self.capacity {
-            let old = &self.columns[slot * l..(slot + 1) * l];
-            let old_cost = self.costs[slot];
-            add_outer(&mut self.gram, old, -1.0);
-            for (c, o) in self.cross.iter_mut().zip(old) {
-                *c -= o * old_cost;
-            }
-        } else {
-            self.count += 1;
-        }
-        self.columns[slot * l..(slot + 1) * l].copy_from_slice(delta_phi);
+        self.columns[slot * p..slot * p + l].copy_from_slice(&delta_phi[..l]);
         self.costs[slot] = cost;
-        add_outer(&mut self.gram, delta_phi, 1.0);
-        for (c, d) in self.cross.iter_mut().zip(delta_phi) {
-            *c += d * cost;
-        }
         self.next = (self.next + 1) % self.capacity;
         self.pushes += 1;
-        if self.pushes.is_multiple_of(Self::REFRESH) {
+        if !self.reference_arithmetic && self.pushes.is_multiple_of(Self::REFRESH) {
             self.recompute_sums();
+        }
+    }
+
+    /// Applies a pending rank-two update of G on its own (when no weight update followed).
+    fn apply_pending(&mut self) {
+        if self.pending {
+            kernels::rank_two_update(&mut self.gram, self.len, &self.incoming, &self.outgoing);
+            self.pending = false;
         }
     }
 
     /// Empties the window (the weights stay).
     pub fn clear_window(&mut self) {
+        self.pending = false;
         self.count = 0;
         self.next = 0;
+        self.columns.fill(0.0);
+        self.costs.fill(0.0);
         self.gram.fill(0.0);
         self.cross.fill(0.0);
     }
 
+    /// G and b afresh from the stored columns, in place (no allocation: this runs in the loop).
     fn recompute_sums(&mut self) {
-        let l = self.len();
+        let (l, p) = (self.len, self.stride);
         self.gram.fill(0.0);
         self.cross.fill(0.0);
         for s in 0..self.count {
-            let col = &self.columns[s * l..(s + 1) * l];
-            add_outer(&mut self.gram, col, 1.0);
-            for (c, d) in self.cross.iter_mut().zip(col) {
-                *c += d * self.costs[s];
+            let col = &self.columns[s * p..s * p + l];
+            for i in 0..l {
+                for j in 0..l {
+                    self.gram[i * p + j] += col[i] * col[j];
+                }
+                self.cross[i] += col[i] * self.costs[s];
             }
         }
+        self.pending = false;
     }
 
-    /// The window sums (G, b) as maintained incrementally.
-    pub fn window_sums(&self) -> (&[Real], &[Real]) {
-        (&self.gram, &self.cross)
+    /// The window sums (G row-major L × L, b) as maintained incrementally by the fast path.
+    pub fn window_sums(&self) -> (Vec<Real>, Vec<Real>) {
+        let (l, p) = (self.len, self.stride);
+        let mut current = self.gram.clone();
+        if self.pending {
+            kernels::rank_two_update(&mut current, l, &self.incoming, &self.outgoing);
+        }
+        let mut g = vec![0.0; l * l];
+        for i in 0..l {
+            g[i * l..(i + 1) * l].copy_from_slice(&current[i * p..i * p + l]);
+        }
+        (g, self.cross.clone())
     }
 
     /// The window sums (G, b) computed directly from the stored columns (for checks).
     pub fn window_sums_direct(&self) -> (Vec<Real>, Vec<Real>) {
         let mut copy = self.clone();
         copy.recompute_sums();
-        (copy.gram, copy.cross)
+        copy.window_sums()
     }
 
-    /// ‖G + I‖_F, the normalizer of eq. (22).
+    /// ‖G + I‖_F, the normalizer of eq. (22), with G formed from the stored columns.
     pub fn normalizer(&self) -> Real {
-        let l = self.len();
-        if !self.reference_arithmetic {
-            // ‖G + I‖² = ‖G‖² + 2 tr G + L.
-            let trace: Real = (0..l).map(|i| self.gram[i * l + i]).sum();
-            return (dot_fast(&self.gram, &self.gram) + 2.0 * trace + l as Real).sqrt();
-        }
+        let l = self.len;
         let mut s = 0.0;
         for i in 0..l {
             for j in 0..l {
-                let g = self.gram[i * l + j] + if i == j { 1.0 } else { 0.0 };
+                let mut g = if i == j { 1.0 } else { 0.0 };
+                for slot in 0..self.count {
+                    let col = self.column(slot);
+                    g += col[i] * col[j];
+                }
                 s += g * g;
             }
         }
@@ -270,34 +305,51 @@ impl Critic {
             self.least_squares_step(forgetting, max_trace);
             return;
         }
-        let l = self.len();
-        let step = self.rate / self.normalizer();
-        // scratch = G ŵ + b = ΔΦ E_Jᵀ.
-        if self.reference_arithmetic {
-            for i in 0..l {
-                let row = &self.gram[i * l..(i + 1) * l];
-                self.scratch[i] = dot(row, &self.weights) + self.cross[i];
+        let l = self.len;
+        // scratch = ΔΦ E_Jᵀ = G ŵ + b.
+        let norm = if self.reference_arithmetic {
+            for s in 0..self.count {
+                self.residuals[s] = dot(self.weights(), self.column(s)) + self.costs[s];
             }
+            self.scratch.fill(0.0);
+            for s in 0..self.count {
+                let e = self.residuals[s];
+                let col = &self.columns[s * self.stride..s * self.stride + l];
+                for (y, c) in self.scratch.iter_mut().zip(col) {
+                    *y += c * e;
+                }
+            }
+            self.normalizer()
         } else {
-            for ((s, row), c) in self
-                .scratch
-                .iter_mut()
-                .zip(self.gram.chunks_exact(l))
-                .zip(&self.cross)
-            {
-                *s = dot_fast(row, &self.weights) + c;
-            }
-        }
+            let columns = if self.pending {
+                (&self.incoming[..], &self.outgoing[..])
+            } else {
+                (&self.zeros[..], &self.zeros[..])
+            };
+            let squares = kernels::window_pass(
+                &mut self.gram,
+                l,
+                columns,
+                &self.weights,
+                &self.cross,
+                &mut self.scratch,
+            );
+            self.pending = false;
+            let trace: Real = (0..l).map(|i| self.gram[i * self.stride + i]).sum();
+            // ‖G + I‖² = ‖G‖² + 2 tr G + L.
+            (squares + 2.0 * trace + l as Real).sqrt()
+        };
+        let step = self.rate / norm;
         for (w, g) in self.weights.iter_mut().zip(&self.scratch) {
             *w -= step * g;
         }
     }
 
     fn least_squares_step(&mut self, forgetting: Real, max_trace: Real) {
-        let l = self.len();
+        let l = self.len;
         let newest = (self.next + self.capacity - 1) % self.capacity;
-        let col = &self.columns[newest * l..(newest + 1) * l];
-        let residual = dot(&self.weights, col) + self.costs[newest];
+        let col = &self.columns[newest * self.stride..newest * self.stride + l];
+        let residual = dot(&self.weights[..l], col) + self.costs[newest];
         // k = P Δφ / (λ + Δφᵀ P Δφ);  ŵ ← ŵ − k e;  P ← (P − k Δφᵀ P) / λ.
         for i in 0..l {
             self.gain[i] = dot(&self.covariance[i * l..(i + 1) * l], col);
@@ -330,7 +382,7 @@ impl Critic {
     /// RMS of the Bellman residual E_J over the window, column by column (O(L · window): exact
     /// even when the residual is far below the costs, where ŵᵀGŵ + 2ŵᵀb + c would cancel).
     pub fn residual_rms(&self) -> Real {
-        self.residual_rms_with(&self.weights)
+        self.residual_rms_with(self.weights())
     }
 
     /// RMS of the Bellman residual over the window for other weights (e.g. the initial ones:
@@ -339,10 +391,9 @@ impl Critic {
         if self.count == 0 {
             return 0.0;
         }
-        let l = self.len();
         let sq: Real = (0..self.count)
             .map(|s| {
-                let e = dot(weights, &self.columns[s * l..(s + 1) * l]) + self.costs[s];
+                let e = dot(weights, self.column(s)) + self.costs[s];
                 e * e
             })
             .sum();
@@ -353,15 +404,23 @@ impl Critic {
     /// only while it is bounded away from 0. O(L³) (cyclic Jacobi in a preallocated buffer, no
     /// allocation): call it on a schedule, not every step.
     pub fn excitation(&mut self) -> Real {
-        let l = self.len();
-        self.eigen_scratch.copy_from_slice(&self.gram);
+        let l = self.len;
+        self.eigen_scratch.fill(0.0);
+        for s in 0..self.count {
+            let col = &self.columns[s * self.stride..s * self.stride + l];
+            for i in 0..l {
+                for j in 0..l {
+                    self.eigen_scratch[i * l + j] += col[i] * col[j];
+                }
+            }
+        }
         let lambda_min = symmetric_min_eigenvalue(&mut self.eigen_scratch, l);
         lambda_min.max(0.0) / self.normalizer()
     }
 
     /// ‖ŵ_c‖.
     pub fn norm(&self) -> Real {
-        dot(&self.weights, &self.weights).sqrt()
+        dot(self.weights(), self.weights()).sqrt()
     }
 }
 
@@ -406,36 +465,9 @@ fn symmetric_min_eigenvalue(a: &mut [Real], l: usize) -> Real {
     (0..l).map(|i| a[i * l + i]).fold(Real::INFINITY, Real::min)
 }
 
-/// Σ a_i b_i with four independent partial sums (so the compiler can vectorize it).
-pub(crate) fn dot_fast(a: &[Real], b: &[Real]) -> Real {
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    let mut acc = [0.0; 4];
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
-}
-
 /// Σ a_i b_i.
 pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn add_outer(m: &mut [Real], v: &[Real], sign: Real) {
-    let l = v.len();
-    for i in 0..l {
-        let vi = sign * v[i];
-        for j in 0..l {
-            m[i * l + j] += vi * v[j];
-        }
-    }
 }
 
 #[cfg(test)]
@@ -460,6 +492,38 @@ mod tests {
                     assert!((x - y).abs() < 1e-10, "{x} vs {y}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn fused_window_step_matches_the_literal_eq_22() {
+        // The fast path (pending rank-two update fused with G ŵ and ‖G‖_F, rows padded to
+        // vector batches, L = 13 not a multiple of the batch) against eq. (22) evaluated from
+        // the stored columns, over window fills, evictions, a refresh and a cleared window,
+        // with updates skipped now and then (a pending update applied on its own).
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let initial: Vec<Real> = (0..13).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut fast = Critic::new(initial.clone(), 0.3, 9);
+        let mut literal = Critic::new(initial, 0.3, 9).with_reference_arithmetic(true);
+        for k in 0..(Critic::REFRESH + 500) {
+            if k == 3000 {
+                fast.clear_window();
+                literal.clear_window();
+            }
+            let col: Vec<Real> = (0..13).map(|_| rng.random_range(-0.5..0.5)).collect();
+            let cost = rng.random_range(0.0..1.0);
+            for c in [&mut fast, &mut literal] {
+                c.push(&col, cost);
+                if k % 7 != 3 {
+                    c.update();
+                }
+            }
+        }
+        // Both are contractions of the same iteration (α/‖G + I‖ < 1); rounding differences of
+        // a few ulps per step stay at that level: 1e-12 of weights of size ≤ 1 leaves room
+        // for about 10⁴ ulps.
+        for (a, b) in fast.weights().iter().zip(literal.weights()) {
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
         }
     }
 

@@ -148,6 +148,9 @@ pub struct TrackerConfig {
     /// Use the straightforward loops of the learning laws instead of the fast path (slower;
     /// the reference the fast path is tested against, default false).
     pub reference_arithmetic: bool,
+    /// Take the Gaussians' exponentials with the C library's `exp` instead of the project's
+    /// vectorizable one (they differ by at most one ulp; default false).
+    pub libm_exp: bool,
     /// Start from the weights of an earlier run's `weights.json` (path; read by the CLI).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_weights: Option<String>,
@@ -211,6 +214,7 @@ impl Default for TrackerConfig {
             reset_every: 0,
             reset_amplitude: 0.1,
             reference_arithmetic: false,
+            libm_exp: false,
             initial_weights: None,
         }
     }
@@ -630,7 +634,9 @@ fn error_basis(choice: BasisChoice, nodes: usize, c: &TrackerConfig, flat: bool)
     let n = c.error_box.len();
     let lo: Vec<Real> = c.error_box.iter().map(|b| -b).collect();
     let rbf = || {
-        let g = GaussianRbf::on_halton(nodes, &lo, &c.error_box, c.error_width, true);
+        let g = GaussianRbf::on_halton(nodes, &lo, &c.error_box, c.error_width, true)
+            .with_reference_loops(c.reference_arithmetic)
+            .with_library_exp(c.libm_exp);
         Box::new(if flat { g.flat_at_zero() } else { g }) as Box<dyn Basis>
     };
     match choice {
@@ -658,13 +664,17 @@ fn identifier_basis(c: &TrackerConfig, n: usize, channel: usize) -> Box<dyn Basi
         .copied()
         .collect();
     let rbf = || {
-        Box::new(GaussianRbf::on_halton(
-            c.identifier_nodes[channel],
-            &lo,
-            &hi,
-            c.identifier_width,
-            false,
-        )) as Box<dyn Basis>
+        Box::new(
+            GaussianRbf::on_halton(
+                c.identifier_nodes[channel],
+                &lo,
+                &hi,
+                c.identifier_width,
+                false,
+            )
+            .with_reference_loops(c.reference_arithmetic)
+            .with_library_exp(c.libm_exp),
+        ) as Box<dyn Basis>
     };
     match c.identifier_terms {
         BasisChoice::Linear => Box::new(Linear::new(2 * n)),

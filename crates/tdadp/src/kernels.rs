@@ -1,0 +1,160 @@
+//! The hot loops of a control step, written for the vector unit: the Gaussians of a basis and
+//! the critic's window sums (eq. 22). Everything else in the step is small.
+//!
+//! Each kernel is compiled for AVX-512, AVX2 and the baseline instruction set, and the best one
+//! for the CPU is chosen at run time (the `multiversion` crate; one indirect call). Vectors are
+//! padded to whole batches of [`LANES`] numbers so that every loop is a fixed-size batch with no
+//! scalar remainder. No fused multiply-adds are formed (Rust never contracts `a * b + c`), and
+//! the order of every sum is fixed by the source, not by the instruction set: each compiled
+//! version gives the same bits, so results do not depend on the machine's vector width.
+
+use crate::Real;
+use crate::approx::exp_poly;
+
+/// Numbers per batch: eight f64 fill an AVX-512 register (two AVX2 ones).
+pub(crate) const LANES: usize = 8;
+
+/// Gaussians per batch of [`gaussians`]: four AVX-512 registers of independent polynomial
+/// evaluations hide the latency of each one's chain of dependent operations.
+pub(crate) const GAUSSIAN_BATCH: usize = LANES;
+
+/// `n` rounded up to whole batches of `batch`.
+pub(crate) fn padded(n: usize, batch: usize) -> usize {
+    n.div_ceil(batch) * batch
+}
+
+/// `out_j = exp(−‖x − c_j‖² · inv_width2)` for the nodes `c_j`, stored dimension-major and
+/// padded: `centres_by_dim[i · P + j] = c_j,i` with P a multiple of [`GAUSSIAN_BATCH`]. The
+/// squared distances accumulate dimension by dimension, in the order of a node-by-node sum (so
+/// they are bitwise the same), then [`exp_poly`] takes the batch.
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "aarch64+neon"
+))]
+pub(crate) fn gaussians(centres_by_dim: &[Real], x: &[Real], inv_width2: Real, out: &mut [Real]) {
+    let stride = centres_by_dim.len() / x.len();
+    for (b, out) in out.chunks_mut(GAUSSIAN_BATCH).enumerate() {
+        let mut acc = [-0.0; GAUSSIAN_BATCH];
+        for (i, xi) in x.iter().enumerate() {
+            let c = &centres_by_dim[i * stride + b * GAUSSIAN_BATCH..][..GAUSSIAN_BATCH];
+            for q in 0..GAUSSIAN_BATCH {
+                let d = xi - c[q];
+                acc[q] += d * d;
+            }
+        }
+        for a in &mut acc {
+            *a = exp_poly(-*a * inv_width2);
+        }
+        for (o, a) in out.iter_mut().zip(&acc) {
+            *o = *a;
+        }
+    }
+}
+
+/// `G += d dᵀ − o oᵀ` on the first `rows` rows of the row-major `G` (row stride P = the padded
+/// length of `d` and `o`, a multiple of [`LANES`]): the window sum as a column `d` enters and
+/// the column `o` leaves. Every entry is `d_i d_j − o_i o_j` from the same products, so G stays
+/// exactly symmetric.
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "aarch64+neon"
+))]
+pub(crate) fn rank_two_update(gram: &mut [Real], rows: usize, d: &[Real], o: &[Real]) {
+    let stride = d.len();
+    for i in 0..rows {
+        let (di, oi) = (d[i], o[i]);
+        let row = &mut gram[i * stride..(i + 1) * stride];
+        for c in (0..stride).step_by(LANES) {
+            let g: &mut [Real; LANES] = (&mut row[c..c + LANES]).try_into().unwrap();
+            let dc: &[Real; LANES] = d[c..c + LANES].try_into().unwrap();
+            let oc: &[Real; LANES] = o[c..c + LANES].try_into().unwrap();
+            for q in 0..LANES {
+                g[q] += di * dc[q] - oi * oc[q];
+            }
+        }
+    }
+}
+
+/// One pass over the window sum G (row-major, `rows` rows, row stride P = the padded length
+/// of `d`, `o`, `w` and `y`): `G += d dᵀ − o oᵀ`, then `y = G w + b` and the return value
+/// `‖G‖_F²`, both of the updated G. The critic's whole step, eq. (22), in one sweep of G.
+///
+/// G is symmetric (each entry is `d_i d_j − o_i o_j` from the same products), so `G w` is
+/// taken as `Σ_j w_j G_j·`, rows scaled and added: the sums run down columns of [`LANES`]
+/// entries held in registers, not across a vector, and over j in row order.
+#[multiversion::multiversion(targets(
+    "x86_64+avx512f+avx512vl+avx512dq+avx2+fma",
+    "x86_64+avx2+fma",
+    "aarch64+neon"
+))]
+pub(crate) fn window_pass(
+    gram: &mut [Real],
+    rows: usize,
+    (d, o): (&[Real], &[Real]),
+    w: &[Real],
+    b: &[Real],
+    y: &mut [Real],
+) -> Real {
+    let stride = d.len();
+    let mut squares = [0.0; LANES];
+    let mut c = 0;
+    while c < stride {
+        if stride - c >= 2 * LANES {
+            window_block::<2>(gram, rows, c, (d, o), w, y, &mut squares);
+            c += 2 * LANES;
+        } else {
+            window_block::<1>(gram, rows, c, (d, o), w, y, &mut squares);
+            c += LANES;
+        }
+    }
+    for (yi, bi) in y.iter_mut().zip(b) {
+        *yi += bi;
+    }
+    lane_sum(&squares)
+}
+
+/// [`window_pass`] on the columns `c .. c + N·LANES` of every row.
+#[inline(always)]
+fn window_block<const N: usize>(
+    gram: &mut [Real],
+    rows: usize,
+    c: usize,
+    (d, o): (&[Real], &[Real]),
+    w: &[Real],
+    y: &mut [Real],
+    squares: &mut [Real; LANES],
+) {
+    let stride = d.len();
+    let dv: &[Real] = &d[c..c + N * LANES];
+    let ov: &[Real] = &o[c..c + N * LANES];
+    let mut yv = [[0.0; LANES]; N];
+    let mut sq = [[0.0; LANES]; N];
+    for j in 0..rows {
+        let (dj, oj, wj) = (d[j], o[j], w[j]);
+        let row = &mut gram[j * stride + c..j * stride + c + N * LANES];
+        for k in 0..N {
+            for q in 0..LANES {
+                let i = k * LANES + q;
+                let g = row[i] + (dj * dv[i] - oj * ov[i]);
+                row[i] = g;
+                sq[k][q] += g * g;
+                yv[k][q] += wj * g;
+            }
+        }
+    }
+    for k in 0..N {
+        y[c + k * LANES..c + (k + 1) * LANES].copy_from_slice(&yv[k]);
+        for q in 0..LANES {
+            squares[q] += sq[k][q];
+        }
+    }
+}
+
+/// Σ of the lanes, pairwise (a fixed order); kept out of line so that the vectorizer does not
+/// fold it into the loops that fill the lanes.
+#[inline(never)]
+fn lane_sum(a: &[Real; LANES]) -> Real {
+    ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+}
