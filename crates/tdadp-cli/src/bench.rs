@@ -6,8 +6,13 @@ use crate::Failure;
 use std::time::Instant;
 use tdadp::scenario::{parse_override_value, presets};
 
-/// Median steps per second of `repeats` runs of `preset` with `overrides`, without recording,
-/// after one untimed warm-up run.
+/// The shortest time one sample runs for: a plant-only run (2 ms) is too short to time alone.
+const SAMPLE_SECONDS: f64 = 0.05;
+
+/// Median steps per second of `repeats` samples of `preset` with `overrides`, without
+/// recording; a sample is as many whole runs as fill [`SAMPLE_SECONDS`], and the samples
+/// follow an untimed warm-up of the same length (the CPU's clock ramps up, pages fault in).
+/// Only the stepping is timed, not the set-up of each run.
 fn steps_per_second(
     preset: &str,
     overrides: &[(&str, &str)],
@@ -23,23 +28,27 @@ fn steps_per_second(
         .and_then(|s| s.check())
         .map_err(Failure::input)?;
     let steps = checked.scenario().steps;
-    let mut rates = Vec::with_capacity(repeats);
-    // One untimed run first: the CPU's clock ramps up and the pages fault in.
-    for run in 0..=repeats {
-        let mut sim = checked.build(false).map_err(Failure::input)?;
-        let start = Instant::now();
-        sim.run();
-        let secs = start.elapsed().as_secs_f64();
-        let result = std::hint::black_box(sim.finish());
-        if let tdadp::sim::Termination::Diverged { step, signal, .. } = &result.termination {
-            return Err(Failure::other(anyhow::anyhow!(
-                "{preset}: the benchmark run diverged at step {step} ({signal})"
-            )));
+    let one_sample = || -> Result<f64, Failure> {
+        let (mut secs, mut runs) = (0.0, 0);
+        while secs < SAMPLE_SECONDS {
+            let mut sim = checked.build(false).map_err(Failure::input)?;
+            let start = Instant::now();
+            sim.run();
+            secs += start.elapsed().as_secs_f64();
+            runs += 1;
+            let result = std::hint::black_box(sim.finish());
+            if let tdadp::sim::Termination::Diverged { step, signal, .. } = &result.termination {
+                return Err(Failure::other(anyhow::anyhow!(
+                    "{preset}: the benchmark run diverged at step {step} ({signal})"
+                )));
+            }
         }
-        if run > 0 {
-            rates.push(steps as f64 / secs);
-        }
-    }
+        Ok((runs * steps) as f64 / secs)
+    };
+    one_sample()?;
+    let mut rates = (0..repeats)
+        .map(|_| one_sample())
+        .collect::<Result<Vec<_>, _>>()?;
     rates.sort_by(f64::total_cmp);
     Ok((rates[rates.len() / 2], steps))
 }

@@ -158,3 +158,31 @@ fn window_block<const N: usize>(
 fn lane_sum(a: &[Real; LANES]) -> Real {
     ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
 }
+
+/// `Σ a_i b_i` in four interleaved partial sums, added pairwise at the end: a fixed order (so
+/// the same bits on every machine), with four independent chains of additions instead of one,
+/// so a short product (the networks have 20–40 weights) is not bound by the latency of each
+/// addition.
+#[inline]
+pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for q in 0..4 {
+            acc[q] += x[q] * y[q];
+        }
+    }
+    for (q, (x, y)) in ra.iter().zip(rb).enumerate() {
+        acc[q] += x * y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
+/// `Σ a_i²`, as [`dot`].
+#[inline]
+pub(crate) fn sum_of_squares(a: &[Real]) -> Real {
+    dot(a, a)
+}

@@ -192,12 +192,17 @@ impl Basis for GaussianRbf {
         self.offsets.len()
     }
     fn eval(&self, x: &[Real], out: &mut [Real]) {
-        let n = self.dim;
+        let (n, l) = (self.dim, self.len());
         self.gaussians(x, out);
-        for (j, o) in out.iter_mut().enumerate().take(self.len()) {
-            *o -= self.offsets[j];
-            if !self.slopes.is_empty() {
-                *o -= (0..n).map(|i| self.slopes[j * n + i] * x[i]).sum::<Real>();
+        let values = out[..l].iter_mut().zip(&self.offsets);
+        if self.slopes.is_empty() {
+            for (o, off) in values {
+                *o -= off;
+            }
+        } else {
+            for ((o, off), s) in values.zip(self.slopes.chunks_exact(n)) {
+                *o -= off;
+                *o -= s.iter().zip(x).map(|(a, b)| a * b).sum::<Real>();
             }
         }
     }
@@ -217,23 +222,29 @@ impl Basis for GaussianRbf {
         }
     }
     fn eval_with_jacobian(&self, x: &[Real], out: &mut [Real], jac: &mut [Real]) {
-        let n = self.dim;
+        let (n, l) = (self.dim, self.len());
         self.gaussians(x, out);
-        for j in 0..self.len() {
-            let g = out[j];
-            let c = self.centre(j);
-            let mut v = g - self.offsets[j];
-            for i in 0..n {
-                let mut d = -2.0 * self.inv_width2 * (x[i] - c[i]) * g;
-                if !self.slopes.is_empty() {
-                    d -= self.slopes[j * n + i];
+        let scale = -2.0 * self.inv_width2;
+        let nodes = jac[..l * n]
+            .chunks_exact_mut(n)
+            .zip(self.centres.chunks_exact(n))
+            .zip(out[..l].iter_mut().zip(&self.offsets));
+        if self.slopes.is_empty() {
+            for ((row, c), (o, off)) in nodes {
+                let g = *o;
+                for ((d, xi), ci) in row.iter_mut().zip(x).zip(c) {
+                    *d = scale * (xi - ci) * g;
                 }
-                jac[j * n + i] = d;
+                *o = g - off;
             }
-            if !self.slopes.is_empty() {
-                v -= (0..n).map(|i| self.slopes[j * n + i] * x[i]).sum::<Real>();
+        } else {
+            for (((row, c), (o, off)), s) in nodes.zip(self.slopes.chunks_exact(n)) {
+                let g = *o;
+                for (((d, xi), ci), si) in row.iter_mut().zip(x).zip(c).zip(s) {
+                    *d = scale * (xi - ci) * g - si;
+                }
+                *o = (g - off) - s.iter().zip(x).map(|(a, b)| a * b).sum::<Real>();
             }
-            out[j] = v;
         }
     }
 }

@@ -19,7 +19,7 @@
 //! afresh for the norm), the reference the fast path is tested against.
 
 use crate::Real;
-use crate::kernels::{self, LANES};
+use crate::kernels::{self, LANES, dot, sum_of_squares};
 
 /// How the critic's weights are updated from the window.
 #[derive(Debug, Clone, PartialEq)]
@@ -309,7 +309,7 @@ impl Critic {
         // scratch = ΔΦ E_Jᵀ = G ŵ + b.
         let norm = if self.reference_arithmetic {
             for s in 0..self.count {
-                self.residuals[s] = dot(self.weights(), self.column(s)) + self.costs[s];
+                self.residuals[s] = dot_in_order(self.weights(), self.column(s)) + self.costs[s];
             }
             self.scratch.fill(0.0);
             for s in 0..self.count {
@@ -420,7 +420,7 @@ impl Critic {
 
     /// ‖ŵ_c‖.
     pub fn norm(&self) -> Real {
-        dot(self.weights(), self.weights()).sqrt()
+        sum_of_squares(self.weights()).sqrt()
     }
 }
 
@@ -465,8 +465,8 @@ fn symmetric_min_eigenvalue(a: &mut [Real], l: usize) -> Real {
     (0..l).map(|i| a[i * l + i]).fold(Real::INFINITY, Real::min)
 }
 
-/// Σ a_i b_i.
-pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
+/// Σ a_i b_i, term by term in order (the literal sum of the reference path).
+fn dot_in_order(a: &[Real], b: &[Real]) -> Real {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 

@@ -19,6 +19,7 @@
 
 use crate::Real;
 use crate::approx::Basis;
+use crate::kernels::{dot, sum_of_squares};
 
 /// One identifier channel: ŵ_d,iᵀ φ_d,i(z).
 #[derive(Debug)]
@@ -34,13 +35,13 @@ pub struct IdentifierChannel {
 impl IdentifierChannel {
     /// ŵᵀφ for a precomputed φ.
     pub fn output(&self, phi: &[Real]) -> Real {
-        crate::learning::critic::dot(&self.weights, phi)
+        dot(&self.weights, phi)
     }
 
     /// Eq. (65) with regressor φ and innovation `ξ̃_i(k) − K_d ξ̃_i(k−1)`.
     pub fn update(&mut self, phi: &[Real], innovation: Real, normalized: bool) {
         let step = if normalized {
-            self.rate / (1.0 + phi.iter().map(|p| p * p).sum::<Real>())
+            self.rate / (1.0 + sum_of_squares(phi))
         } else {
             self.rate
         };
@@ -51,6 +52,6 @@ impl IdentifierChannel {
 
     /// ‖ŵ_d,i‖.
     pub fn norm(&self) -> Real {
-        self.weights.iter().map(|w| w * w).sum::<Real>().sqrt()
+        sum_of_squares(&self.weights).sqrt()
     }
 }

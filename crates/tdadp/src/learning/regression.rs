@@ -15,6 +15,7 @@
 //! measured x(k); the fixed point of this regression is the implicit solution of (15).
 
 use crate::Real;
+use crate::kernels::{dot, sum_of_squares};
 
 /// `Ŵᵀφ` trained by normalized regression toward a target (eq. 28, 37, 56, 59).
 #[derive(Debug, Clone)]
@@ -56,6 +57,10 @@ impl TargetRegression {
     /// ŷ = Ŵᵀ φ.
     pub fn predict(&self, phi: &[Real], out: &mut [Real]) {
         let m = self.outputs;
+        if m == 1 {
+            out[0] = dot(&self.weights, phi);
+            return;
+        }
         out[..m].fill(0.0);
         for (j, p) in phi.iter().enumerate() {
             for c in 0..m {
@@ -71,8 +76,8 @@ impl TargetRegression {
             // A single output (the tracker's per-channel networks): the same law, without the
             // output index.
             let w = &mut self.weights[..phi.len()];
-            let err = w.iter().zip(phi).map(|(a, b)| a * b).sum::<Real>() - target[0];
-            let step = self.rate / (1.0 + phi.iter().map(|p| p * p).sum::<Real>());
+            let err = dot(w, phi) - target[0];
+            let step = self.rate / (1.0 + sum_of_squares(phi));
             for (wj, pj) in w.iter_mut().zip(phi) {
                 *wj -= step * pj * err;
             }
@@ -83,7 +88,7 @@ impl TargetRegression {
         for c in 0..m {
             err[c] -= target[c];
         }
-        let step = self.rate / (1.0 + phi.iter().map(|p| p * p).sum::<Real>());
+        let step = self.rate / (1.0 + sum_of_squares(phi));
         for (j, p) in phi.iter().enumerate() {
             for c in 0..m {
                 self.weights[j * m + c] -= step * p * err[c];
@@ -94,7 +99,7 @@ impl TargetRegression {
 
     /// ‖Ŵ‖_F.
     pub fn norm(&self) -> Real {
-        self.weights.iter().map(|w| w * w).sum::<Real>().sqrt()
+        sum_of_squares(&self.weights).sqrt()
     }
 }
 
