@@ -1,12 +1,16 @@
 //! The hot loops of a control step, written for the vector unit: the Gaussians of a basis and
 //! the critic's window sums (eq. 22). Everything else in the step is small.
 //!
-//! Each kernel is compiled for AVX-512, AVX2 and the baseline instruction set, and the best one
-//! for the CPU is chosen at run time (the `multiversion` crate; one indirect call). Vectors are
-//! padded to whole batches of [`LANES`] numbers so that every loop is a fixed-size batch with no
-//! scalar remainder. No fused multiply-adds are formed (Rust never contracts `a * b + c`), and
-//! the order of every sum is fixed by the source, not by the instruction set: each compiled
-//! version gives the same bits, so results do not depend on the machine's vector width.
+//! Each kernel is compiled for AVX-512, AVX2 (both with FMA), NEON and the baseline instruction
+//! set, and the best one for the CPU is chosen at run time (the `multiversion` crate; one
+//! indirect call). Vectors are padded to whole batches of [`LANES`] numbers so that every loop
+//! is a fixed-size batch with no scalar remainder.
+//!
+//! Same bits on every machine: the order of every sum is fixed by the source, not by the
+//! instruction set, and a fused multiply-add appears only where the source writes `mul_add`,
+//! which IEEE 754 defines exactly (one rounding). Where the CPU has FMA it is one instruction;
+//! on an x86-64 CPU without it (made before 2013) `mul_add` is the C library's exact `fma`,
+//! slow but the same result.
 
 use crate::Real;
 use crate::approx::exp_poly;
@@ -14,8 +18,8 @@ use crate::approx::exp_poly;
 /// Numbers per batch: eight f64 fill an AVX-512 register (two AVX2 ones).
 pub(crate) const LANES: usize = 8;
 
-/// Gaussians per batch of [`gaussians`]: four AVX-512 registers of independent polynomial
-/// evaluations hide the latency of each one's chain of dependent operations.
+/// Gaussians per batch of [`gaussians`]: one AVX-512 register (the polynomial of
+/// [`exp_poly`] is short enough in dependent steps that wider batches gain nothing).
 pub(crate) const GAUSSIAN_BATCH: usize = LANES;
 
 /// `n` rounded up to whole batches of `batch`.
@@ -25,8 +29,9 @@ pub(crate) fn padded(n: usize, batch: usize) -> usize {
 
 /// `out_j = exp(−‖x − c_j‖² · inv_width2)` for the nodes `c_j`, stored dimension-major and
 /// padded: `centres_by_dim[i · P + j] = c_j,i` with P a multiple of [`GAUSSIAN_BATCH`]. The
-/// squared distances accumulate dimension by dimension, in the order of a node-by-node sum (so
-/// they are bitwise the same), then [`exp_poly`] takes the batch.
+/// squared distances accumulate dimension by dimension, as `(x_i − c_i)² + s` fused, in the
+/// order of the node-by-node sum (so they are bitwise the same), then [`exp_poly`] takes the
+/// batch.
 #[multiversion::multiversion(targets(
     "x86_64+avx512f+avx512vl+avx512dq+avx2+fma",
     "x86_64+avx2+fma",
@@ -40,7 +45,7 @@ pub(crate) fn gaussians(centres_by_dim: &[Real], x: &[Real], inv_width2: Real, o
             let c = &centres_by_dim[i * stride + b * GAUSSIAN_BATCH..][..GAUSSIAN_BATCH];
             for q in 0..GAUSSIAN_BATCH {
                 let d = xi - c[q];
-                acc[q] += d * d;
+                acc[q] = d.mul_add(d, acc[q]);
             }
         }
         for a in &mut acc {
@@ -71,7 +76,7 @@ pub(crate) fn rank_two_update(gram: &mut [Real], rows: usize, d: &[Real], o: &[R
             let dc: &[Real; LANES] = d[c..c + LANES].try_into().unwrap();
             let oc: &[Real; LANES] = o[c..c + LANES].try_into().unwrap();
             for q in 0..LANES {
-                g[q] += di * dc[q] - oi * oc[q];
+                g[q] = rank_two_entry(g[q], (di, dc[q]), (oi, oc[q]));
             }
         }
     }
@@ -137,10 +142,10 @@ fn window_block<const N: usize>(
         for k in 0..N {
             for q in 0..LANES {
                 let i = k * LANES + q;
-                let g = row[i] + (dj * dv[i] - oj * ov[i]);
+                let g = rank_two_entry(row[i], (dj, dv[i]), (oj, ov[i]));
                 row[i] = g;
-                sq[k][q] += g * g;
-                yv[k][q] += wj * g;
+                sq[k][q] = g.mul_add(g, sq[k][q]);
+                yv[k][q] = wj.mul_add(g, yv[k][q]);
             }
         }
     }
@@ -150,6 +155,13 @@ fn window_block<const N: usize>(
             squares[q] += sq[k][q];
         }
     }
+}
+
+/// `g + d_i d_j − o_i o_j` in two fused steps. The products are exact inside each step and
+/// commute, so entry (i, j) and entry (j, i) are the same number: G stays exactly symmetric.
+#[inline(always)]
+fn rank_two_entry(g: Real, (di, dj): (Real, Real), (oi, oj): (Real, Real)) -> Real {
+    (-oi).mul_add(oj, di.mul_add(dj, g))
 }
 
 /// Σ of the lanes, pairwise (a fixed order); kept out of line so that the vectorizer does not

@@ -5,7 +5,7 @@
 //!
 //! 1. `n = round(x / ln 2)`, taken by adding and subtracting 1.5 · 2⁵² (the sum's low
 //!    mantissa bits then hold n as an integer: no float-to-int conversion, so the loop
-//!    vectorizes on plain SSE2);
+//!    vectorizes);
 //! 2. `r = x − n ln 2` in two parts (`ln 2 = LN2_HI + LN2_LO`, `LN2_HI` with 21 trailing zero
 //!    bits so `n · LN2_HI` is exact), `|r| ≤ ln 2 / 2 ≈ 0.347`;
 //! 3. `e^r` by its Taylor polynomial of degree 13 (Estrin's scheme): the truncation error is
@@ -13,6 +13,9 @@
 //!    exactly as a sum of two numbers and the smaller terms are added to its low part, so the
 //!    result is rounded once, within half an ulp plus about 2⁻⁶⁰ relative;
 //! 4. `e^x = 2ⁿ e^r`, with 2ⁿ built from its exponent bits.
+//!
+//! Multiply-adds are written as `mul_add` (one rounding, exactly defined, so the result is the
+//! same number on every machine): one instruction where the CPU has FMA.
 //!
 //! Inputs are clamped to [−708, 709], where `e^x` is a normal number (a Gaussian's
 //! exponent below −708 gives 3.3e-308 instead of a smaller number: an absolute change below
@@ -57,10 +60,10 @@ pub fn exp_poly(x: Real) -> Real {
     // Comparisons are false for NaN, which passes through.
     let x = if x < -708.0 { -708.0 } else { x };
     let x = if x > 709.0 { 709.0 } else { x };
-    let t = x * std::f64::consts::LOG2_E + SHIFTER;
+    let t = x.mul_add(std::f64::consts::LOG2_E, SHIFTER);
     let n = t - SHIFTER;
-    // r + c = x − n ln 2 to about 2⁻¹⁰⁵ (x − n·LN2_HI is exact).
-    let r_hi = x - n * LN2_HI;
+    // r + r_err = x − n ln 2 to about 2⁻¹⁰⁵ (x − n·LN2_HI is exact).
+    let r_hi = (-n).mul_add(LN2_HI, x);
     let r_lo = n * LN2_LO;
     let r = r_hi - r_lo;
     let r_err = (r_hi - r) - r_lo;
@@ -71,23 +74,23 @@ pub fn exp_poly(x: Real) -> Real {
     let r2 = r * r;
     let r4 = r2 * r2;
     let r8 = r4 * r4;
-    let p0 = c[0] + c[1] * r;
-    let p1 = c[2] + c[3] * r;
-    let p2 = c[4] + c[5] * r;
-    let p3 = c[6] + c[7] * r;
-    let p4 = c[8] + c[9] * r;
-    let p5 = c[10] + c[11] * r;
-    let q0 = p0 + p1 * r2;
-    let q1 = p2 + p3 * r2;
-    let q2 = p4 + p5 * r2;
-    let q = (q0 + q1 * r4) + q2 * r8;
+    let p0 = c[1].mul_add(r, c[0]);
+    let p1 = c[3].mul_add(r, c[2]);
+    let p2 = c[5].mul_add(r, c[4]);
+    let p3 = c[7].mul_add(r, c[6]);
+    let p4 = c[9].mul_add(r, c[8]);
+    let p5 = c[11].mul_add(r, c[10]);
+    let q0 = p1.mul_add(r2, p0);
+    let q1 = p3.mul_add(r2, p2);
+    let q2 = p5.mul_add(r2, p4);
+    let q = q2.mul_add(r8, q1.mul_add(r4, q0));
     let tail = r2 * q;
     // 1 + r exactly as s + e (|r| < 1), then the small parts, rounded once at the end: the
     // result is within 0.5 ulp plus about 2⁻⁶⁰ relative, i.e. correctly rounded but for
     // values within a few hundredths of an ulp of a rounding boundary.
     let s = 1.0 + r;
     let e = (1.0 - s) + r;
-    let p = s + (e + (tail + r_err * s));
+    let p = s + (e + r_err.mul_add(s, tail));
     // t's mantissa ends in n (two's complement, 52 bits): n + 1023 in the exponent field.
     let scale = Real::from_bits(t.to_bits().wrapping_add(1023) << 52);
     p * scale

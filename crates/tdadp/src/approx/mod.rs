@@ -157,13 +157,13 @@ impl GaussianRbf {
         &self.centres[j * self.dim..(j + 1) * self.dim]
     }
 
-    /// The unshifted Gaussian of node j, alone.
+    /// The unshifted Gaussian of node j, alone (the same arithmetic as the batch: the squared
+    /// distance summed in order with fused steps `(x_i − c_i)² + s`).
     fn gaussian(&self, j: usize, x: &[Real]) -> Real {
-        let d2: Real = x
-            .iter()
-            .zip(self.centre(j))
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum();
+        let d2 = x.iter().zip(self.centre(j)).fold(-0.0, |s: Real, (a, b)| {
+            let d = a - b;
+            d.mul_add(d, s)
+        });
         if self.library_exp {
             (-d2 * self.inv_width2).exp()
         } else {

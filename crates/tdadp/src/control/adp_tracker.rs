@@ -492,9 +492,13 @@ impl AdpTracker {
         if s.learn.resistance {
             for i in 0..n {
                 let t = 0.5 * self.grad[i] / self.cost.p0[i];
-                self.channels[i]
-                    .resistance
-                    .update(self.phi_r_hist[i].delayed(lag), &[t]);
+                let ch = &mut self.channels[i];
+                let hist = if ch.resistance_shares_action_basis {
+                    &self.phi_a_hist[i]
+                } else {
+                    &self.phi_r_hist[i]
+                };
+                ch.resistance.update(hist.delayed(lag), &[t]);
             }
         }
     }
@@ -604,18 +608,19 @@ impl Controller for AdpTracker {
         for i in 0..n {
             let ch = &self.channels[i];
             // φ_ce and its Jacobian share their exponentials; a resistance basis identical to
-            // the action's is evaluated once.
+            // the action's is not evaluated (nor stored) at all: φ_a and its history serve both.
             ch.critic_basis
                 .eval_with_jacobian(&self.e, &mut self.phi_c[i], &mut self.jac[i]);
             ch.action_basis.eval(&self.e, &mut self.phi_a[i]);
-            if ch.resistance_shares_action_basis {
-                self.phi_r[i].copy_from_slice(&self.phi_a[i]);
-            } else {
+            let own_resistance = !ch.resistance_shares_action_basis;
+            if own_resistance {
                 ch.resistance_basis.eval(&self.e, &mut self.phi_r[i]);
             }
             if !self.have_previous {
                 self.phi_a_hist[i].fill(&self.phi_a[i]);
-                self.phi_r_hist[i].fill(&self.phi_r[i]);
+                if own_resistance {
+                    self.phi_r_hist[i].fill(&self.phi_r[i]);
+                }
             }
         }
         if self.have_previous {
@@ -625,7 +630,12 @@ impl Controller for AdpTracker {
         for i in 0..n {
             let ch = &self.channels[i];
             ch.action.predict(&self.phi_a[i], &mut self.tau_e[i..=i]);
-            ch.resistance.predict(&self.phi_r[i], &mut self.dhat[i..=i]);
+            let phi_r = if ch.resistance_shares_action_basis {
+                &self.phi_a[i]
+            } else {
+                &self.phi_r[i]
+            };
+            ch.resistance.predict(phi_r, &mut self.dhat[i..=i]);
         }
         // Feedforward (66) on the desired trajectory, previewed by p samples.
         let p = self.settings.preview_steps;
@@ -696,7 +706,9 @@ impl Controller for AdpTracker {
         for i in 0..n {
             std::mem::swap(&mut self.phi_c[i], &mut self.phi_c_prev[i]);
             self.phi_a_hist[i].push(&self.phi_a[i]);
-            self.phi_r_hist[i].push(&self.phi_r[i]);
+            if !self.channels[i].resistance_shares_action_basis {
+                self.phi_r_hist[i].push(&self.phi_r[i]);
+            }
         }
         self.have_previous = true;
         self.diagnostics_schedule(k);

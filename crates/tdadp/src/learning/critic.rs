@@ -335,7 +335,11 @@ impl Critic {
                 &mut self.scratch,
             );
             self.pending = false;
-            let trace: Real = (0..l).map(|i| self.gram[i * self.stride + i]).sum();
+            let mut diagonal = [0.0; 4];
+            for i in 0..l {
+                diagonal[i % 4] += self.gram[i * self.stride + i];
+            }
+            let trace = (diagonal[0] + diagonal[1]) + (diagonal[2] + diagonal[3]);
             // ‖G + I‖² = ‖G‖² + 2 tr G + L.
             (squares + 2.0 * trace + l as Real).sqrt()
         };
