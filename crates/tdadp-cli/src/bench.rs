@@ -88,6 +88,14 @@ pub fn bench(repeats: usize) -> Result<u8, Failure> {
                 ("controller.learn_identifier", "false"),
             ],
         ),
+        (
+            "adp-tracker, reference loops + C-library exp",
+            "paper",
+            &[
+                ("controller.reference_arithmetic", "true"),
+                ("controller.libm_exp", "true"),
+            ],
+        ),
         ("pid (paper-pid)", "paper-pid", &[]),
         ("adp-regulator (lq-check, 2 states)", "lq-check", &[]),
     ];

@@ -106,7 +106,7 @@ mod tests {
     }
 
     #[test]
-    fn within_two_ulps_of_the_c_library_over_the_whole_range() {
+    fn within_one_ulp_of_the_c_library_over_the_whole_range() {
         // Both are within half an ulp plus a tiny excess of the exact value, so they differ
         // by at most one ulp, and only near rounding boundaries.
         let (mut worst, mut differ) = (0, 0);
@@ -117,8 +117,8 @@ mod tests {
             worst = worst.max(d);
             differ += usize::from(d > 0);
         }
-        // Near-boundary cases are a few percent of all inputs at this excess (measured:
-        // see docs/results.md); more would mean the polynomial lost accuracy.
+        // Near-boundary cases are a small share of all inputs at this excess (measured 1.5 %,
+        // docs/method.md TDADP-8); over 5 % would mean the polynomial lost accuracy.
         assert!(
             differ * 20 < steps,
             "{differ} of {steps} differ from the C library"
