@@ -122,9 +122,58 @@ impl Reference for Sinusoid {
     fn desired(&self, step: usize, out: &mut [Real]) {
         let t = step as Real * self.dt_s;
         for (i, o) in out.iter_mut().enumerate() {
-            *o = self.offset[i]
-                + self.amplitude[i] * (self.frequency_rad_s[i] * t + self.phase_rad[i]).sin();
+            // A constant channel (the paper's v_d) needs no sine: offset + 0 · sin = offset.
+            *o = if self.amplitude[i] == 0.0 {
+                self.offset[i]
+            } else {
+                self.offset[i]
+                    + self.amplitude[i] * (self.frequency_rad_s[i] * t + self.phase_rad[i]).sin()
+            };
         }
+    }
+}
+
+/// The values of a reference at the steps asked for recently: a controller that reads ξ_d at
+/// several nearby steps (now, previewed, delayed) computes each one once. Exact, since a
+/// reference depends on the step alone. Allocates only in [`RecentDesired::new`].
+#[derive(Debug, Clone)]
+pub struct RecentDesired {
+    dim: usize,
+    steps: Vec<usize>,
+    values: Vec<Real>,
+}
+
+impl RecentDesired {
+    /// Room for the values at `capacity` different steps (a step shares its slot with the
+    /// steps `capacity` apart).
+    pub fn new(dim: usize, capacity: usize) -> Self {
+        let capacity = capacity.max(1);
+        RecentDesired {
+            dim,
+            steps: vec![usize::MAX; capacity],
+            values: vec![0.0; dim * capacity],
+        }
+    }
+
+    /// ξ_d(`step`), from the memo or computed and remembered.
+    ///
+    /// ```
+    /// use tdadp::reference::{RecentDesired, Reference, Sinusoid};
+    /// let reference = Sinusoid::paper(0.001);
+    /// let mut recent = RecentDesired::new(2, 8);
+    /// let mut direct = [0.0; 2];
+    /// reference.desired(1234, &mut direct);
+    /// assert_eq!(recent.get(&reference, 1234), &direct[..]);
+    /// assert_eq!(recent.get(&reference, 1234), &direct[..]);
+    /// ```
+    pub fn get(&mut self, reference: &dyn Reference, step: usize) -> &[Real] {
+        let slot = step % self.steps.len();
+        let values = &mut self.values[slot * self.dim..(slot + 1) * self.dim];
+        if self.steps[slot] != step {
+            reference.desired(step, values);
+            self.steps[slot] = step;
+        }
+        values
     }
 }
 

@@ -26,6 +26,7 @@ use crate::delay::DelayLine;
 use crate::learning::critic::Critic;
 use crate::learning::identifier::IdentifierChannel;
 use crate::learning::regression::TargetRegression;
+use crate::reference::RecentDesired;
 use nalgebra::DMatrix;
 use serde_json::json;
 
@@ -199,6 +200,8 @@ pub struct AdpTracker {
     grad: Vec<Real>,
     target: Vec<Real>,
     z: Vec<Real>,
+    /// ξ_d at the steps read: now, previewed, previewed and delayed.
+    desired: RecentDesired,
     xd: Vec<Real>,
     xd_next: Vec<Real>,
     xd_del: Vec<Real>,
@@ -293,6 +296,8 @@ impl AdpTracker {
             grad: vec![0.0; n],
             target: vec![0.0; n],
             z: vec![0.0; 2 * n],
+            // Steps k … k + p + 1 and k + p − T̂1 are read; older ones are not needed again.
+            desired: RecentDesired::new(n, settings.preview_steps + t1 + 2),
             xd: vec![0.0; n],
             xd_next: vec![0.0; n],
             xd_del: vec![0.0; n],
@@ -582,7 +587,7 @@ impl Controller for AdpTracker {
         let k = obs.step;
         let x = obs.state;
         let (t1, t2) = self.settings.delay_estimates;
-        obs.reference.desired(k, &mut self.xd);
+        self.xd.copy_from_slice(self.desired.get(obs.reference, k));
         for i in 0..n {
             self.e[i] = x[i] - self.xd[i];
         }
@@ -639,10 +644,12 @@ impl Controller for AdpTracker {
         }
         // Feedforward (66) on the desired trajectory, previewed by p samples.
         let p = self.settings.preview_steps;
-        obs.reference.desired(k + p, &mut self.work);
-        obs.reference.desired(k + p + 1, &mut self.xd_next);
-        obs.reference
-            .desired((k + p).saturating_sub(t1), &mut self.xd_del);
+        self.work
+            .copy_from_slice(self.desired.get(obs.reference, k + p));
+        self.xd_next
+            .copy_from_slice(self.desired.get(obs.reference, k + p + 1));
+        self.xd_del
+            .copy_from_slice(self.desired.get(obs.reference, (k + p).saturating_sub(t1)));
         self.z[..n].copy_from_slice(&self.work);
         self.z[n..].copy_from_slice(&self.xd_del);
         for i in 0..n {

@@ -408,18 +408,36 @@ impl Critic {
     /// only while it is bounded away from 0. O(L³) (cyclic Jacobi in a preallocated buffer, no
     /// allocation): call it on a schedule, not every step.
     pub fn excitation(&mut self) -> Real {
-        let l = self.len;
-        self.eigen_scratch.fill(0.0);
-        for s in 0..self.count {
-            let col = &self.columns[s * self.stride..s * self.stride + l];
-            for i in 0..l {
-                for j in 0..l {
-                    self.eigen_scratch[i * l + j] += col[i] * col[j];
+        let (l, p) = (self.len, self.stride);
+        if self.reference_arithmetic {
+            // G formed from the stored columns.
+            self.eigen_scratch.fill(0.0);
+            for s in 0..self.count {
+                let col = &self.columns[s * p..s * p + l];
+                for i in 0..l {
+                    for j in 0..l {
+                        self.eigen_scratch[i * l + j] += col[i] * col[j];
+                    }
                 }
             }
+        } else {
+            self.apply_pending();
+            for i in 0..l {
+                self.eigen_scratch[i * l..(i + 1) * l]
+                    .copy_from_slice(&self.gram[i * p..i * p + l]);
+            }
         }
+        let g = &self.eigen_scratch;
+        let frobenius = (0..l)
+            .flat_map(|i| (0..l).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                let e = g[i * l + j] + if i == j { 1.0 } else { 0.0 };
+                e * e
+            })
+            .sum::<Real>()
+            .sqrt();
         let lambda_min = symmetric_min_eigenvalue(&mut self.eigen_scratch, l);
-        lambda_min.max(0.0) / self.normalizer()
+        lambda_min.max(0.0) / frobenius
     }
 
     /// ‖ŵ_c‖.
