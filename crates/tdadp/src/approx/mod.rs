@@ -55,7 +55,10 @@ pub struct GaussianRbf {
     /// (`dim × padded count`): the batch loop runs over nodes.
     centres_by_dim: Vec<Real>,
     inv_width2: Real,
+    /// φ_j(0) when shifted, else zeros.
     offsets: Vec<Real>,
+    shifted: bool,
+    /// ∇φ_j(0) (row-major `count × dim`) when flat at zero, else empty.
     slopes: Vec<Real>,
     reference_loops: bool,
     library_exp: bool,
@@ -83,6 +86,7 @@ impl GaussianRbf {
             centres_by_dim,
             inv_width2: 1.0 / (width * width),
             offsets: vec![0.0; count],
+            shifted,
             slopes: Vec::new(),
             reference_loops: false,
             library_exp: false,
@@ -111,7 +115,7 @@ impl GaussianRbf {
 
     /// Recomputes the shift φ(0) and the slope at 0 (if any) with the current evaluation.
     fn refresh_shift(&mut self) {
-        if self.offsets.iter().any(|o| *o != 0.0) {
+        if self.shifted {
             self.set_offsets();
         }
         if !self.slopes.is_empty() {
@@ -123,7 +127,8 @@ impl GaussianRbf {
     /// ∇φ(0) = 0 (TDADP-6: a value function with its minimum at e = 0 has no slope there).
     pub fn flat_at_zero(mut self) -> Self {
         self.set_slopes();
-        if self.offsets.iter().all(|o| *o == 0.0) {
+        if !self.shifted {
+            self.shifted = true;
             self.set_offsets();
         }
         self
@@ -480,6 +485,48 @@ mod tests {
                 b.jacobian(&x[..n], &mut j1);
                 b.eval_with_jacobian(&x[..n], &mut p2, &mut j2);
                 assert_eq!((p1, j1), (p2, j2));
+            }
+        }
+    }
+
+    #[test]
+    fn batched_gaussians_equal_the_node_by_node_loop_bit_for_bit() {
+        // The vector kernel and the scalar loop do the same operations in the same order
+        // (fused where the source says mul_add), so the values are identical. With the C
+        // library's exp every exponential moves by at most one ulp (relative 2.2e-16), in
+        // φ_j(x), in φ_j(0) and in the slope ∇φ_j(0) (proportional to φ_j(0)); so φ_j moves by
+        // at most 2.2e-16 (g(x) + φ_j(0) + Σ_i |∂φ_j(0)/∂x_i · x_i|) plus the rounding of
+        // those few operations: twice that bound.
+        for (dim, count, flat) in [(2usize, 23usize, true), (4, 27, false), (4, 9, false)] {
+            let (lo, hi) = (vec![-1.5; dim], vec![1.5; dim]);
+            let make = || {
+                let g = GaussianRbf::on_halton(count, &lo, &hi, 0.8, flat);
+                if flat { g.flat_at_zero() } else { g }
+            };
+            let (batched, looped) = (make(), make().with_reference_loops(true));
+            let libm = make().with_library_exp(true);
+            let pts = halton_points(50, &lo, &hi);
+            for x in pts.chunks_exact(dim) {
+                let (mut a, mut b, mut c) = (vec![0.0; count], vec![0.0; count], vec![0.0; count]);
+                let (mut ja, mut jb) = (vec![0.0; count * dim], vec![0.0; count * dim]);
+                batched.eval_with_jacobian(x, &mut a, &mut ja);
+                looped.eval_with_jacobian(x, &mut b, &mut jb);
+                libm.eval(x, &mut c);
+                let bits = |v: &[Real]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b));
+                assert_eq!(bits(&ja), bits(&jb));
+                for j in 0..count {
+                    let slope: Real = (0..dim)
+                        .map(|i| {
+                            batched
+                                .slopes
+                                .get(j * dim + i)
+                                .map_or(0.0, |s| (s * x[i]).abs())
+                        })
+                        .sum();
+                    let bound = 2.0 * 2.2e-16 * (1.0 + batched.offsets[j] + slope);
+                    assert!((a[j] - c[j]).abs() <= bound, "{} vs {}", a[j], c[j]);
+                }
             }
         }
     }
