@@ -174,11 +174,13 @@ impl Critic {
     /// ∇Ĵ(x) = J_φ(x)ᵀ ŵ_c from the basis Jacobian (row-major L × n), into `out` (length n).
     pub fn gradient(&self, jacobian: &[Real], out: &mut [Real]) {
         let n = out.len();
-        out.fill(0.0);
-        for (j, w) in self.weights().iter().enumerate() {
-            for i in 0..n {
-                out[i] += jacobian[j * n + i] * w;
+        for (i, o) in out.iter_mut().enumerate() {
+            // Four partial sums held in registers (not one running sum in `out`).
+            let mut acc = [0.0; 4];
+            for (j, w) in self.weights().iter().enumerate() {
+                acc[j % 4] += jacobian[j * n + i] * w;
             }
+            *o = (acc[0] + acc[1]) + (acc[2] + acc[3]);
         }
     }
 
