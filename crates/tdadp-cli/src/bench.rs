@@ -9,15 +9,16 @@ use tdadp::scenario::{parse_override_value, presets};
 /// The shortest time one sample runs for: a plant-only run (2 ms) is too short to time alone.
 const SAMPLE_SECONDS: f64 = 0.05;
 
-/// Median steps per second of `repeats` samples of `preset` with `overrides`, without
-/// recording; a sample is as many whole runs as fill [`SAMPLE_SECONDS`], and the samples
-/// follow an untimed warm-up of the same length (the CPU's clock ramps up, pages fault in).
-/// Only the stepping is timed, not the set-up of each run.
+/// Steps per second of `repeats` samples of `preset` with `overrides`, without recording: the
+/// best sample and the median. A sample is as many whole runs as fill [`SAMPLE_SECONDS`], and
+/// the samples follow an untimed warm-up of the same length (the CPU's clock ramps up, pages
+/// fault in). Only the stepping is timed, not the set-up of each run. Other work on the
+/// machine can only slow a sample down, so the best one is the machine's own speed.
 fn steps_per_second(
     preset: &str,
     overrides: &[(&str, &str)],
     repeats: usize,
-) -> Result<(f64, usize), Failure> {
+) -> Result<(f64, f64), Failure> {
     let o: Vec<_> = overrides
         .iter()
         .map(|(k, v)| (k.to_string(), parse_override_value(v)))
@@ -50,7 +51,7 @@ fn steps_per_second(
         .map(|_| one_sample())
         .collect::<Result<Vec<_>, _>>()?;
     rates.sort_by(f64::total_cmp);
-    Ok((rates[rates.len() / 2], steps))
+    Ok((rates[rates.len() - 1], rates[rates.len() / 2]))
 }
 
 /// A benchmark case: label, preset, overrides.
@@ -99,18 +100,23 @@ pub fn bench(repeats: usize) -> Result<u8, Failure> {
         ("pid (paper-pid)", "paper-pid", &[]),
         ("adp-regulator (lq-check, 2 states)", "lq-check", &[]),
     ];
-    println!(
-        "{:<52} {:>14} {:>12} {:>14}",
-        "case", "steps/s", "µs/step", "× plant-only"
+    say!(
+        "{:<52} {:>14} {:>12} {:>14} {:>14}",
+        "case",
+        "best steps/s",
+        "µs/step",
+        "× plant-only",
+        "median µs/step"
     );
     let mut base = None;
     for (label, preset, overrides) in cases {
-        let (rate, _) = steps_per_second(preset, overrides, repeats)?;
-        let base_rate = *base.get_or_insert(rate);
-        println!(
-            "{label:<52} {rate:>14.0} {:>12.3} {:>14.1}",
-            1e6 / rate,
-            base_rate / rate
+        let (best, median) = steps_per_second(preset, overrides, repeats)?;
+        let base_rate = *base.get_or_insert(best);
+        say!(
+            "{label:<52} {best:>14.0} {:>12.3} {:>14.1} {:>14.3}",
+            1e6 / best,
+            base_rate / best,
+            1e6 / median
         );
     }
     Ok(0)

@@ -414,8 +414,8 @@ pub fn compare(
     write("scenario.toml", base.clone())?;
     overlay(&first_runs, staging.path(), &scenario.name).map_err(Failure::other)?;
     staging.commit(force).map_err(Failure::other)?;
-    print!("{md}");
-    println!("wrote {}", out_dir.display());
+    say_text!("{md}");
+    say!("wrote {}", out_dir.display());
     Ok(0)
 }
 

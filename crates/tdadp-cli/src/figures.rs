@@ -244,6 +244,6 @@ pub fn replot(dir: &Path, svg: bool) -> Result<(), Failure> {
         .and_then(|v| v["scenario"].as_str().map(str::to_string))
         .unwrap_or_else(|| dir.display().to_string());
     draw_all(&traj, dir, &name, svg).map_err(Failure::other)?;
-    println!("redrew the figures in {}", dir.display());
+    say!("redrew the figures in {}", dir.display());
     Ok(())
 }

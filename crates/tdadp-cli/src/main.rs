@@ -3,6 +3,29 @@
 //! Exit codes: 0 success, 1 an I/O or internal error, 2 bad input (nothing written),
 //! 3 the run diverged (what ran is written, the step and signal are in `summary.json`).
 
+/// `print!` to stdout, where a reader that went away (`tdadp … | head`) is not an error: the
+/// work goes on and the rest of the text is dropped. Any other write error is reported on
+/// stderr.
+macro_rules! say_text {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = write!(std::io::stdout(), $($arg)*) {
+            if e.kind() != std::io::ErrorKind::BrokenPipe {
+                eprintln!("error: cannot write to stdout: {e}");
+            }
+        }
+    }};
+}
+
+/// [`say_text!`] with a newline, in place of `println!`.
+macro_rules! say {
+    () => { say_text!("\n") };
+    ($($arg:tt)*) => {{
+        say_text!($($arg)*);
+        say_text!("\n");
+    }};
+}
+
 mod bench;
 mod compare;
 mod figures;
@@ -66,7 +89,7 @@ enum Command {
     },
     /// Measure closed-loop steps per second for the paper preset and each controller.
     Bench {
-        /// Runs per case (the median is reported).
+        /// Timed samples per case (the best and the median are reported).
         #[arg(long, default_value_t = 5)]
         repeats: usize,
     },
@@ -202,7 +225,7 @@ fn main() -> ExitCode {
             action: ScenarioAction::List,
         } => {
             for p in tdadp::scenario::presets::PRESETS {
-                println!("{:<14} {}", p.name, p.summary);
+                say!("{:<14} {}", p.name, p.summary);
             }
             Ok(0)
         }
@@ -210,7 +233,7 @@ fn main() -> ExitCode {
             action: ScenarioAction::Show { name },
         } => match tdadp::scenario::presets::find(&name) {
             Some(p) => {
-                print!("{}", p.text());
+                say_text!("{}", p.text());
                 Ok(0)
             }
             None => Err(Failure::input(load::unknown_preset(&name))),

@@ -43,23 +43,34 @@ pub fn run_with_progress(sim: &mut Simulation, label: &str) {
 /// Prints the metrics table of a run.
 pub fn print_metrics(result: &RunResult) {
     let m = &result.metrics;
-    println!(
+    say!(
         "{:<10} {:>12} {:>12} {:>12} {:>12}",
-        "channel", "RMS", "tail RMS", "tail max|e|", "IAE"
+        "channel",
+        "RMS",
+        "tail RMS",
+        "tail max|e|",
+        "IAE"
     );
     for c in &m.tracking {
         let (tail_rms, tail_max) = c.tail.map_or(("-".to_string(), "-".to_string()), |t| {
             (format!("{:.3e}", t.rms), format!("{:.3e}", t.max_abs))
         });
-        println!(
+        say!(
             "{:<10} {:>12.3e} {:>12} {:>12} {:>12.3e}",
-            c.channel, c.whole.rms, tail_rms, tail_max, c.whole.iae
+            c.channel,
+            c.whole.rms,
+            tail_rms,
+            tail_max,
+            c.whole.iae
         );
     }
     for e in &m.effort {
-        println!(
+        say!(
             "{:<10} RMS {:.3} N·m, peak applied {:.3} N·m, peak commanded {:.3} N·m",
-            e.input, e.rms, e.peak, e.peak_commanded
+            e.input,
+            e.rms,
+            e.peak,
+            e.peak_commanded
         );
     }
 }
@@ -92,7 +103,7 @@ pub fn run(
     print_metrics(&result);
     match &result.termination {
         Termination::Completed { steps } => {
-            println!("completed {steps} steps; wrote {}", out_dir.display());
+            say!("completed {steps} steps; wrote {}", out_dir.display());
             Ok(0)
         }
         Termination::Diverged {
@@ -101,7 +112,7 @@ pub fn run(
             value,
             bound,
         } => {
-            println!("wrote {}", out_dir.display());
+            say!("wrote {}", out_dir.display());
             eprintln!(
                 "error: the run diverged at step {step}: {signal} = {value} (bound {bound:e}); what ran is written"
             );
@@ -120,7 +131,7 @@ pub fn check(what: &str, set: &[String]) -> Result<u8, Failure> {
     let s = checked.scenario();
     // Building catches the rules that need the assembled parts (e.g. the weights file).
     loaded.build(false)?;
-    println!(
+    say!(
         "{}: ok ({} steps of {} s, controller {})",
         s.name,
         s.steps,

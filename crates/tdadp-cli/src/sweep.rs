@@ -585,10 +585,10 @@ pub fn sweep(
     write_rows(&shard_file, &header, rows.values()).map_err(Failure::other)?;
     if shard.1 == 1 {
         write_rows(&out_dir.join("results.csv"), &header, rows.values()).map_err(Failure::other)?;
-        print!("{}", aggregate(&header, rows.values()));
-        println!("wrote {}", out_dir.join("results.csv").display());
+        say_text!("{}", aggregate(&header, rows.values()));
+        say!("wrote {}", out_dir.join("results.csv").display());
     } else {
-        println!(
+        say!(
             "shard {}/{} done: {} (join the shards with `tdadp merge {}`)",
             shard.0,
             shard.1,
@@ -709,7 +709,7 @@ fn write_sbatch(
     );
     let path = out_dir.join("sweep.sbatch");
     fs::write(&path, script).map_err(Failure::other)?;
-    println!(
+    say!(
         "wrote {} ({tasks} array tasks for {total} runs); submit it with: sbatch {}",
         path.display(),
         path.display()
@@ -788,8 +788,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<u8, Failure> {
         )));
     }
     write_rows(&first.join("results.csv"), &header, rows.values()).map_err(Failure::other)?;
-    print!("{}", aggregate(&header, rows.values()));
-    println!(
+    say_text!("{}", aggregate(&header, rows.values()));
+    say!(
         "merged {total} runs into {}",
         first.join("results.csv").display()
     );

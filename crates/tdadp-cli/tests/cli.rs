@@ -453,3 +453,20 @@ fn compare_writes_a_table_with_every_variant() {
         assert!(dir.path().join("cmp").join(f).is_file(), "missing {f}");
     }
 }
+
+#[test]
+fn a_reader_that_goes_away_is_not_a_crash() {
+    // `tdadp scenario show paper | head -1`: the read end of stdout closes before tdadp
+    // writes; a write to it fails with a broken pipe, which must not panic or fail the command.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tdadp"))
+        .args(["scenario", "show", "paper"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "exit {:?}: {stderr}", out.status);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
