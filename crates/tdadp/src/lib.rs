@@ -27,6 +27,10 @@
 //! | [`metrics`] | RMS/IAE/max tracking error per channel and window, control effort |
 //! | [`scenario`] | TOML scenarios: parse, check, build; built-in presets |
 //!
+//! The hot loops of a step (the Gaussians, the critic's window sweep of eq. 22) are vector
+//! kernels in the private module `kernels`, chosen for the CPU at run time; they give the same
+//! bits on every machine (docs/method.md §10). [`approx::exp_poly`] is the exponential they use.
+//!
 //! ## Equation map
 //!
 //! | paper | item |
