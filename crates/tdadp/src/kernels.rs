@@ -6,11 +6,11 @@
 //! indirect call). Vectors are padded to whole batches of [`LANES`] numbers so that every loop
 //! is a fixed-size batch with no scalar remainder.
 //!
-//! Same bits on every machine: the order of every sum is fixed by the source, not by the
-//! instruction set, and a fused multiply-add appears only where the source writes `mul_add`,
-//! which IEEE 754 defines exactly (one rounding). Where the CPU has FMA it is one instruction;
-//! on an x86-64 CPU without it (made before 2013) `mul_add` is the C library's exact `fma`,
-//! slow but the same result.
+//! The same bits from every version on every machine: the order of every sum is fixed by the
+//! source, not by the instruction set, and a fused multiply-add appears only where the source
+//! writes `mul_add`, which IEEE 754 defines exactly (one rounding). Where the CPU has FMA it is
+//! one instruction; on an x86-64 CPU without it (made before 2013) `mul_add` is the C library's
+//! exact `fma`, slow but the same result.
 
 use crate::Real;
 use crate::approx::exp_poly;
