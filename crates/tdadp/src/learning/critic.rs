@@ -174,11 +174,18 @@ impl Critic {
     /// ∇Ĵ(x) = J_φ(x)ᵀ ŵ_c from the basis Jacobian (row-major L × n), into `out` (length n).
     pub fn gradient(&self, jacobian: &[Real], out: &mut [Real]) {
         let n = out.len();
+        let w = self.weights();
+        let whole = w.len() / 4 * 4;
         for (i, o) in out.iter_mut().enumerate() {
             // Four partial sums held in registers (not one running sum in `out`).
             let mut acc = [0.0; 4];
-            for (j, w) in self.weights().iter().enumerate() {
-                acc[j % 4] += jacobian[j * n + i] * w;
+            for j in (0..whole).step_by(4) {
+                for q in 0..4 {
+                    acc[q] += jacobian[(j + q) * n + i] * w[j + q];
+                }
+            }
+            for (q, j) in (whole..w.len()).enumerate() {
+                acc[q] += jacobian[j * n + i] * w[j];
             }
             *o = (acc[0] + acc[1]) + (acc[2] + acc[3]);
         }
