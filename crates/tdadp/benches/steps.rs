@@ -1,10 +1,13 @@
 //! Criterion benchmarks: one plant step, one closed-loop step per controller (plant, delay
-//! lines, controller with all its networks and updates), and the whole paper preset.
+//! lines, controller with all its networks and updates), the whole paper preset, and the
+//! Gaussian basis of the identifier three ways (batched `exp_poly`, node by node, node by node
+//! with the C library's exp) so their ratio is measured in one run.
 //!
 //! `cargo bench -p tdadp` (the `tdadp bench` command prints the same as steps per second).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
+use tdadp::approx::{Basis, GaussianRbf};
 use tdadp::plant::wmr::{Discretization, Wmr, WmrParams};
 use tdadp::plant::{Plant, PlantInput};
 use tdadp::scenario::{parse_override_value, presets};
@@ -96,5 +99,37 @@ fn paper_preset(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, plant_step, closed_loop_steps, paper_preset);
+fn gaussian_basis(c: &mut Criterion) {
+    // The identifier's basis of the paper preset: 27 Gaussians on the 4-dimensional z.
+    let (lo, hi) = ([0.0, -1.5, 0.0, -1.5], [2.0, 1.5, 2.0, 1.5]);
+    let make = || GaussianRbf::on_halton(27, &lo, &hi, 0.8, false);
+    let z = [1.2, 0.4, 1.1, 0.5];
+    let mut out = [0.0; 27];
+    for (label, basis) in [
+        ("27 Gaussians, batched exp_poly (the fast path)", make()),
+        (
+            "27 Gaussians, node by node, exp_poly (baseline build: fma calls)",
+            make().with_reference_loops(true),
+        ),
+        (
+            "27 Gaussians, node by node, C-library exp",
+            make().with_library_exp(true),
+        ),
+    ] {
+        c.bench_function(label, |b| {
+            b.iter(|| {
+                basis.eval(black_box(&z), &mut out);
+                black_box(out[0])
+            })
+        });
+    }
+}
+
+criterion_group!(
+    benches,
+    plant_step,
+    closed_loop_steps,
+    paper_preset,
+    gaussian_basis
+);
 criterion_main!(benches);

@@ -48,6 +48,11 @@ const INV_FACTORIAL: [Real; 12] = [
 /// `e^x` within about half an ulp for `x ∈ [−708, 709]` (clamped outside; NaN → NaN), without
 /// branches or table look-ups, so that a loop over a slice vectorizes.
 ///
+/// Fast in batches compiled with FMA (as [`crate::approx::GaussianRbf`] evaluates it, one
+/// vector instruction per `mul_add`); called one at a time from code built for the baseline
+/// x86-64 target, each `mul_add` becomes a call to the C library's `fma` and the function is
+/// slower than `f64::exp`.
+///
 /// ```
 /// use tdadp::approx::exp_poly;
 /// for x in [-700.0, -3.5, -1e-9, 0.0, 0.5, 10.0] {

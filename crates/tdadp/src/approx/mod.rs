@@ -214,12 +214,16 @@ impl Basis for GaussianRbf {
     /// `∂φ_j/∂x = −(2/w²)(x − c_j) exp(−‖x − c_j‖²/w²)` (minus the slope at 0 when flat at
     /// zero); the shift does not change it.
     fn jacobian(&self, x: &[Real], out: &mut [Real]) {
-        let n = self.dim;
-        for j in 0..self.len() {
+        let (n, l) = (self.dim, self.len());
+        // The Gaussians first, into the first L entries; then the rows from the last one: row j
+        // fills j·n … j·n + n − 1, never below j, so it covers no Gaussian still to be used.
+        self.gaussians(x, &mut out[..l]);
+        let scale = -2.0 * self.inv_width2;
+        for j in (0..l).rev() {
+            let g = out[j];
             let c = self.centre(j);
-            let g = self.gaussian(j, x);
             for i in 0..n {
-                out[j * n + i] = -2.0 * self.inv_width2 * (x[i] - c[i]) * g;
+                out[j * n + i] = scale * (x[i] - c[i]) * g;
                 if !self.slopes.is_empty() {
                     out[j * n + i] -= self.slopes[j * n + i];
                 }
@@ -515,6 +519,9 @@ mod tests {
                 let bits = |v: &[Real]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&a), bits(&b));
                 assert_eq!(bits(&ja), bits(&jb));
+                let mut jc = vec![0.0; count * dim];
+                batched.jacobian(x, &mut jc);
+                assert_eq!(bits(&ja), bits(&jc), "jacobian alone = with the values");
                 for j in 0..count {
                     let slope: Real = (0..dim)
                         .map(|i| {
