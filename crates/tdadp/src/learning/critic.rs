@@ -248,13 +248,15 @@ impl Critic {
         let (l, p) = (self.len, self.stride);
         self.gram.fill(0.0);
         self.cross.fill(0.0);
-        for s in 0..self.count {
-            let col = &self.columns[s * p..s * p + l];
-            for i in 0..l {
-                for j in 0..l {
-                    self.gram[i * p + j] += col[i] * col[j];
-                }
-                self.cross[i] += col[i] * self.costs[s];
+        gram_from_columns(&self.columns[..self.count * p], (l, p), &mut self.gram, p);
+        for (col, cost) in self
+            .columns
+            .chunks_exact(p)
+            .zip(&self.costs)
+            .take(self.count)
+        {
+            for (c, d) in self.cross.iter_mut().zip(col) {
+                *c += d * cost;
             }
         }
         self.pending = false;
@@ -421,14 +423,12 @@ impl Critic {
         if self.reference_arithmetic {
             // G formed from the stored columns.
             self.eigen_scratch.fill(0.0);
-            for s in 0..self.count {
-                let col = &self.columns[s * p..s * p + l];
-                for i in 0..l {
-                    for j in 0..l {
-                        self.eigen_scratch[i * l + j] += col[i] * col[j];
-                    }
-                }
-            }
+            gram_from_columns(
+                &self.columns[..self.count * p],
+                (l, p),
+                &mut self.eigen_scratch,
+                l,
+            );
         } else {
             self.apply_pending();
             for i in 0..l {
@@ -494,6 +494,18 @@ fn symmetric_min_eigenvalue(a: &mut [Real], l: usize) -> Real {
         }
     }
     (0..l).map(|i| a[i * l + i]).fold(Real::INFINITY, Real::min)
+}
+
+/// `out += Σ_s Δφ_s Δφ_sᵀ` over the stored columns (each `p` long, the first `l` entries
+/// used), into the row-major `out` of row stride `stride`.
+fn gram_from_columns(columns: &[Real], (l, p): (usize, usize), out: &mut [Real], stride: usize) {
+    for col in columns.chunks_exact(p) {
+        for i in 0..l {
+            for j in 0..l {
+                out[i * stride + j] += col[i] * col[j];
+            }
+        }
+    }
 }
 
 /// Σ a_i b_i, term by term in order (the literal sum of the reference path).
