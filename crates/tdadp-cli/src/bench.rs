@@ -4,7 +4,7 @@
 
 use crate::Failure;
 use std::time::Instant;
-use tdadp::scenario::{parse_override_value, presets};
+use tdadp::scenario::presets;
 
 /// The shortest time one sample runs for: a plant-only run (2 ms) is too short to time alone.
 const SAMPLE_SECONDS: f64 = 0.05;
@@ -19,14 +19,9 @@ fn steps_per_second(
     overrides: &[(&str, &str)],
     repeats: usize,
 ) -> Result<(f64, f64), Failure> {
-    let o: Vec<_> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
-        .collect();
     let checked = presets::find(preset)
         .expect("a built-in preset")
-        .load_with(&o)
-        .and_then(|s| s.check())
+        .checked_with(overrides)
         .map_err(Failure::input)?;
     let steps = checked.scenario().steps;
     let one_sample = || -> Result<f64, Failure> {

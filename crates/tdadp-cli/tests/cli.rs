@@ -1,16 +1,10 @@
 //! The `tdadp` command end to end: outputs, determinism, exit codes, and bad input that writes
 //! nothing.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn tdadp(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tdadp"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs")
-}
+use common::tdadp;
+use std::process::{Command, Output};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -1,17 +1,12 @@
 //! Sweeps: results independent of `--jobs`, nothing lost or repeated when a killed sweep is
 //! started again, and shards merged into exactly the single-machine results.
 
+mod common;
+
+use common::tdadp;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn tdadp(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tdadp"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs")
-}
 
 const SWEEP: &str = r#"
 base = "paper"

@@ -10,21 +10,13 @@ use std::hint::black_box;
 use tdadp::approx::{Basis, GaussianRbf};
 use tdadp::plant::wmr::{Discretization, Wmr, WmrParams};
 use tdadp::plant::{Plant, PlantInput};
-use tdadp::scenario::{parse_override_value, presets};
+use tdadp::scenario::presets;
 use tdadp::sim::Simulation;
 
 fn simulation(preset: &str, overrides: &[(&str, &str)]) -> Simulation {
-    let mut o: Vec<_> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
-        .collect();
-    o.push(("steps".into(), parse_override_value("1000000000")));
-    let checked = presets::find(preset)
-        .unwrap()
-        .load_with(&o)
-        .unwrap()
-        .check()
-        .unwrap();
+    let mut o = overrides.to_vec();
+    o.push(("steps", "1000000000"));
+    let checked = presets::find(preset).unwrap().checked_with(&o).unwrap();
     let mut sim = checked.build(false).unwrap();
     // Past the start-up transient.
     sim.run_for(2000);

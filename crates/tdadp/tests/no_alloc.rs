@@ -9,7 +9,7 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use tdadp::scenario::{parse_override_value, presets};
+use tdadp::scenario::presets;
 
 struct Counting;
 
@@ -44,12 +44,9 @@ fn whole_runs_allocate_nothing_after_set_up() {
         ("paper-fast-delays", "20000"),
     ] {
         for record in [false, true] {
-            let o = vec![("steps".to_string(), parse_override_value(steps))];
             let checked = presets::find(preset)
                 .unwrap()
-                .load_with(&o)
-                .unwrap()
-                .check()
+                .checked_with(&[("steps", steps)])
                 .unwrap();
             let mut sim = checked.build(record).unwrap();
             let before = ALLOCATIONS.load(Ordering::SeqCst);

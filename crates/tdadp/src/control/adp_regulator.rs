@@ -300,8 +300,7 @@ impl Controller for AdpRegulator {
     }
 
     fn episode_reset(&mut self, step: usize, state: &mut [Real]) -> bool {
-        self.grad.fill(0.0);
-        if !self.resets.draw(step, &self.grad, state) {
+        if !self.resets.draw(step, state, false) {
             return false;
         }
         self.have_previous = false;

@@ -574,8 +574,7 @@ impl Controller for AdpTracker {
 
     /// Excitation resets perturb the current state by U(−a, a) per component.
     fn episode_reset(&mut self, step: usize, state: &mut [Real]) -> bool {
-        self.xd.copy_from_slice(state);
-        if !self.resets.draw(step, &self.xd, state) {
+        if !self.resets.draw(step, state, true) {
             return false;
         }
         self.have_previous = false;

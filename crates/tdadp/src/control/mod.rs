@@ -15,7 +15,8 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Periodic state resets for excitation: every `every` steps a fresh episode starts from
-/// `centre + U(−amplitude, amplitude)ⁿ` (a lab operator re-placing the system).
+/// `U(−amplitude, amplitude)ⁿ` around the origin or around the current state (a lab operator
+/// re-placing the system).
 #[derive(Debug, Clone)]
 pub struct EpisodeResets {
     every: usize,
@@ -33,13 +34,15 @@ impl EpisodeResets {
         }
     }
 
-    /// At a reset step, writes the new state around `centre` and returns true.
-    pub fn draw(&mut self, step: usize, centre: &[Real], state: &mut [Real]) -> bool {
+    /// At a reset step, writes the new state, around the current one if `around_current`,
+    /// else around the origin, and returns true.
+    pub fn draw(&mut self, step: usize, state: &mut [Real], around_current: bool) -> bool {
         if self.every == 0 || step == 0 || !step.is_multiple_of(self.every) {
             return false;
         }
-        for (s, c) in state.iter_mut().zip(centre) {
-            *s = c + self.rng.random_range(-self.amplitude..=self.amplitude);
+        for s in state.iter_mut() {
+            let centre = if around_current { *s } else { 0.0 };
+            *s = centre + self.rng.random_range(-self.amplitude..=self.amplitude);
         }
         true
     }

@@ -1,7 +1,7 @@
 //! Built-in scenarios. The base presets are TOML files shipped in `scenarios/` and compiled
 //! into the binary; the robustness presets derive from `paper` by a few documented overrides.
 
-use super::{Scenario, parse_override_value};
+use super::{CheckedScenario, Scenario, parse_override_value};
 use crate::error::ConfigError;
 
 /// Where a preset's TOML comes from.
@@ -171,10 +171,7 @@ impl Preset {
     fn overrides(&self) -> Vec<(String, toml::Value)> {
         match self.source {
             Source::File(_) => Vec::new(),
-            Source::Derived { overrides, .. } => overrides
-                .iter()
-                .map(|(k, v)| (k.to_string(), parse_override_value(v)))
-                .collect(),
+            Source::Derived { overrides, .. } => parse_overrides(overrides),
         }
     }
 
@@ -217,6 +214,26 @@ impl Preset {
     pub fn load(&self) -> Result<Scenario, ConfigError> {
         self.load_with(&[])
     }
+
+    /// The preset with `overrides` given as text, dotted keys and TOML values as `--set` takes
+    /// them, parsed and checked: ready to [`CheckedScenario::build`].
+    ///
+    /// ```
+    /// let paper = tdadp::scenario::presets::find("paper").unwrap();
+    /// let checked = paper.checked_with(&[("steps", "100")]).unwrap();
+    /// assert_eq!(checked.scenario().steps, 100);
+    /// ```
+    pub fn checked_with(&self, overrides: &[(&str, &str)]) -> Result<CheckedScenario, ConfigError> {
+        self.load_with(&parse_overrides(overrides))?.check()
+    }
+}
+
+/// `(key, value)` pairs with the values in TOML syntax, parsed as `--set` parses them.
+fn parse_overrides(overrides: &[(&str, &str)]) -> Vec<(String, toml::Value)> {
+    overrides
+        .iter()
+        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
+        .collect()
 }
 
 /// Parses the preset called `name`.

@@ -181,15 +181,11 @@ pub fn learn(case: &Case, steps: usize, extra: &str) -> (f64, f64, Option<usize>
 
 /// Runs a built-in preset with `key = value` overrides (values in TOML syntax) to the end.
 pub fn run_preset(name: &str, overrides: &[(&str, &str)], record: bool) -> tdadp::sim::RunResult {
-    let o: Vec<_> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), tdadp::scenario::parse_override_value(v)))
-        .collect();
-    let s = tdadp::scenario::presets::find(name)
+    let checked = tdadp::scenario::presets::find(name)
         .unwrap()
-        .load_with(&o)
+        .checked_with(overrides)
         .unwrap();
-    let mut sim = s.check().unwrap().build(record).unwrap();
+    let mut sim = checked.build(record).unwrap();
     sim.run();
     sim.finish()
 }
