@@ -571,8 +571,11 @@ pub fn sweep(
     pool.install(|| {
         todo.par_iter().try_for_each(|&i| -> anyhow::Result<()> {
             let row = sweep.run(i, &out_dir)?;
+            // The row and its newline in one write: a kill between two writes would leave a
+            // complete-looking row without its end (resume keeps whole lines only).
+            let line = format!("{row}\n");
             let mut f = writer.lock().map_err(|_| anyhow!("a worker panicked"))?;
-            writeln!(f, "{row}")?;
+            f.write_all(line.as_bytes())?;
             f.sync_data()?;
             bar.inc(1);
             Ok(())

@@ -84,18 +84,18 @@ fn a_killed_sweep_resumes_without_losing_or_repeating_runs() {
         .spawn()
         .unwrap();
     let progress = dir.path().join("cut/progress-0-of-1.csv");
+    // Lines ended by a newline: a kill may land while a row is being written, and resume keeps
+    // only whole lines, so only whole lines count.
+    let complete_lines = |p: &Path| {
+        std::fs::read_to_string(p).map_or(0, |t| t.bytes().filter(|b| *b == b'\n').count())
+    };
     let start = Instant::now();
-    while std::fs::read_to_string(&progress)
-        .map(|t| t.lines().count())
-        .unwrap_or(0)
-        < 6
-        && start.elapsed() < Duration::from_secs(60)
-    {
+    while complete_lines(&progress) < 6 && start.elapsed() < Duration::from_secs(60) {
         std::thread::sleep(Duration::from_millis(5));
     }
     child.kill().unwrap();
     child.wait().unwrap();
-    let lines_before = std::fs::read_to_string(&progress).unwrap().lines().count();
+    let lines_before = complete_lines(&progress);
     assert!(
         lines_before < 81,
         "the sweep finished before it could be killed"
