@@ -282,7 +282,7 @@ impl Sweep {
         let controller = i / per_controller;
         let mut rest = (i % per_controller) / self.samples;
         let mut rng =
-            ChaCha8Rng::seed_from_u64(tdadp::scenario::stream_seed(self.sweep_seed, i as u64));
+            ChaCha8Rng::seed_from_u64(tdadp::seed::stream_seed(self.sweep_seed, i as u64));
         let mut values = Vec::with_capacity(self.params.len());
         // Last parameter varies fastest.
         let mut idx = vec![0; sizes.len()];

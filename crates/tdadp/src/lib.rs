@@ -80,6 +80,7 @@ pub mod metrics;
 pub mod plant;
 pub mod reference;
 pub mod scenario;
+pub mod seed;
 pub mod sim;
 
 pub use toml;

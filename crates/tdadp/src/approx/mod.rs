@@ -9,10 +9,9 @@
 //! - [`Linear`]: `φ(x) = x` (the LQ action: `u = Wᵀ x`);
 //! - [`Stacked`]: several bases side by side (e.g. quadratic + Gaussian).
 
-mod exp;
 mod halton;
 
-pub use exp::exp_poly;
+pub use crate::kernels::exp_poly;
 pub use halton::halton_points;
 
 use crate::Real;

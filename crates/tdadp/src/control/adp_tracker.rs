@@ -252,17 +252,17 @@ impl AdpTracker {
         let phi_a = vecs(&|c| c.action_basis.len());
         let phi_r = vecs(&|c| c.resistance_basis.len());
         let phi_d = vecs(&|c| c.identifier.basis.len());
-        let mut rng_phase = crate::scenario::stream_seed(settings.seed, 11);
+        let mut rng_phase = crate::seed::stream_seed(settings.seed, 11);
         let mut noise_phases = [0.0; 4];
         for p in &mut noise_phases {
-            rng_phase = crate::scenario::stream_seed(rng_phase, 1);
+            rng_phase = crate::seed::stream_seed(rng_phase, 1);
             *p = (rng_phase >> 11) as Real / (1u64 << 53) as Real * 2.0 * std::f64::consts::PI;
         }
         AdpTracker {
             resets: EpisodeResets::new(
                 settings.reset_every,
                 settings.reset_amplitude,
-                crate::scenario::stream_seed(settings.seed, 12),
+                crate::seed::stream_seed(settings.seed, 12),
             ),
             noise_phases,
             states: DelayLine::new(n, t1 + 1, &vec![0.0; n]),

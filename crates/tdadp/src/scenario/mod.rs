@@ -29,6 +29,7 @@ use crate::plant::Plant;
 use crate::plant::linear::LinearPlant;
 use crate::plant::wmr::{Discretization, Wmr, WmrParams};
 use crate::reference::{FigureEight, Reference, ReferenceConfig, ReferenceKind, Sinusoid};
+use crate::seed::{self, stream_seed};
 use crate::sim::{LoopSettings, Simulation};
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
@@ -407,14 +408,6 @@ pub struct CheckedScenario {
     warnings: Vec<Warning>,
 }
 
-/// Derives an independent seed for one random stream of a run (SplitMix64 of seed and stream).
-pub fn stream_seed(seed: u64, stream: u64) -> u64 {
-    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 impl CheckedScenario {
     /// The scenario.
     pub fn scenario(&self) -> &Scenario {
@@ -493,10 +486,15 @@ impl CheckedScenario {
                 let PlantConfig::Linear(l) = &s.plant else {
                     unreachable!("check() requires the linear plant for adp-regulator")
                 };
-                Box::new(build_regulator(c, l, s.dt_s, stream_seed(s.seed, 3)))
+                Box::new(build_regulator(
+                    c,
+                    l,
+                    s.dt_s,
+                    stream_seed(s.seed, seed::REGULATOR),
+                ))
             }
             ControllerConfig::AdpTracker(c) => {
-                let mut t = tracker::build_tracker(c, s, stream_seed(s.seed, 4))?;
+                let mut t = tracker::build_tracker(c, s, stream_seed(s.seed, seed::TRACKER))?;
                 match (weights, &c.initial_weights) {
                     (Some(w), _) => t.load_weights(w).map_err(|e| {
                         ConfigError::invalid(
@@ -527,14 +525,14 @@ impl CheckedScenario {
             delay.state_max,
             delay.profile,
             delay.hold_steps,
-            stream_seed(s.seed, 1),
+            stream_seed(s.seed, seed::STATE_DELAY),
         );
         let input_delay = DelaySchedule::new(
             delay.input_min,
             delay.input_max,
             delay.profile,
             delay.hold_steps,
-            stream_seed(s.seed, 2),
+            stream_seed(s.seed, seed::INPUT_DELAY),
         );
         let settings = LoopSettings {
             steps: s.steps,

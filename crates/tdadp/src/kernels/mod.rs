@@ -12,8 +12,11 @@
 //! one instruction; on an x86-64 CPU without it (made before 2013) `mul_add` is the C library's
 //! exact `fma`, slow but the same result.
 
+mod exp;
+
+pub use exp::exp_poly;
+
 use crate::Real;
-use crate::approx::exp_poly;
 
 /// Numbers per batch: eight f64 fill an AVX-512 register (two AVX2 ones).
 pub(crate) const LANES: usize = 8;
