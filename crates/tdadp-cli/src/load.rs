@@ -37,7 +37,7 @@ pub struct Loaded {
     /// The scenario.
     pub checked: CheckedScenario,
     /// The content of `controller.initial_weights`.
-    pub weights: Option<serde_json::Value>,
+    pub weights: Option<tdadp::control::Weights>,
 }
 
 impl Loaded {
@@ -72,7 +72,13 @@ pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<Loaded, Fai
                         path.display()
                     ))
                 })?;
-                Some(value)
+                let weights = tdadp::control::Weights::from_json(&value).map_err(|e| {
+                    Failure::input(anyhow!(
+                        "`controller.initial_weights`: {} is not a weights file: {e}",
+                        path.display()
+                    ))
+                })?;
+                Some(weights)
             }
             None => None,
         },

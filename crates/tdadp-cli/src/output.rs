@@ -160,14 +160,10 @@ pub fn summary(checked: &CheckedScenario, result: &RunResult) -> serde_json::Val
         "metrics": result.metrics,
         "warnings": checked.warnings(),
     });
-    // What the controller learned (critic, action, learning diagnostics) sits at the top
-    // level; full weight sets go to weights.json instead.
-    if let (Some(out), Some(report)) = (
-        summary.as_object_mut(),
-        result.controller_report.as_object(),
-    ) {
-        for (k, v) in report.iter().filter(|(k, _)| k.as_str() != "weights") {
-            out.insert(k.clone(), v.clone());
+    if let Some(out) = summary.as_object_mut() {
+        out.insert("controller_report".into(), json!(result.report));
+        if let Some(learning) = &result.learning {
+            out.insert("learning".into(), json!(learning));
         }
     }
     summary
@@ -186,8 +182,13 @@ pub fn write_run(dir: &Path, checked: &CheckedScenario, result: &RunResult) -> R
     if let Some(traj) = &result.trajectory {
         write_trajectory(&dir.join("trajectory.csv"), traj)?;
     }
-    if let Some(weights) = result.controller_report.get("weights") {
-        let text = serde_json::to_string_pretty(weights)? + "\n";
+    if let Some(weights) = &result.weights {
+        let doc = json!({
+            "schema_version": SCHEMA_VERSION,
+            "controller": s.controller.kind(),
+            "weights": weights,
+        });
+        let text = serde_json::to_string_pretty(&doc)? + "\n";
         fs::write(dir.join("weights.json"), text).context("cannot write weights.json")?;
     }
     let text = serde_json::to_string_pretty(&summary(checked, result))? + "\n";

@@ -317,8 +317,10 @@ fn the_readme_lq_scenario_runs_as_written_and_reports_p_and_k() {
             .unwrap();
     // The DARE solution of this double integrator with Q = I, R = 1 (value iteration in
     // tdadp::lq; scipy.linalg.solve_discrete_are gives the same to 1e-12).
-    let p: Vec<Vec<f64>> = serde_json::from_value(s["critic"]["value_matrix"].clone()).unwrap();
-    let k: Vec<Vec<f64>> = serde_json::from_value(s["action"]["gain"].clone()).unwrap();
+    let p: Vec<Vec<f64>> =
+        serde_json::from_value(s["controller_report"]["critic"]["value_matrix"].clone()).unwrap();
+    let k: Vec<Vec<f64>> =
+        serde_json::from_value(s["controller_report"]["action"]["gain"].clone()).unwrap();
     let (p_star, k_star): ([[f64; 2]; 2], [f64; 2]) = (
         [
             [18.342158693856458, 10.904631342900249],
@@ -340,8 +342,12 @@ fn the_readme_lq_scenario_runs_as_written_and_reports_p_and_k() {
     let k_err = ((k[0][0] - k_star[0]).powi(2) + (k[0][1] - k_star[1]).powi(2)).sqrt() / k_norm;
     assert!(p_err < 0.05 && k_err < 0.05, "P {p:?}, K {k:?}");
     assert!(
-        s["critic"]["bellman_residual_rms_end"].as_f64().unwrap()
-            < s["critic"]["bellman_residual_rms_start"].as_f64().unwrap()
+        s["controller_report"]["critic"]["bellman_residual_rms_end"]
+            .as_f64()
+            .unwrap()
+            < s["controller_report"]["critic"]["bellman_residual_rms_start"]
+                .as_f64()
+                .unwrap()
     );
     assert!(dir.path().join("lq/weights.png").is_file());
 }

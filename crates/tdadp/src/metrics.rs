@@ -1,9 +1,25 @@
 //! Run metrics, accumulated online (no trajectory needed): RMS, IAE and maximum absolute
 //! tracking error per channel over the whole run and over its tail (the last 25 % of the
-//! planned steps), and control effort per input.
+//! planned steps, [`tail_start`]), and control effort per input.
 
 use crate::Real;
 use serde::{Deserialize, Serialize};
+
+/// The first step of the tail of a run of `steps` steps: the tail is the last 25 % of the
+/// planned steps, where every "tail" number of the project is measured.
+///
+/// ```
+/// assert_eq!(tdadp::metrics::tail_start(20_000), 15_000);
+/// ```
+pub fn tail_start(steps: usize) -> usize {
+    steps - steps / 4
+}
+
+/// The end (exclusive) of the head of a run: its first 10 %, where learning diagnostics are
+/// compared with the tail's.
+pub fn head_end(steps: usize) -> usize {
+    steps / 10
+}
 
 /// Error statistics of one channel over one window.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -104,7 +120,7 @@ impl MetricsAccumulator {
     pub fn new(n: usize, m: usize, steps: usize, dt_s: Real) -> Self {
         MetricsAccumulator {
             dt_s,
-            tail_start: steps - steps / 4,
+            tail_start: tail_start(steps),
             whole: vec![Acc::default(); n],
             tail: vec![Acc::default(); n],
             applied: vec![Acc::default(); m],

@@ -88,7 +88,7 @@ fn the_resistance_network_learns_the_zero_sum_game_solution() {
     sim.run();
     let r = sim.finish();
     assert!(!r.termination.diverged(), "{:?}", r.termination);
-    let rep = &r.controller_report;
+    let rep = serde_json::to_value(&r.report).unwrap();
     let (ep, ek, ekd) = (
         rel(&matrix_of(&rep["critic"]["value_matrix"]), &game.p),
         rel(&matrix_of(&rep["action"]["gain"]), &game.k),
@@ -108,7 +108,7 @@ fn bellman_residual_falls_during_learning() {
     let s = Scenario::from_toml(&scenario(case, 20_000, ""), case.name, &[]).unwrap();
     let mut sim = s.check().unwrap().build(false).unwrap();
     sim.run();
-    let rep = sim.finish().controller_report;
+    let rep = serde_json::to_value(sim.finish().report).unwrap();
     let (start, end) = (
         rep["critic"]["bellman_residual_rms_start"]
             .as_f64()

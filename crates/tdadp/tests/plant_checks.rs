@@ -2,13 +2,14 @@
 //! steady speed, and delays that are exact to the sample.
 
 use tdadp::Real;
+use tdadp::control::Built;
 use tdadp::control::open_loop::OpenLoop;
 use tdadp::delay::{DelayProfile, DelaySchedule};
 use tdadp::plant::Plant;
 use tdadp::plant::linear::LinearPlant;
 use tdadp::plant::wmr::{Discretization, Wmr, WmrParams};
 use tdadp::reference::Sinusoid;
-use tdadp::sim::{LoopSettings, RunResult, Simulation, Trajectory};
+use tdadp::sim::{DelayedPlant, PlantSetup, RunResult, Simulation, Trajectory};
 
 fn wmr(params: WmrParams, x0: [Real; 2]) -> Wmr {
     Wmr {
@@ -19,16 +20,16 @@ fn wmr(params: WmrParams, x0: [Real; 2]) -> Wmr {
     }
 }
 
-fn settings(plant: &dyn Plant, steps: usize) -> LoopSettings {
-    LoopSettings {
-        steps,
-        torque_limit: None,
-        state_abs_max: 1e3,
-        command_abs_max: 1e4,
-        diagnostic_abs_max: 1e8,
+fn setup(plant: &dyn Plant, state_delay: DelaySchedule, input_delay: DelaySchedule) -> PlantSetup {
+    PlantSetup {
+        state_delay,
+        input_delay,
         state_history: plant.initial_state(),
         input_history: vec![0.0; plant.input_dim()],
-        record_every: Some(1),
+        input_limit: None,
+        state_abs_max: 1e3,
+        command_abs_max: 1e4,
+        measurement_noise: None,
     }
 }
 
@@ -43,14 +44,16 @@ fn run_open_loop(
 ) -> RunResult {
     let n = plant.state_dim();
     let dt = plant.dt_s();
-    let s = settings(plant.as_ref(), steps);
+    let s = setup(plant.as_ref(), state_delay, input_delay);
     let controller = Box::new(OpenLoop {
         dt_s: dt,
         times_s,
         torques,
     });
     let reference = Box::new(Sinusoid::constant(dt, vec![0.0; n]));
-    let mut sim = Simulation::new(plant, controller, reference, state_delay, input_delay, s);
+    let plant = DelayedPlant::new(plant, s);
+    let mut sim =
+        Simulation::new(plant, Built::new(controller), reference, steps, 1e8).record(1, false);
     sim.run();
     let r = sim.finish();
     assert!(!r.termination.diverged(), "{:?}", r.termination);

@@ -56,10 +56,10 @@ fn paper_preset_satisfies_the_theorem_claims() {
     let t = r.trajectory.as_ref().unwrap();
     assert!(tail_max < max_over(t, "e_v", 0.0, 0.1).max(max_over(t, "e_omega", 0.0, 0.1)));
     // The identifier error shrinks (tail RMS below the RMS over the first 10 %).
-    let learning = &r.controller_report["learning"];
+    let learning = r.learning.as_ref().unwrap();
     let (head, tail) = (
-        learning["identifier_error_rms_head"].as_f64().unwrap(),
-        learning["identifier_error_rms_tail"].as_f64().unwrap(),
+        learning.identifier_error_rms_head.unwrap(),
+        learning.identifier_error_rms_tail.unwrap(),
     );
     assert!(tail < head, "identifier error: head {head}, tail {tail}");
 }

@@ -109,11 +109,12 @@ fn tracking_learners_reach_the_error_lqr_on_a_linear_plant() {
         .unwrap()
         .check()
         .unwrap();
+    let weights = tdadp::control::Weights::from_json(&weights).unwrap();
     let mut sim = s.build_with_weights(false, Some(&weights)).unwrap();
     sim.run();
     let r = sim.finish();
     assert!(!r.termination.diverged(), "{:?}", r.termination);
-    let w = &r.controller_report["weights"];
+    let w = serde_json::to_value(r.weights.as_ref().unwrap()).unwrap();
     // J_e = Σ_i J_e,i: the value matrix is the sum of the channels' quadratic forms.
     let q = tdadp::approx::Quadratic::new(2);
     let mut p = DMatrix::zeros(2, 2);
@@ -159,6 +160,7 @@ fn exact_feedforward_keeps_a_plant_started_on_the_reference_on_it() {
         .unwrap()
         .check()
         .unwrap();
+    let weights = tdadp::control::Weights::from_json(&weights).unwrap();
     let mut sim = s.build_with_weights(false, Some(&weights)).unwrap();
     sim.run();
     let r = sim.finish();

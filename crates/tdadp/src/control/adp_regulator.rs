@@ -19,7 +19,7 @@
 //! Excitation: optional periodic state resets (a fresh episode from a random state; columns
 //! and actor samples spanning a reset are skipped) and optional seeded, decaying probing noise.
 
-use super::{Controller, EpisodeResets, Observation};
+use super::{Controller, ControllerReport, EpisodeResets, Observation, mat_vec};
 use crate::Real;
 use crate::approx::Basis;
 use crate::delay::DelayLine;
@@ -86,7 +86,6 @@ pub struct AdpRegulator {
     /// Whether the resistance output drives trailing plant inputs (a simulated adversary).
     drives_disturbance: bool,
     rng: ChaCha8Rng,
-    resets: EpisodeResets,
     n: usize,
     m_u: usize,
     states: DelayLine,
@@ -163,11 +162,6 @@ impl AdpRegulator {
             critic: Critic::new(parts.critic_initial, settings.critic_rate, settings.window),
             action: TargetRegression::new(parts.action_initial, m_u, settings.action_rate),
             rng: ChaCha8Rng::seed_from_u64(seed),
-            resets: EpisodeResets::new(
-                settings.reset_every,
-                settings.reset_amplitude,
-                seed ^ 0x5EED,
-            ),
             states: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
             commands: DelayLine::new(m_u, t2 + 1, &vec![0.0; m_u]),
             disturbances: DelayLine::new(q, 1, &vec![0.0; q]),
@@ -201,6 +195,19 @@ impl AdpRegulator {
             n,
             m_u,
         }
+    }
+
+    /// The excitation resets of the settings: every `reset_every` steps a fresh episode from
+    /// U(−a, a)ⁿ around the origin (seeded from the controller's seed).
+    pub fn resets(settings: &AdpRegulatorConfig, seed: u64) -> Option<EpisodeResets> {
+        (settings.reset_every > 0).then(|| {
+            EpisodeResets::new(
+                settings.reset_every,
+                settings.reset_amplitude,
+                false,
+                seed ^ 0x5EED,
+            )
+        })
     }
 
     /// The critic.
@@ -288,29 +295,15 @@ impl AdpRegulator {
     }
 }
 
-fn mat_vec(m: &DMatrix<Real>, v: &[Real], out: &mut [Real]) {
-    for i in 0..m.nrows() {
-        out[i] = (0..m.ncols()).map(|j| m[(i, j)] * v[j]).sum();
-    }
-}
-
 impl Controller for AdpRegulator {
     fn name(&self) -> &str {
         "adp-regulator"
     }
 
-    fn episode_reset(&mut self, step: usize, state: &mut [Real]) -> bool {
-        if !self.resets.draw(step, state, false) {
-            return false;
-        }
-        self.have_previous = false;
-        true
-    }
-
     fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
         let k = obs.step;
         let x = obs.state;
-        if self.have_previous {
+        if self.have_previous && !obs.new_episode {
             self.learn(k, x);
         } else {
             self.start_episode(x);
@@ -367,7 +360,15 @@ impl Controller for AdpRegulator {
         out[i + 1] = self.excitation;
     }
 
-    fn report(&self) -> serde_json::Value {
+    fn visit_weights(&self, f: &mut dyn FnMut(&str, usize, &[Real])) {
+        f("critic", 0, self.critic.weights());
+        f("action", 0, self.action.weights());
+        if let Some(r) = &self.resistance {
+            f("resistance", 0, r.weights());
+        }
+    }
+
+    fn report(&self) -> ControllerReport {
         let mut critic = json!({
             "weights": self.critic.weights(),
             "bellman_residual_rms_start": self.residual_first,
@@ -407,7 +408,10 @@ impl Controller for AdpRegulator {
             }
             report["resistance"] = res;
         }
-        report
+        match report {
+            serde_json::Value::Object(map) => ControllerReport(map),
+            _ => ControllerReport::default(),
+        }
     }
 }
 

@@ -19,7 +19,8 @@
 //!
 //! `z(k) = [ξ(k); ξ(k − T̂1)]`, `ĝ0 = g` and `Ĥ2 = S1 + S2 + S2ᵀ + S3` (RESOLVED-7.6, 7.9, 7.11).
 
-use super::{Controller, EpisodeResets, Observation};
+use super::diagnostics as names;
+use super::{Controller, Observation, Weights, mat_vec};
 use crate::Real;
 use crate::approx::Basis;
 use crate::delay::DelayLine;
@@ -28,7 +29,6 @@ use crate::learning::identifier::IdentifierChannel;
 use crate::learning::regression::TargetRegression;
 use crate::reference::RecentDesired;
 use nalgebra::DMatrix;
-use serde_json::json;
 
 /// Which networks learn online (all true: the method; all false: frozen at the initial design).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -128,13 +128,7 @@ pub struct TrackerSettings {
     pub noise_until_step: usize,
     /// Actuator limit the controller knows (its identifier uses the saturated command).
     pub torque_limit: Option<Real>,
-    /// Steps planned (for the learning diagnostics over the head and tail of the run).
-    pub steps: usize,
-    /// Excitation by periodic error resets (0: none).
-    pub reset_every: usize,
-    /// Reset amplitude around the reference.
-    pub reset_amplitude: Real,
-    /// Seed of noise phases and resets.
+    /// Seed of the probing noise's phases.
     pub seed: u64,
     /// Sampling period, s.
     pub dt_s: Real,
@@ -150,22 +144,6 @@ pub struct TrackerParts {
     pub cost: TrackingCost,
 }
 
-/// Snapshots for the learning diagnostics of the tail of the run.
-#[derive(Debug, Clone, Default)]
-struct LearningLog {
-    /// The weights at the start of the tail (sized at set-up, filled once).
-    tail_weights: Vec<Vec<Real>>,
-    tail_saved: bool,
-    initial_critic: Vec<Vec<Real>>,
-    residual_tail_initial_weights: (Real, usize),
-    residual_all: (Real, usize),
-    residual_all_initial_weights: (Real, usize),
-    residual_head: (Real, usize),
-    residual_tail: (Real, usize),
-    ident_head: (Real, usize),
-    ident_tail: (Real, usize),
-}
-
 /// The adp-tracker controller (eq. 67).
 pub struct AdpTracker {
     settings: TrackerSettings,
@@ -176,7 +154,6 @@ pub struct AdpTracker {
     g_inv: DMatrix<Real>,
     /// −½ Ĥ2⁻¹ ĝ0ᵀ: action target = this · ∇Ĵ_e.
     action_map: DMatrix<Real>,
-    resets: EpisodeResets,
     noise_phases: [Real; 4],
     states: DelayLine,
     errors: DelayLine,
@@ -212,14 +189,9 @@ pub struct AdpTracker {
     work: Vec<Real>,
     updates: usize,
     residual: Vec<Real>,
+    residual_initial: Vec<Real>,
     excitation: Vec<Real>,
-    log: LearningLog,
-}
-
-fn mat_vec(m: &DMatrix<Real>, v: &[Real], out: &mut [Real]) {
-    for i in 0..m.nrows() {
-        out[i] = (0..m.ncols()).map(|j| m[(i, j)] * v[j]).sum();
-    }
+    initial_critic: Vec<Vec<Real>>,
 }
 
 impl AdpTracker {
@@ -259,11 +231,6 @@ impl AdpTracker {
             *p = (rng_phase >> 11) as Real / (1u64 << 53) as Real * 2.0 * std::f64::consts::PI;
         }
         AdpTracker {
-            resets: EpisodeResets::new(
-                settings.reset_every,
-                settings.reset_amplitude,
-                crate::seed::stream_seed(settings.seed, 12),
-            ),
             noise_phases,
             states: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
             errors: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
@@ -308,28 +275,13 @@ impl AdpTracker {
             work: vec![0.0; n],
             updates: 0,
             residual: vec![0.0; n],
+            residual_initial: vec![0.0; n],
             excitation: vec![0.0; n],
-            log: LearningLog {
-                initial_critic: parts
-                    .channels
-                    .iter()
-                    .map(|c| c.critic.weights().to_vec())
-                    .collect(),
-                tail_weights: parts
-                    .channels
-                    .iter()
-                    .flat_map(|c| {
-                        [
-                            c.critic.len(),
-                            c.action.weights().len(),
-                            c.resistance.weights().len(),
-                            c.identifier.weights.len(),
-                        ]
-                    })
-                    .map(|len| vec![0.0; len])
-                    .collect(),
-                ..LearningLog::default()
-            },
+            initial_critic: parts
+                .channels
+                .iter()
+                .map(|c| c.critic.weights().to_vec())
+                .collect(),
             action_map,
             g_inv,
             g: parts.g,
@@ -345,83 +297,16 @@ impl AdpTracker {
         &self.channels
     }
 
-    /// All weights, per network and channel, as JSON (the content of `weights.json`).
-    pub fn weights_json(&self) -> serde_json::Value {
-        let per = |f: &dyn Fn(&TrackerChannel) -> Vec<Real>| {
-            self.channels.iter().map(f).collect::<Vec<_>>()
-        };
-        json!({
-            "critic": per(&|c| c.critic.weights().to_vec()),
-            "action": per(&|c| c.action.weights().to_vec()),
-            "resistance": per(&|c| c.resistance.weights().to_vec()),
-            "identifier": per(&|c| c.identifier.weights.clone()),
-        })
-    }
+    /// The networks of every channel in the fixed order of [`Controller::visit_weights`].
+    const NETWORKS: [&'static str; 4] = ["critic", "action", "resistance", "identifier"];
 
-    /// Replaces the weights from [`AdpTracker::weights_json`] output; checks every length.
-    pub fn load_weights(&mut self, w: &serde_json::Value) -> Result<(), String> {
-        let n = self.n;
-        let get = |net: &str| -> Result<Vec<Vec<Real>>, String> {
-            let v: Vec<Vec<Real>> =
-                serde_json::from_value(w[net].clone()).map_err(|e| format!("`{net}`: {e}"))?;
-            if v.len() != n {
-                return Err(format!(
-                    "`{net}`: {} channels, the controller has {n}",
-                    v.len()
-                ));
-            }
-            Ok(v)
-        };
-        let (critic, action, resistance, identifier) = (
-            get("critic")?,
-            get("action")?,
-            get("resistance")?,
-            get("identifier")?,
-        );
-        for (i, ch) in self.channels.iter().enumerate() {
-            for (net, have, want) in [
-                ("critic", critic[i].len(), ch.critic.len()),
-                ("action", action[i].len(), ch.action.weights().len()),
-                (
-                    "resistance",
-                    resistance[i].len(),
-                    ch.resistance.weights().len(),
-                ),
-                (
-                    "identifier",
-                    identifier[i].len(),
-                    ch.identifier.weights.len(),
-                ),
-            ] {
-                if have != want {
-                    return Err(format!(
-                        "`{net}` channel {}: {have} weights, the controller's basis has {want}",
-                        i + 1
-                    ));
-                }
-            }
+    fn network(ch: &TrackerChannel, net: usize) -> &[Real] {
+        match net {
+            0 => ch.critic.weights(),
+            1 => ch.action.weights(),
+            2 => ch.resistance.weights(),
+            _ => &ch.identifier.weights,
         }
-        for (i, ch) in self.channels.iter_mut().enumerate() {
-            ch.critic.set_weights(&critic[i]);
-            ch.action.set_weights(&action[i]);
-            ch.resistance.set_weights(&resistance[i]);
-            ch.identifier.weights.copy_from_slice(&identifier[i]);
-        }
-        Ok(())
-    }
-
-    fn all_weights(&self) -> Vec<Vec<Real>> {
-        self.channels
-            .iter()
-            .flat_map(|c| {
-                [
-                    c.critic.weights().to_vec(),
-                    c.action.weights().to_vec(),
-                    c.resistance.weights().to_vec(),
-                    c.identifier.weights.clone(),
-                ]
-            })
-            .collect()
     }
 
     /// Steps 2–7 of the per-step algorithm: learning from the sample k − 1.
@@ -508,62 +393,23 @@ impl AdpTracker {
         }
     }
 
-    fn diagnostics_schedule(&mut self, k: usize) {
-        let n = self.n;
-        let head_end = self.settings.steps / 10;
-        let tail_start = self.settings.steps - self.settings.steps / 4;
-        // The excitation measure needs an eigen-decomposition (O(L³)): every 5000 steps.
+    /// The costlier diagnostics, on a fixed schedule: the excitation measure needs an
+    /// eigen-decomposition (O(L³)), every 5000 steps; the Bellman residual over the window
+    /// (O(L · window)), with the learned and with the initial weights on the same window (their
+    /// ratio is what learning bought), every 10 critic updates. Between, the last values hold.
+    fn refresh_diagnostics(&mut self, k: usize) {
         if k.is_multiple_of(5000) {
-            for i in 0..n {
-                self.excitation[i] = self.channels[i].critic.excitation();
+            for (ch, x) in self.channels.iter_mut().zip(&mut self.excitation) {
+                *x = ch.critic.excitation();
             }
         }
-        if k >= tail_start && !self.log.tail_saved {
-            let mut slot = 0;
-            for c in &self.channels {
-                for w in [
-                    c.critic.weights(),
-                    c.action.weights(),
-                    c.resistance.weights(),
-                    &c.identifier.weights,
-                ] {
-                    self.log.tail_weights[slot].copy_from_slice(w);
-                    slot += 1;
-                }
-            }
-            self.log.tail_saved = true;
-        }
-        let id: Real = self.ident_error.iter().map(|x| x * x).sum();
-        add(&mut self.log.ident_head, id, k < head_end);
-        add(&mut self.log.ident_tail, id, k >= tail_start);
-        // The Bellman residual every 10 updates (O(L · window)), with the learned weights and
-        // with the initial ones on the same window: their ratio is what learning bought.
         if self.updates % 10 == 1 {
-            let mut r0 = 0.0;
-            for i in 0..n {
+            for i in 0..self.n {
                 let critic = &self.channels[i].critic;
                 self.residual[i] = critic.residual_rms();
-                r0 += critic.residual_rms_with(&self.log.initial_critic[i]);
+                self.residual_initial[i] = critic.residual_rms_with(&self.initial_critic[i]);
             }
-            let r: Real = self.residual.iter().sum();
-            add(&mut self.log.residual_head, r, k < head_end);
-            add(&mut self.log.residual_tail, r, k >= tail_start);
-            add(
-                &mut self.log.residual_tail_initial_weights,
-                r0,
-                k >= tail_start,
-            );
-            add(&mut self.log.residual_all, r, true);
-            add(&mut self.log.residual_all_initial_weights, r0, true);
         }
-    }
-}
-
-/// Adds `v` to a (sum, count) accumulator when `when`.
-fn add(acc: &mut (Real, usize), v: Real, when: bool) {
-    if when {
-        acc.0 += v;
-        acc.1 += 1;
     }
 }
 
@@ -572,20 +418,15 @@ impl Controller for AdpTracker {
         "adp-tracker"
     }
 
-    /// Excitation resets perturb the current state by U(−a, a) per component.
-    fn episode_reset(&mut self, step: usize, state: &mut [Real]) -> bool {
-        if !self.resets.draw(step, state, true) {
-            return false;
-        }
-        self.have_previous = false;
-        true
-    }
-
     fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
         let n = self.n;
         let k = obs.step;
         let x = obs.state;
         let (t1, t2) = self.settings.delay_estimates;
+        if obs.new_episode {
+            // An excitation reset: the histories restart from the new state.
+            self.have_previous = false;
+        }
         self.xd.copy_from_slice(self.desired.get(obs.reference, k));
         for i in 0..n {
             self.e[i] = x[i] - self.xd[i];
@@ -717,25 +558,23 @@ impl Controller for AdpTracker {
             }
         }
         self.have_previous = true;
-        self.diagnostics_schedule(k);
+        self.refresh_diagnostics(k);
     }
 
     fn diagnostic_names(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        for net in ["critic", "action", "resistance", "identifier"] {
-            for i in 1..=self.n {
-                v.push(format!("norm_{net}_{i}"));
-            }
+        let channels = 0..self.n;
+        let mut v: Vec<String> = Vec::new();
+        for net in Self::NETWORKS {
+            v.extend(channels.clone().map(|i| names::weight_norm(net, Some(i))));
         }
-        for i in 1..=self.n {
-            v.push(format!("residual_critic_{i}"));
-        }
-        for i in 1..=self.n {
-            v.push(format!("excitation_critic_{i}"));
-        }
-        for i in 1..=self.n {
-            v.push(format!("ident_error_{i}"));
-        }
+        v.extend(channels.clone().map(|i| names::bellman_residual(Some(i))));
+        v.extend(
+            channels
+                .clone()
+                .map(|i| names::bellman_residual_initial(Some(i))),
+        );
+        v.extend(channels.clone().map(|i| names::excitation(Some(i))));
+        v.extend(channels.map(|i| names::identifier_error(Some(i))));
         v
     }
 
@@ -747,51 +586,48 @@ impl Controller for AdpTracker {
             out[2 * n + i] = ch.resistance.norm();
             out[3 * n + i] = ch.identifier.norm();
             out[4 * n + i] = self.residual[i];
-            out[5 * n + i] = self.excitation[i];
-            out[6 * n + i] = self.ident_error[i].abs();
+            out[5 * n + i] = self.residual_initial[i];
+            out[6 * n + i] = self.excitation[i];
+            out[7 * n + i] = self.ident_error[i].abs();
         }
     }
 
-    fn report(&self) -> serde_json::Value {
-        let mean = |(s, c): (Real, usize)| if c > 0 { Some(s / c as Real) } else { None };
-        let rms = |(s, c): (Real, usize)| {
-            if c > 0 {
-                Some((s / c as Real).sqrt())
-            } else {
-                None
-            }
-        };
-        let now = self.all_weights();
-        let names = ["critic", "action", "resistance", "identifier"];
-        let mut change = serde_json::Map::new();
-        if self.log.tail_saved {
-            for (idx, (w_now, w_tail)) in now.iter().zip(&self.log.tail_weights).enumerate() {
-                let (net, ch) = (names[idx % 4], idx / 4 + 1);
-                let diff: Real = w_now
-                    .iter()
-                    .zip(w_tail)
-                    .map(|(a, b)| (a - b) * (a - b))
-                    .sum::<Real>()
-                    .sqrt();
-                let base: Real = w_tail.iter().map(|a| a * a).sum::<Real>().sqrt();
-                change.insert(
-                    format!("{net}_{ch}"),
-                    json!(if base > 0.0 { diff / base } else { diff }),
-                );
+    fn visit_weights(&self, f: &mut dyn FnMut(&str, usize, &[Real])) {
+        for (net, name) in Self::NETWORKS.iter().enumerate() {
+            for (i, ch) in self.channels.iter().enumerate() {
+                f(name, i, Self::network(ch, net));
             }
         }
-        json!({
-            "weights": self.weights_json(),
-            "learning": {
-                "bellman_residual_mean_head": mean(self.log.residual_head),
-                "bellman_residual_mean_tail": mean(self.log.residual_tail),
-                "bellman_residual_mean_tail_initial_critic": mean(self.log.residual_tail_initial_weights),
-                "bellman_residual_mean_run": mean(self.log.residual_all),
-                "bellman_residual_mean_run_initial_critic": mean(self.log.residual_all_initial_weights),
-                "identifier_error_rms_head": rms(self.log.ident_head),
-                "identifier_error_rms_tail": rms(self.log.ident_tail),
-                "relative_weight_change_tail": change,
-            },
-        })
+    }
+
+    /// Replaces the weights (an earlier run's `weights.json`); checks every length.
+    fn load_weights(&mut self, w: &Weights) -> Result<(), String> {
+        let n = self.n;
+        for (net, name) in Self::NETWORKS.iter().enumerate() {
+            let given = w.0.get(*name).ok_or_else(|| format!("`{name}`: missing"))?;
+            if given.len() != n {
+                return Err(format!(
+                    "`{name}`: {} channels, the controller has {n}",
+                    given.len()
+                ));
+            }
+            for (i, ch) in self.channels.iter().enumerate() {
+                let want = Self::network(ch, net).len();
+                if given[i].len() != want {
+                    return Err(format!(
+                        "`{name}` channel {}: {} weights, the controller's basis has {want}",
+                        i + 1,
+                        given[i].len()
+                    ));
+                }
+            }
+        }
+        for (i, ch) in self.channels.iter_mut().enumerate() {
+            ch.critic.set_weights(&w.0["critic"][i]);
+            ch.action.set_weights(&w.0["action"][i]);
+            ch.resistance.set_weights(&w.0["resistance"][i]);
+            ch.identifier.weights.copy_from_slice(&w.0["identifier"][i]);
+        }
+        Ok(())
     }
 }

@@ -1,11 +1,51 @@
 //! Controllers behind the small [`Controller`] trait.
 //!
+//! - [`adp_tracker::AdpTracker`]: the near-optimal tracker of Section IV (eq. 67);
+//! - [`adp_regulator::AdpRegulator`]: the Section III learners on a linear plant;
 //! - [`pid::Pid`]: PID with nominal-model feedforward and anti-windup, the baseline a control
 //!   engineer would use on the WMR;
 //! - [`open_loop::OpenLoop`]: a torque schedule, for model validation.
+//!
+//! # Writing a controller
+//!
+//! A controller gets, at every step k, an [`Observation`]: the measured state ξ(k) (in the
+//! plant's state units: m/s and rad/s for the WMR), the plant's declared extra measurements
+//! (for the WMR the wheels' lug phases in rad, as its encoders give them), and the known
+//! reference ξ_d, which it may evaluate at any step (ahead of k for preview). It writes the
+//! command τ(k) in the plant's input units (N·m per wheel side for the WMR). It never sees the
+//! true delays: the command reaches the plant T2(k) samples later, saturated to the actuator
+//! limit.
+//!
+//! ```
+//! use tdadp::Real;
+//! use tdadp::control::{Controller, Observation};
+//!
+//! /// A proportional law on each channel: τ_i = gain · (ξ_d,i − ξ_i), in N·m per unit error.
+//! struct Proportional {
+//!     gain: Real,
+//!     desired: Vec<Real>,
+//! }
+//!
+//! impl Controller for Proportional {
+//!     fn name(&self) -> &str {
+//!         "proportional"
+//!     }
+//!     fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
+//!         obs.reference.desired(obs.step, &mut self.desired);
+//!         for (i, u) in command.iter_mut().enumerate() {
+//!             *u = self.gain * (self.desired[i] - obs.state[i]);
+//!         }
+//!     }
+//! }
+//! ```
+//!
+//! `control` is the hot path: it must not allocate, lock or do I/O (size every buffer when the
+//! controller is built). The other methods have defaults; a learning controller reports its
+//! diagnostics and exposes its weights through them.
 
 pub mod adp_regulator;
 pub mod adp_tracker;
+pub mod diagnostics;
 pub mod open_loop;
 pub mod pid;
 
@@ -13,74 +53,151 @@ use crate::Real;
 use crate::reference::Reference;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Periodic state resets for excitation: every `every` steps a fresh episode starts from
 /// `U(−amplitude, amplitude)ⁿ` around the origin or around the current state (a lab operator
-/// re-placing the system).
+/// re-placing the system). A learning controller asks for them when it is built; the
+/// simulation carries them out and tells the controller ([`Observation::new_episode`]).
 #[derive(Debug, Clone)]
 pub struct EpisodeResets {
     every: usize,
     amplitude: Real,
+    around_current: bool,
     rng: ChaCha8Rng,
 }
 
 impl EpisodeResets {
-    /// Resets every `every` steps (0: never), seeded.
-    pub fn new(every: usize, amplitude: Real, seed: u64) -> Self {
+    /// Resets every `every` steps (0: never), seeded; around the current state if
+    /// `around_current`, else around the origin.
+    pub fn new(every: usize, amplitude: Real, around_current: bool, seed: u64) -> Self {
         EpisodeResets {
             every,
             amplitude,
+            around_current,
             rng: ChaCha8Rng::seed_from_u64(seed),
         }
     }
 
-    /// At a reset step, writes the new state, around the current one if `around_current`,
-    /// else around the origin, and returns true.
-    pub fn draw(&mut self, step: usize, state: &mut [Real], around_current: bool) -> bool {
+    /// At a reset step, writes the new state into `state` and returns true.
+    pub fn draw(&mut self, step: usize, state: &mut [Real]) -> bool {
         if self.every == 0 || step == 0 || !step.is_multiple_of(self.every) {
             return false;
         }
         for s in state.iter_mut() {
-            let centre = if around_current { *s } else { 0.0 };
+            let centre = if self.around_current { *s } else { 0.0 };
             *s = centre + self.rng.random_range(-self.amplitude..=self.amplitude);
         }
         true
     }
 }
 
-/// What a controller sees at step k: its measurement ξ(k) and the known reference (which it may
-/// evaluate at any step, e.g. ahead of k for preview). It remembers its own past commands
-/// itself; it never sees the true delays.
+/// What a controller sees at step k. See the module docs.
 #[derive(Clone, Copy)]
 pub struct Observation<'a> {
     /// Step index k.
     pub step: usize,
-    /// ξ(k).
+    /// The measured ξ(k), in the plant's state units.
     pub state: &'a [Real],
-    /// The desired trajectory.
+    /// The plant's declared extra measurements at k (named by
+    /// [`crate::plant::Plant::measurement_names`]; the WMR's wheel lug phases, rad).
+    pub measurements: &'a [Real],
+    /// The desired trajectory, known in advance.
     pub reference: &'a dyn Reference,
+    /// The system was just re-placed (an excitation reset): the state does not follow from
+    /// the previous step and the previous commands.
+    pub new_episode: bool,
 }
 
-/// A feedback law `τ(k) = κ(ξ(0..=k), ξ_d)`, possibly learning while it controls.
+/// The learned weights of a controller, by network, one vector per channel (`weights.json`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Weights(pub BTreeMap<String, Vec<Vec<Real>>>);
+
+impl Weights {
+    /// Reads the weights of a `weights.json` document: `{"schema_version": 2, "weights": {…}}`,
+    /// or the bare map of networks that version 1 wrote.
+    pub fn from_json(doc: &serde_json::Value) -> Result<Self, String> {
+        let map = match doc.get("schema_version") {
+            Some(_) => doc.get("weights").ok_or("no `weights` in the document")?,
+            None => doc,
+        };
+        serde_json::from_value(map.clone()).map_err(|e| e.to_string())
+    }
+}
+
+/// What a controller reports at the end of a run, besides its weights: value matrices, gains,
+/// residuals (the `controller_report` of `summary.json`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct ControllerReport(pub serde_json::Map<String, serde_json::Value>);
+
+/// A feedback law `τ(k) = κ(ξ(0..=k), ξ_d)`, possibly learning while it controls. See the
+/// module docs for the units and an example.
 pub trait Controller: Send {
     /// Short name, e.g. `pid` or `adp-tracker`.
     fn name(&self) -> &str;
     /// Computes the command τ(k). The hot path: must not allocate, lock or do I/O.
     fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]);
-    /// Called at the start of step k, before [`Controller::control`]: a controller that runs
-    /// an excitation protocol may start a fresh episode by writing a new state into `state`
-    /// and returning true (the simulation then restarts its delay histories from it).
-    fn episode_reset(&mut self, _step: usize, _state: &mut [Real]) -> bool {
-        false
-    }
-    /// Names of the diagnostics (weight norms, residuals, …) this controller reports each step.
+    /// Names of the diagnostics this controller reports each step, following the convention of
+    /// [`diagnostics`] (weight norms, Bellman residuals, …).
     fn diagnostic_names(&self) -> Vec<String> {
         Vec::new()
     }
-    /// Writes the current diagnostics, in [`Controller::diagnostic_names`] order.
+    /// Writes the current diagnostics, in [`Controller::diagnostic_names`] order. Called every
+    /// step: must not allocate.
     fn diagnostics(&self, _out: &mut [Real]) {}
-    /// What the controller learned or wants recorded at the end of a run (for `summary.json`).
-    fn report(&self) -> serde_json::Value {
-        serde_json::Value::Null
+    /// Calls `f(network, channel, weights)` for every learned weight vector, in a fixed order.
+    /// Must not allocate.
+    fn visit_weights(&self, _f: &mut dyn FnMut(&str, usize, &[Real])) {}
+    /// Replaces the weights with `weights` (as [`weights_of`] gives them; a warm start).
+    fn load_weights(&mut self, _weights: &Weights) -> Result<(), String> {
+        Err(format!(
+            "the {} controller has no weights to load",
+            self.name()
+        ))
+    }
+    /// What the controller learned or wants recorded at the end of a run.
+    fn report(&self) -> ControllerReport {
+        ControllerReport::default()
+    }
+}
+
+/// The controller's weights, collected by network, or None if it has none.
+pub fn weights_of(controller: &dyn Controller) -> Option<Weights> {
+    let mut map: BTreeMap<String, Vec<Vec<Real>>> = BTreeMap::new();
+    controller.visit_weights(&mut |network, channel, w| {
+        let entry = map.entry(network.to_string()).or_default();
+        if entry.len() <= channel {
+            entry.resize(channel + 1, Vec::new());
+        }
+        entry[channel] = w.to_vec();
+    });
+    (!map.is_empty()).then_some(Weights(map))
+}
+
+/// A built controller with the excitation protocol it asks the simulation to carry out.
+pub struct Built {
+    /// The controller.
+    pub controller: Box<dyn Controller>,
+    /// Episode resets the simulation should perform (None: none).
+    pub resets: Option<EpisodeResets>,
+}
+
+impl Built {
+    /// A controller without resets.
+    pub fn new(controller: Box<dyn Controller>) -> Self {
+        Built {
+            controller,
+            resets: None,
+        }
+    }
+}
+
+/// A row-major matrix-vector product `out = M v` on slices (no allocation).
+pub(crate) fn mat_vec(m: &nalgebra::DMatrix<Real>, v: &[Real], out: &mut [Real]) {
+    for i in 0..m.nrows() {
+        out[i] = (0..m.ncols()).map(|j| m[(i, j)] * v[j]).sum();
     }
 }

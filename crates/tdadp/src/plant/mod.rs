@@ -55,11 +55,14 @@ pub trait Plant: Send + Sync {
     fn signal_names(&self) -> Vec<String> {
         Vec::new()
     }
-    /// Whether the state is `[v, ω]` of a unicycle, so that a planar pose can be integrated
-    /// for the path figure.
-    fn is_unicycle(&self) -> bool {
-        false
+    /// Names of what a controller may measure besides ξ(k) (e.g. the wheel angles its
+    /// encoders give), in [`Plant::measure`] order. Default: nothing.
+    fn measurement_names(&self) -> Vec<String> {
+        Vec::new()
     }
+    /// Writes the declared measurements at step `step` with state `state` and auxiliary state
+    /// `aux`. Must not allocate.
+    fn measure(&self, _step: usize, _state: &[Real], _aux: &[Real], _out: &mut [Real]) {}
     /// Advances one sample: writes ξ(k+1) to `next` and the extra signals of step k to
     /// `signals`, and updates `aux` in place. Must not allocate.
     fn step(

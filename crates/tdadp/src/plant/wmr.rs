@@ -274,8 +274,17 @@ impl Plant for Wmr {
     fn signal_names(&self) -> Vec<String> {
         Self::SIGNALS.iter().map(|s| s.to_string()).collect()
     }
-    fn is_unicycle(&self) -> bool {
-        true
+    /// The wheels' lug phases ϑ_1, ϑ_2 as the encoders give them, rad: the integrated rolling
+    /// angle under `lug_phase = "wheel"`, and kT under `"paper"` (where the paper ties the
+    /// ripple's phase to time, RESOLVED-7.19).
+    fn measurement_names(&self) -> Vec<String> {
+        vec!["lug_phase_1_rad".into(), "lug_phase_2_rad".into()]
+    }
+    fn measure(&self, step: usize, _state: &[Real], aux: &[Real], out: &mut [Real]) {
+        match self.params.soil.lug_phase {
+            LugPhase::Paper => out.fill(step as Real * self.dt_s),
+            LugPhase::Wheel => out.copy_from_slice(&aux[..2]),
+        }
     }
 
     fn step(

@@ -17,12 +17,12 @@ pub mod presets;
 pub mod tracker;
 
 use crate::Real;
-use crate::control::Controller;
 use crate::control::adp_regulator::{
     AdpRegulator, AdpRegulatorConfig, RegulatorParts, StageCost, make_basis,
 };
 use crate::control::open_loop::OpenLoop;
 use crate::control::pid::{Pid, PidConfig};
+use crate::control::{Built, Weights};
 use crate::delay::{DelayProfile, DelaySchedule};
 use crate::error::{ConfigError, Warning};
 use crate::plant::Plant;
@@ -30,7 +30,7 @@ use crate::plant::linear::LinearPlant;
 use crate::plant::wmr::{Discretization, Wmr, WmrParams};
 use crate::reference::{FigureEight, Reference, ReferenceConfig, ReferenceKind, Sinusoid};
 use crate::seed::{self, stream_seed};
-use crate::sim::{LoopSettings, Simulation};
+use crate::sim::{DelayedPlant, PlantSetup, Simulation};
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
@@ -430,7 +430,7 @@ impl CheckedScenario {
     pub fn build_with_weights(
         &self,
         record: bool,
-        weights: Option<&serde_json::Value>,
+        weights: Option<&Weights>,
     ) -> Result<Simulation, ConfigError> {
         let s = &self.scenario;
         let (plant, delay): (Box<dyn Plant>, &DelayConfig) = match &s.plant {
@@ -475,28 +475,32 @@ impl CheckedScenario {
             }
         }
         let limit = s.actuator.torque_limit_nm;
-        let controller: Box<dyn Controller> = match &s.controller {
+        let controller = match &s.controller {
             ControllerConfig::Pid(c) => {
                 let PlantConfig::Wmr(w) = &s.plant else {
                     unreachable!("check() requires the wmr plant for pid")
                 };
-                Box::new(Pid::new(c.clone(), w.params.clone(), s.dt_s, limit))
+                Built::new(Box::new(Pid::new(
+                    c.clone(),
+                    w.params.clone(),
+                    s.dt_s,
+                    limit,
+                )))
             }
             ControllerConfig::AdpRegulator(c) => {
                 let PlantConfig::Linear(l) = &s.plant else {
                     unreachable!("check() requires the linear plant for adp-regulator")
                 };
-                Box::new(build_regulator(
-                    c,
-                    l,
-                    s.dt_s,
-                    stream_seed(s.seed, seed::REGULATOR),
-                ))
+                let seed = stream_seed(s.seed, seed::REGULATOR);
+                Built {
+                    controller: Box::new(build_regulator(c, l, s.dt_s, seed)),
+                    resets: AdpRegulator::resets(c, seed),
+                }
             }
             ControllerConfig::AdpTracker(c) => {
-                let mut t = tracker::build_tracker(c, s, stream_seed(s.seed, seed::TRACKER))?;
+                let mut built = tracker::build_tracker(c, s, stream_seed(s.seed, seed::TRACKER))?;
                 match (weights, &c.initial_weights) {
-                    (Some(w), _) => t.load_weights(w).map_err(|e| {
+                    (Some(w), _) => built.controller.load_weights(w).map_err(|e| {
                         ConfigError::invalid(
                             "controller.initial_weights",
                             c.initial_weights.as_deref().unwrap_or("(given)"),
@@ -512,34 +516,29 @@ impl CheckedScenario {
                     }
                     (None, None) => {}
                 }
-                Box::new(t)
+                built
             }
-            ControllerConfig::OpenLoop(c) => Box::new(OpenLoop {
+            ControllerConfig::OpenLoop(c) => Built::new(Box::new(OpenLoop {
                 dt_s: s.dt_s,
                 times_s: c.times_s.clone(),
                 torques: c.torques.clone(),
-            }),
+            })),
         };
-        let state_delay = DelaySchedule::new(
-            delay.state_min,
-            delay.state_max,
-            delay.profile,
-            delay.hold_steps,
-            stream_seed(s.seed, seed::STATE_DELAY),
-        );
-        let input_delay = DelaySchedule::new(
-            delay.input_min,
-            delay.input_max,
-            delay.profile,
-            delay.hold_steps,
-            stream_seed(s.seed, seed::INPUT_DELAY),
-        );
-        let settings = LoopSettings {
-            steps: s.steps,
-            torque_limit: limit,
-            state_abs_max: s.limits.state_abs_max,
-            command_abs_max: s.limits.command_abs_max,
-            diagnostic_abs_max: s.limits.diagnostic_abs_max,
+        let setup = PlantSetup {
+            state_delay: DelaySchedule::new(
+                delay.state_min,
+                delay.state_max,
+                delay.profile,
+                delay.hold_steps,
+                stream_seed(s.seed, seed::STATE_DELAY),
+            ),
+            input_delay: DelaySchedule::new(
+                delay.input_min,
+                delay.input_max,
+                delay.profile,
+                delay.hold_steps,
+                stream_seed(s.seed, seed::INPUT_DELAY),
+            ),
             state_history: delay
                 .state_history
                 .clone()
@@ -548,16 +547,25 @@ impl CheckedScenario {
                 .input_history
                 .clone()
                 .unwrap_or_else(|| vec![0.0; plant.input_dim()]),
-            record_every: record.then_some(s.output.record_every),
+            input_limit: limit,
+            state_abs_max: s.limits.state_abs_max,
+            command_abs_max: s.limits.command_abs_max,
+            measurement_noise: None,
         };
-        Ok(Simulation::new(
-            plant,
+        let pose = matches!(s.plant, PlantConfig::Wmr(_));
+        let sim = Simulation::new(
+            DelayedPlant::new(plant, setup),
             controller,
             reference,
-            state_delay,
-            input_delay,
-            settings,
-        ))
+            s.steps,
+            s.limits.diagnostic_abs_max,
+        )
+        .log_learning();
+        Ok(if record {
+            sim.record(s.output.record_every, pose)
+        } else {
+            sim
+        })
     }
 }
 

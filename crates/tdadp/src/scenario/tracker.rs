@@ -8,6 +8,7 @@ use crate::control::adp_regulator::BasisChoice;
 use crate::control::adp_tracker::{
     AdpTracker, LearningSwitches, TrackerChannel, TrackerParts, TrackerSettings, TrackingCost,
 };
+use crate::control::{Built, EpisodeResets};
 use crate::error::{ConfigError, Warning};
 use crate::learning::critic::Critic;
 use crate::learning::critic::CriticLaw;
@@ -750,7 +751,7 @@ pub(super) fn build_tracker(
     c: &TrackerConfig,
     s: &Scenario,
     seed: u64,
-) -> Result<AdpTracker, ConfigError> {
+) -> Result<Built, ConfigError> {
     let n = c.critic_nodes.len();
     let model = nominal_model(s);
     let p0 = if c.p0_auto {
@@ -839,20 +840,29 @@ pub(super) fn build_tracker(
         noise_amplitude: c.noise_amplitude,
         noise_until_step: (c.noise_fraction * s.steps as Real) as usize,
         torque_limit: s.actuator.torque_limit_nm,
-        steps: s.steps,
-        reset_every: c.reset_every,
-        reset_amplitude: c.reset_amplitude,
         seed,
         dt_s: s.dt_s,
     };
-    Ok(AdpTracker::new(
-        settings,
-        TrackerParts {
-            channels,
-            g: model.g,
-            cost,
-        },
-    ))
+    // Excitation resets perturb the current state by U(−a, a) per component.
+    let resets = (c.reset_every > 0).then(|| {
+        EpisodeResets::new(
+            c.reset_every,
+            c.reset_amplitude,
+            true,
+            crate::seed::stream_seed(seed, 12),
+        )
+    });
+    Ok(Built {
+        controller: Box::new(AdpTracker::new(
+            settings,
+            TrackerParts {
+                channels,
+                g: model.g,
+                cost,
+            },
+        )),
+        resets,
+    })
 }
 
 /// The critic law of the settings; the least-squares covariance trace is capped at its initial

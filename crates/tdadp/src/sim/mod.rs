@@ -1,27 +1,71 @@
-//! The closed loop: plant, true delays, controller and reference, stepped sample by sample.
+//! The closed loop: an executor that owns the loop of plant, true delays, controller and
+//! reference, and hands every step to observers.
 //!
 //! At each step k:
-//! 1. the controller sees ξ(k) (and the reference) and commands τ(k);
-//! 2. the input delay line returns `τ(k − T2(k))`, saturated to the actuator limit: the
-//!    *applied* input;
-//! 3. the state delay line returns `ξ(k − T1(k))`;
-//! 4. the plant advances to ξ(k+1);
-//! 5. metrics and (optionally) the trajectory are recorded; a non-finite or out-of-bound
-//!    signal stops the run with a [`Termination::Diverged`] naming the step and the signal.
+//! 1. if the controller asked for excitation resets and k is a reset step, the system is
+//!    re-placed ([`crate::control::EpisodeResets`]);
+//! 2. the controller sees the measured ξ(k), the plant's declared measurements and the
+//!    reference, and commands τ(k);
+//! 3. the plant with its delay lines ([`DelayedPlant`]) applies `sat(τ(k − T2(k)))` with
+//!    `ξ(k − T1(k))` and produces ξ(k+1): eq. (1);
+//! 4. every observer sees the step ([`Observer`]): the metrics always, the recorded trajectory
+//!    ([`Recorder`]) and the learning log ([`LearningLog`]) when asked for, and any the caller
+//!    passes to [`Simulation::run_with`];
+//! 5. a non-finite or out-of-bound command, diagnostic or state stops the run with a
+//!    [`Termination::Diverged`] naming the step and the signal.
 //!
-//! All buffers are sized in [`Simulation::new`]; [`Simulation::step`] allocates nothing.
+//! All buffers are sized in [`Simulation::new`]; a step allocates nothing.
 
+mod delayed_plant;
+mod learning_log;
+mod observer;
 mod trajectory;
 
+pub use delayed_plant::{DelayedPlant, MeasurementNoise, PlantSetup};
+pub use learning_log::{LearningLog, LearningSummary};
+pub use observer::{Observer, Recorder, RunLayout, StepRecord};
 pub use trajectory::Trajectory;
 
 use crate::Real;
-use crate::control::{Controller, Observation};
-use crate::delay::{DelayLine, DelaySchedule};
+use crate::control::{Built, Controller, ControllerReport, EpisodeResets, Observation, Weights};
 use crate::metrics::{Metrics, MetricsAccumulator};
-use crate::plant::{Plant, PlantInput};
 use crate::reference::Reference;
 use serde::{Deserialize, Serialize};
+
+/// A signal that became non-finite or left its bound.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Divergence {
+    /// The step at which the offending value appeared.
+    pub step: usize,
+    /// Which signal (e.g. `state v`, `command tau1`, `diagnostic norm_critic_1`).
+    pub signal: String,
+    /// The offending value, as text (it may be NaN or infinite).
+    pub value: String,
+    /// The bound it broke.
+    pub bound: Real,
+}
+
+impl Divergence {
+    /// `signal` = `value` at `step` broke `bound`.
+    pub fn new(step: usize, signal: String, value: Real, bound: Real) -> Self {
+        Divergence {
+            step,
+            signal,
+            value: format!("{value}"),
+            bound,
+        }
+    }
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "diverged at step {}: {} = {} (bound {:e})",
+            self.step, self.signal, self.value, self.bound
+        )
+    }
+}
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,7 +80,7 @@ pub enum Termination {
     Diverged {
         /// The step at which the offending value appeared.
         step: usize,
-        /// Which signal (e.g. `state v`, `command tau1`, `diagnostic critic_norm_1`).
+        /// Which signal (e.g. `state v`, `command tau1`, `diagnostic norm_critic_1`).
         signal: String,
         /// The offending value, as text (it may be NaN or infinite).
         value: String,
@@ -50,27 +94,25 @@ impl Termination {
     pub fn diverged(&self) -> bool {
         matches!(self, Termination::Diverged { .. })
     }
+
+    /// The steps that ran (to the divergence, if any).
+    pub fn steps_run(&self) -> usize {
+        match self {
+            Termination::Completed { steps } => *steps,
+            Termination::Diverged { step, .. } => *step,
+        }
+    }
 }
 
-/// Loop settings that are not part of the plant, the controller or the reference.
-#[derive(Debug, Clone)]
-pub struct LoopSettings {
-    /// Number of steps to run.
-    pub steps: usize,
-    /// |τ_i| limit on the applied input, N·m (None: no saturation).
-    pub torque_limit: Option<Real>,
-    /// Divergence bound on |ξ_i|.
-    pub state_abs_max: Real,
-    /// Divergence bound on |τ_i| commanded.
-    pub command_abs_max: Real,
-    /// Divergence bound on |diagnostic_i| (weight norms and the like).
-    pub diagnostic_abs_max: Real,
-    /// State history ξ(k) for k < 0.
-    pub state_history: Vec<Real>,
-    /// Input history τ(k) for k < 0.
-    pub input_history: Vec<Real>,
-    /// Record every n-th step into the trajectory (None: no trajectory, metrics only).
-    pub record_every: Option<usize>,
+impl From<Divergence> for Termination {
+    fn from(d: Divergence) -> Self {
+        Termination::Diverged {
+            step: d.step,
+            signal: d.signal,
+            value: d.value,
+            bound: d.bound,
+        }
+    }
 }
 
 /// What a finished (or stopped) run produced.
@@ -83,101 +125,99 @@ pub struct RunResult {
     /// The recorded trajectory, if recording was on.
     pub trajectory: Option<Trajectory>,
     /// The controller's end-of-run report.
-    pub controller_report: serde_json::Value,
+    pub report: ControllerReport,
+    /// The controller's learned weights, if it has any.
+    pub weights: Option<Weights>,
+    /// The learning log's findings, if the log was on.
+    pub learning: Option<LearningSummary>,
     /// Names of the controller diagnostics (columns of the trajectory).
     pub diagnostic_names: Vec<String>,
 }
 
 /// A closed loop ready to run.
 pub struct Simulation {
-    plant: Box<dyn Plant>,
+    plant: DelayedPlant,
     controller: Box<dyn Controller>,
     reference: Box<dyn Reference>,
-    state_delay: DelaySchedule,
-    input_delay: DelaySchedule,
-    state_line: DelayLine,
-    input_line: DelayLine,
-    settings: LoopSettings,
-    state_names: Vec<String>,
-    input_names: Vec<String>,
-    diagnostic_names: Vec<String>,
+    resets: Option<EpisodeResets>,
+    diagnostic_abs_max: Real,
+    layout: RunLayout,
     k: usize,
-    x: Vec<Real>,
-    x_next: Vec<Real>,
     xd: Vec<Real>,
     error: Vec<Real>,
     command: Vec<Real>,
-    applied: Vec<Real>,
-    aux: Vec<Real>,
-    signals: Vec<Real>,
     diagnostics: Vec<Real>,
-    pose: [Real; 3],
-    pose_desired: [Real; 3],
+    reset_state: Vec<Real>,
     metrics: MetricsAccumulator,
-    trajectory: Option<Trajectory>,
-    row: Vec<Real>,
+    recorder: Option<Recorder>,
+    learning: Option<LearningLog>,
     termination: Option<Termination>,
 }
 
 impl Simulation {
-    /// Builds the loop and sizes every buffer. The delay schedules give the *true* delays.
+    /// The loop of `plant` (with its true delays) under `controller` tracking `reference`, for
+    /// `steps` steps; a controller diagnostic beyond `diagnostic_abs_max` stops the run. Metrics
+    /// are always kept; [`Simulation::record`] and [`Simulation::log_learning`] add the other
+    /// standard observers.
     pub fn new(
-        plant: Box<dyn Plant>,
-        controller: Box<dyn Controller>,
+        plant: DelayedPlant,
+        controller: Built,
         reference: Box<dyn Reference>,
-        state_delay: DelaySchedule,
-        input_delay: DelaySchedule,
-        settings: LoopSettings,
+        steps: usize,
+        diagnostic_abs_max: Real,
     ) -> Self {
-        let (n, m) = (plant.state_dim(), plant.input_dim());
-        let x = plant.initial_state();
-        let state_line = DelayLine::new(n, state_delay.max(), &settings.state_history);
-        let input_line = DelayLine::new(m, input_delay.max(), &settings.input_history);
-        let state_names = plant.state_names();
-        let input_names: Vec<String> = (1..=m).map(|i| format!("tau{i}")).collect();
-        let diagnostic_names = controller.diagnostic_names();
-        let signal_names = plant.signal_names();
-        let metrics = MetricsAccumulator::new(n, m, settings.steps, plant.dt_s());
-        let trajectory = settings.record_every.map(|every| {
-            let columns = Trajectory::columns(
-                &state_names,
-                &input_names,
-                plant.is_unicycle(),
-                &signal_names,
-                &diagnostic_names,
-            );
-            Trajectory::with_capacity(columns, settings.steps / every + 1)
-        });
-        let ncols = trajectory.as_ref().map_or(0, |t| t.columns.len());
+        let n = plant.state().len();
+        let m = plant.applied().len();
+        let p = plant.plant();
+        let layout = RunLayout {
+            steps,
+            dt_s: p.dt_s(),
+            state_names: plant.state_names().to_vec(),
+            input_names: plant.input_names().to_vec(),
+            signal_names: p.signal_names(),
+            diagnostic_names: controller.controller.diagnostic_names(),
+            noisy_measurements: plant.has_measurement_noise(),
+        };
         Simulation {
-            aux: plant.initial_aux(),
-            signals: vec![0.0; signal_names.len()],
-            diagnostics: vec![0.0; diagnostic_names.len()],
-            x_next: vec![0.0; n],
+            metrics: MetricsAccumulator::new(n, m, steps, layout.dt_s),
+            diagnostics: vec![0.0; layout.diagnostic_names.len()],
             xd: vec![0.0; n],
             error: vec![0.0; n],
             command: vec![0.0; m],
-            applied: vec![0.0; m],
-            row: Vec::with_capacity(ncols),
-            x,
+            reset_state: vec![0.0; n],
+            layout,
             plant,
-            controller,
+            controller: controller.controller,
+            resets: controller.resets,
             reference,
-            state_delay,
-            input_delay,
-            state_line,
-            input_line,
-            settings,
-            state_names,
-            input_names,
-            diagnostic_names,
+            diagnostic_abs_max,
             k: 0,
-            pose: [0.0; 3],
-            pose_desired: [0.0; 3],
-            metrics,
-            trajectory,
+            recorder: None,
+            learning: None,
             termination: None,
         }
+    }
+
+    /// Records every `every`-th step into the trajectory, with the unicycle pose if `pose`
+    /// (the trajectory is sized for the whole run here).
+    pub fn record(mut self, every: usize, pose: bool) -> Self {
+        let mut recorder = Recorder::new(every, pose);
+        recorder.start(&self.layout, self.controller.as_ref());
+        self.recorder = Some(recorder);
+        self
+    }
+
+    /// Keeps the learning log ([`LearningLog`]).
+    pub fn log_learning(mut self) -> Self {
+        let mut log = LearningLog::new();
+        log.start(&self.layout, self.controller.as_ref());
+        self.learning = Some(log);
+        self
+    }
+
+    /// The shape of the run.
+    pub fn layout(&self) -> &RunLayout {
+        &self.layout
     }
 
     /// Steps run so far.
@@ -187,27 +227,23 @@ impl Simulation {
 
     /// Steps planned.
     pub fn steps_planned(&self) -> usize {
-        self.settings.steps
+        self.layout.steps
     }
 
     /// Whether the run has ended (completed or diverged).
     pub fn is_finished(&self) -> bool {
-        self.termination.is_some()
+        self.termination.is_some() || self.k >= self.layout.steps
     }
 
-    fn diverge(&mut self, step: usize, signal: String, value: Real, bound: Real) {
-        self.termination = Some(Termination::Diverged {
-            step,
-            signal,
-            value: format!("{value}"),
-            bound,
-        });
+    /// The controller (e.g. for its report mid-run).
+    pub fn controller(&self) -> &dyn Controller {
+        self.controller.as_ref()
     }
 
     /// Runs up to `n` more steps (fewer if the run ends).
     pub fn run_for(&mut self, n: usize) {
         for _ in 0..n {
-            if !self.step() {
+            if !self.step_with(&mut []) {
                 break;
             }
         }
@@ -215,137 +251,129 @@ impl Simulation {
 
     /// Runs to the end.
     pub fn run(&mut self) {
-        while self.step() {}
+        while self.step_with(&mut []) {}
+    }
+
+    /// Runs to the end with extra observers of the caller's.
+    pub fn run_with(&mut self, observers: &mut [&mut dyn Observer]) {
+        while self.step_with(observers) {}
     }
 
     /// Advances one step. Returns false once the run has ended. Allocates nothing.
     pub fn step(&mut self) -> bool {
+        self.step_with(&mut [])
+    }
+
+    /// One step with extra observers (see the module docs for the order of events).
+    pub fn step_with(&mut self, observers: &mut [&mut dyn Observer]) -> bool {
         if self.termination.is_some() {
             return false;
         }
         let k = self.k;
-        if k >= self.settings.steps {
+        if k >= self.layout.steps {
             self.termination = Some(Termination::Completed { steps: k });
             return false;
         }
-        let dt = self.plant.dt_s();
-        if self.controller.episode_reset(k, &mut self.x) {
-            // A fresh episode: the histories restart from the new state and zero input.
-            self.state_line.fill(&self.x);
-            self.applied.fill(0.0);
-            self.input_line.fill(&self.applied);
+        if k == 0 {
+            // The caller's observers start with the run (the standard ones did when attached).
+            for o in observers.iter_mut() {
+                o.start(&self.layout, self.controller.as_ref());
+            }
         }
+        // 1. Excitation resets.
+        let mut new_episode = false;
+        if let Some(resets) = &mut self.resets {
+            self.reset_state.copy_from_slice(self.plant.state());
+            if resets.draw(k, &mut self.reset_state) {
+                self.plant.restart(&self.reset_state);
+                new_episode = true;
+            }
+        }
+        // 2. The controller commands τ(k) from what it measures.
         self.reference.desired(k, &mut self.xd);
-        for i in 0..self.x.len() {
-            self.error[i] = self.x[i] - self.xd[i];
+        for (e, (x, xd)) in self
+            .error
+            .iter_mut()
+            .zip(self.plant.state().iter().zip(&self.xd))
+        {
+            *e = x - xd;
         }
-        // 1. The controller commands τ(k) from ξ(k).
         let obs = Observation {
             step: k,
-            state: &self.x,
+            state: self.plant.measured_state(),
+            measurements: self.plant.measurements(),
             reference: self.reference.as_ref(),
+            new_episode,
         };
         self.controller.control(&obs, &mut self.command);
-        for i in 0..self.command.len() {
-            let u = self.command[i];
-            if !u.is_finite() || u.abs() > self.settings.command_abs_max {
-                let name = format!("command {}", self.input_names[i]);
-                self.diverge(k, name, u, self.settings.command_abs_max);
-                return false;
-            }
+        // 3. Eq. (1) with the true delays (a bad command stops the run first).
+        if let Err(d) = self.plant.apply(&self.command) {
+            self.termination = Some(d.into());
+            return false;
         }
         self.controller.diagnostics(&mut self.diagnostics);
-        for i in 0..self.diagnostics.len() {
-            let d = self.diagnostics[i];
-            if !d.is_finite() || d.abs() > self.settings.diagnostic_abs_max {
-                let name = format!("diagnostic {}", self.diagnostic_names[i]);
-                self.diverge(k, name, d, self.settings.diagnostic_abs_max);
+        for (i, &d) in self.diagnostics.iter().enumerate() {
+            if !d.is_finite() || d.abs() > self.diagnostic_abs_max {
+                let name = format!("diagnostic {}", self.layout.diagnostic_names[i]);
+                self.termination =
+                    Some(Divergence::new(k, name, d, self.diagnostic_abs_max).into());
                 return false;
             }
         }
-        // 2.–3. True delays: applied input τ(k − T2(k)) saturated, delayed state ξ(k − T1(k)).
-        self.input_line.push(&self.command);
-        self.state_line.push(&self.x);
-        let t2 = self.input_delay.next_delay();
-        let t1 = self.state_delay.next_delay();
-        self.applied.copy_from_slice(self.input_line.delayed(t2));
-        if let Some(limit) = self.settings.torque_limit {
-            for u in &mut self.applied {
-                *u = u.clamp(-limit, limit);
-            }
-        }
-        // 4. The plant advances.
-        let input = PlantInput {
+        // 4. Observers see step k.
+        let record = StepRecord {
             step: k,
-            state: &self.x,
-            delayed_state: self.state_line.delayed(t1),
-            applied_input: &self.applied,
+            state: self.plant.state(),
+            measured: self.plant.measured_state(),
+            desired: &self.xd,
+            error: &self.error,
+            command: &self.command,
+            applied: self.plant.applied(),
+            delays: self.plant.delays(),
+            signals: self.plant.signals(),
+            diagnostics: &self.diagnostics,
         };
-        self.plant
-            .step(&input, &mut self.aux, &mut self.x_next, &mut self.signals);
-        // 5. Record step k.
-        self.metrics
-            .add(k, &self.error, &self.command, &self.applied);
-        if let Some(traj) = &mut self.trajectory {
-            let every = self.settings.record_every.unwrap_or(1);
-            if k.is_multiple_of(every) {
-                self.row.clear();
-                self.row.extend_from_slice(&[k as Real, k as Real * dt]);
-                self.row.extend_from_slice(&self.x);
-                self.row.extend_from_slice(&self.xd);
-                self.row.extend_from_slice(&self.error);
-                self.row.extend_from_slice(&self.command);
-                self.row.extend_from_slice(&self.applied);
-                if self.plant.is_unicycle() {
-                    self.row.extend_from_slice(&self.pose);
-                    self.row.extend_from_slice(&self.pose_desired);
-                }
-                self.row.extend_from_slice(&[t1 as Real, t2 as Real]);
-                self.row.extend_from_slice(&self.signals);
-                self.row.extend_from_slice(&self.diagnostics);
-                traj.push_row(&self.row);
-            }
+        let controller = self.controller.as_ref();
+        self.metrics.observe(&record, controller);
+        if let Some(r) = &mut self.recorder {
+            r.observe(&record, controller);
         }
-        if self.plant.is_unicycle() {
-            integrate_pose(&mut self.pose, self.x[0], self.x[1], dt);
-            integrate_pose(&mut self.pose_desired, self.xd[0], self.xd[1], dt);
+        if let Some(l) = &mut self.learning {
+            l.observe(&record, controller);
         }
-        for i in 0..self.x_next.len() {
-            let x = self.x_next[i];
-            if !x.is_finite() || x.abs() > self.settings.state_abs_max {
-                let name = format!("state {}", self.state_names[i]);
-                self.diverge(k + 1, name, x, self.settings.state_abs_max);
-                return false;
-            }
+        for o in observers.iter_mut() {
+            o.observe(&record, controller);
         }
-        std::mem::swap(&mut self.x, &mut self.x_next);
+        // 5. ξ(k+1) becomes current.
+        if let Err(d) = self.plant.advance() {
+            self.termination = Some(d.into());
+            return false;
+        }
         self.k += 1;
         true
     }
 
-    /// The controller's report now (e.g. its learned weights mid-run). Not for the hot path.
-    pub fn controller_report(&self) -> serde_json::Value {
-        self.controller.report()
-    }
-
     /// Ends the run (if not ended) and returns its result.
     pub fn finish(mut self) -> RunResult {
-        if self.termination.is_none() {
-            self.termination = Some(Termination::Completed { steps: self.k });
-        }
+        let termination = self
+            .termination
+            .take()
+            .unwrap_or(Termination::Completed { steps: self.k });
+        let controller = self.controller.as_ref();
         RunResult {
-            termination: self.termination.take().expect("set above"),
-            metrics: self.metrics.finish(&self.state_names, &self.input_names),
-            trajectory: self.trajectory.take(),
-            controller_report: self.controller.report(),
-            diagnostic_names: self.diagnostic_names.clone(),
+            termination,
+            metrics: self
+                .metrics
+                .finish(&self.layout.state_names, &self.layout.input_names),
+            trajectory: self.recorder.take().map(Recorder::into_trajectory),
+            report: controller.report(),
+            weights: crate::control::weights_of(controller),
+            learning: self
+                .learning
+                .as_ref()
+                .map(|l| l.finish(controller))
+                .filter(|l| *l != LearningSummary::default()),
+            diagnostic_names: self.layout.diagnostic_names.clone(),
         }
     }
-}
-
-/// Unicycle kinematics, Euler: x += T v cos φ, y += T v sin φ, φ += T ω (Fig. 3).
-fn integrate_pose(pose: &mut [Real; 3], v: Real, omega: Real, dt: Real) {
-    pose[0] += dt * v * pose[2].cos();
-    pose[1] += dt * v * pose[2].sin();
-    pose[2] += dt * omega;
 }

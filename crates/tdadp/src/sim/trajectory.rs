@@ -1,5 +1,6 @@
 //! A recorded trajectory: named columns, one row per recorded step.
 
+use super::RunLayout;
 use crate::Real;
 
 /// Rows of a run in memory, row-major, with column names.
@@ -12,24 +13,22 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// The standard column layout: `step, t_s`, the states, the desired states (`*_d`), the
-    /// errors (`e_*` = ξ − ξ_d, eq. (44)), commanded and applied inputs, the pose of actual and
-    /// desired motion (unicycle plants), the true delays, plant signals and controller
-    /// diagnostics.
-    pub fn columns(
-        states: &[String],
-        inputs: &[String],
-        unicycle: bool,
-        signals: &[String],
-        diagnostics: &[String],
-    ) -> Vec<String> {
+    /// The column layout of a run: `step, t_s`, the states, the desired states (`*_d`), the
+    /// errors (`e_*` = ξ − ξ_d, eq. (44)), the measured states (`*_meas`, only when the sensor
+    /// is noisy), commanded and applied inputs, the pose of actual and desired motion (with
+    /// `pose`), the true delays, the plant's signals and the controller's diagnostics.
+    pub fn columns(layout: &RunLayout, pose: bool) -> Vec<String> {
+        let states = &layout.state_names;
         let mut c: Vec<String> = vec!["step".into(), "t_s".into()];
         c.extend(states.iter().cloned());
         c.extend(states.iter().map(|s| format!("{s}_d")));
         c.extend(states.iter().map(|s| format!("e_{s}")));
-        c.extend(inputs.iter().map(|s| format!("{s}_cmd")));
-        c.extend(inputs.iter().map(|s| format!("{s}_applied")));
-        if unicycle {
+        if layout.noisy_measurements {
+            c.extend(states.iter().map(|s| format!("{s}_meas")));
+        }
+        c.extend(layout.input_names.iter().map(|s| format!("{s}_cmd")));
+        c.extend(layout.input_names.iter().map(|s| format!("{s}_applied")));
+        if pose {
             for s in [
                 "x_m",
                 "y_m",
@@ -43,8 +42,8 @@ impl Trajectory {
         }
         c.push("state_delay".into());
         c.push("input_delay".into());
-        c.extend(signals.iter().cloned());
-        c.extend(diagnostics.iter().cloned());
+        c.extend(layout.signal_names.iter().cloned());
+        c.extend(layout.diagnostic_names.iter().cloned());
         c
     }
 

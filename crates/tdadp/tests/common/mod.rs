@@ -158,7 +158,7 @@ pub fn learn(case: &Case, steps: usize, extra: &str) -> (f64, f64, Option<usize>
     };
     while !sim.is_finished() {
         sim.run_for(250);
-        let (ep, ek) = errors(&sim.controller_report());
+        let (ep, ek) = errors(&serde_json::to_value(sim.controller().report()).unwrap());
         if ep < 0.05 && ek < 0.05 {
             reached.get_or_insert(sim.steps_done());
         } else {
@@ -175,7 +175,7 @@ pub fn learn(case: &Case, steps: usize, extra: &str) -> (f64, f64, Option<usize>
         case.name,
         r.termination
     );
-    let (ep, ek) = errors(&r.controller_report);
+    let (ep, ek) = errors(&serde_json::to_value(&r.report).unwrap());
     (ep, ek, reached)
 }
 
