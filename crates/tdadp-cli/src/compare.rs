@@ -25,7 +25,9 @@ use anyhow::anyhow;
 use rayon::prelude::*;
 use serde_json::json;
 use std::path::PathBuf;
-use tdadp::scenario::{ControllerConfig, Scenario};
+use tdadp::control::adp_tracker::TrackerConfig;
+use tdadp::control::pid::PidConfig;
+use tdadp::scenario::Scenario;
 use tdadp::sim::RunResult;
 use tdadp_plot::{Figure, Format, Panel, Series};
 use toml::Value;
@@ -220,9 +222,13 @@ pub fn compare(
     let scenario = loaded.checked.scenario().clone();
     let base = scenario.to_toml();
     let out_dir = output::choose_out_dir(out, &format!("compare-{}", scenario.name), force)?;
-    let (t2, is_tracker) = match &scenario.controller {
-        ControllerConfig::AdpTracker(c) => (c.input_delay_estimate, true),
-        ControllerConfig::Pid(c) => (c.preview_steps.max(12), false),
+    let settings = scenario.controller.as_any();
+    let (t2, is_tracker) = match (
+        settings.downcast_ref::<TrackerConfig>(),
+        settings.downcast_ref::<PidConfig>(),
+    ) {
+        (Some(c), _) => (c.input_delay_estimate, true),
+        (_, Some(c)) => (c.preview_steps.max(12), false),
         _ => (12, false),
     };
     let mut variants = Vec::new();
@@ -237,11 +243,12 @@ pub fn compare(
             name: "adp-ls".into(),
             learning: "all (least-squares critic)",
             overrides: vec![
-                ("controller.critic_law".into(), v("\"least-squares\"")),
-                ("controller.ls_initial_covariance".into(), v("1e4")),
+                (
+                    "controller.critic_law".into(),
+                    v("{ kind = \"least-squares\", initial_covariance = 1e4 }"),
+                ),
                 ("controller.learning_period".into(), v("100")),
-                ("controller.critic_from_design".into(), v("false")),
-                ("controller.initial_critic".into(), v("[0.0, 0.0]")),
+                ("controller.initial_policy.critic".into(), v("[0.0, 0.0]")),
                 ("controller.actor_start_step".into(), v("5000")),
             ],
         });

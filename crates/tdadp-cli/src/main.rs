@@ -151,6 +151,12 @@ enum ScenarioAction {
         /// Preset name.
         name: String,
     },
+    /// Rewrite a version-1 scenario file for the current format (the original is kept as
+    /// FILE.v1).
+    Upgrade {
+        /// The scenario file.
+        file: PathBuf,
+    },
 }
 
 /// An error with the exit code it maps to.
@@ -238,6 +244,9 @@ fn main() -> ExitCode {
             }
             None => Err(Failure::input(load::unknown_preset(&name))),
         },
+        Command::Scenario {
+            action: ScenarioAction::Upgrade { file },
+        } => load::upgrade(&file),
         Command::Plot { dir, svg } => figures::replot(&dir, svg).map(|()| 0),
     };
     match result {

@@ -304,7 +304,7 @@ fn the_readme_lq_scenario_runs_as_written_and_reports_p_and_k() {
     let readme =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
     let start = readme
-        .find("```toml\nname = \"lq-check\"")
+        .find("```toml\nschema = 2\nname = \"lq-check\"")
         .expect("the README shows the lq-check scenario")
         + "```toml\n".len();
     let end = start + readme[start..].find("```").unwrap();

@@ -3,20 +3,26 @@
 //!
 //! `cargo run --release -p tdadp --example design`
 
-use tdadp::scenario::{ControllerConfig, presets, tracker};
+use tdadp::control::adp_tracker::TrackerConfig;
+use tdadp::scenario::presets;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let s = presets::load("paper")?;
-    let ControllerConfig::AdpTracker(c) = &s.controller else {
-        return Err("paper has no tracker".into());
-    };
-    let model = tracker::nominal_model(&s);
-    println!("A_e = {}g = {}", model.a, model.g);
-    let (shares, k) = tracker::lqr_design(&model, c)?;
-    println!("K (τ_e = −K e) = {k}");
-    for (i, p) in shares.iter().enumerate() {
-        println!("critic channel {} value share P_{} = {p}", i + 1, i + 1);
-    }
-    println!("automatic P0 = {:?}", tracker::auto_p0(&model, c));
-    Ok(())
+    let checked = presets::load("paper")?.check()?;
+    let tracker = checked
+        .scenario()
+        .controller
+        .as_any()
+        .downcast_ref::<TrackerConfig>()
+        .ok_or("paper has no tracker")?;
+    checked.with_context(|ctx| {
+        let model = tracker.nominal_model(ctx)?;
+        println!("A_e = {}g = {}", model.a, model.g);
+        let (shares, k) = tracker.lqr_design(&model)?;
+        println!("K (τ_e = −K e) = {k}");
+        for (i, p) in shares.iter().enumerate() {
+            println!("critic channel {} value share P_{} = {p}", i + 1, i + 1);
+        }
+        println!("automatic P0 = {:?}", tracker.auto_p0(&model));
+        Ok(())
+    })
 }

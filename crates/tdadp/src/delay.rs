@@ -4,11 +4,15 @@
 //! controller's command delayed by `T2 = T2,0 + T2,k` samples. Each total is a known nominal
 //! part plus an uncertain part that may vary with time inside known bounds (Section II of the
 //! paper). [`DelayLine`] keeps the history in a ring buffer sized once at set-up;
-//! [`DelaySchedule`] produces the delay to use at each step.
+//! [`DelaySchedule`] produces the delay to use at each step; [`DelayConfig`] is the
+//! `[plant.delay]` section of a scenario that sets both up.
 
 use crate::Real;
+use crate::config::NoSettings;
+use crate::error::ConfigError;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
 /// A ring buffer of the last `max_delay + 1` vectors of a signal.
 ///
@@ -88,10 +92,9 @@ impl DelayLine {
     }
 }
 
-/// How the uncertain part of a delay moves inside its bounds.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DelayProfile {
+/// How a [`DelaySchedule`] moves the uncertain part of a delay inside its bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DelayShape {
     /// The delay stays at its lower bound (which must equal the upper bound).
     Constant,
     /// A seeded bounded random walk: every `hold_steps` samples the delay moves by −1, 0 or +1
@@ -104,13 +107,177 @@ pub enum DelayProfile {
     Sine,
 }
 
+/// How long a profile holds a delay before it moves, samples (default 500).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Hold {
+    /// Samples between moves (≥ 1).
+    pub hold_steps: usize,
+}
+
+impl Default for Hold {
+    fn default() -> Self {
+        Hold { hold_steps: 500 }
+    }
+}
+
+/// The period of a sinusoidal profile, samples (default 500).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Period {
+    /// Period of the sinusoid, samples (≥ 1).
+    pub period_steps: usize,
+}
+
+impl Default for Period {
+    fn default() -> Self {
+        Period { period_steps: 500 }
+    }
+}
+
+kinded! {
+    /// `profile` of `[plant.delay]`: how the uncertain parts of the true delays move inside
+    /// their bounds. Seeded from the scenario seed.
+    pub enum DelayProfile {
+        /// The delays stay at their bounds (`min` = `max`).
+        "constant" => Constant(NoSettings),
+        /// Every `hold_steps` samples a delay moves by −1, 0 or +1 sample, reflected at its
+        /// bounds: slowly varying.
+        "random-walk" => RandomWalk(Hold),
+        /// Every `hold_steps` samples a delay is drawn uniformly from its bounds: fast varying
+        /// for small `hold_steps`.
+        "jump" => Jump(Hold),
+        /// A rounded sinusoid between the bounds with a period of `period_steps` samples.
+        "sine" => Sine(Period),
+    }
+}
+
+impl Default for DelayProfile {
+    fn default() -> Self {
+        DelayProfile::Constant(NoSettings {})
+    }
+}
+
+impl DelayProfile {
+    /// The schedule's shape and its hold (or period), samples.
+    pub fn shape(&self) -> (DelayShape, usize) {
+        match self {
+            DelayProfile::Constant(_) => (DelayShape::Constant, 1),
+            DelayProfile::RandomWalk(h) => (DelayShape::RandomWalk, h.hold_steps),
+            DelayProfile::Jump(h) => (DelayShape::Jump, h.hold_steps),
+            DelayProfile::Sine(p) => (DelayShape::Sine, p.period_steps),
+        }
+    }
+}
+
+/// The longest delay a scenario may ask for, samples (a delay line holds that many vectors).
+pub const MAX_DELAY_STEPS: usize = 100_000;
+
+/// The true delays of the plant (`[plant.delay]`), in samples. Each total delay is a nominal
+/// part plus an uncertain part: `T = T_0 + T_k` with the total kept in `[min, max]`, so
+/// `T_k ∈ [min − T_0, max − T_0]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct DelayConfig {
+    /// T1,0: nominal state delay, samples (default 0).
+    pub state_nominal: usize,
+    /// Lower bound of the total state delay T1, samples (≥ `state_nominal`; default 0).
+    pub state_min: usize,
+    /// Upper bound of the total state delay T1, samples (default 0).
+    pub state_max: usize,
+    /// T2,0: nominal input delay, samples (default 0).
+    pub input_nominal: usize,
+    /// Lower bound of the total input delay T2, samples (≥ `input_nominal`; default 0).
+    pub input_min: usize,
+    /// Upper bound of the total input delay T2, samples (default 0).
+    pub input_max: usize,
+    /// How the uncertain parts move (default `constant`).
+    pub profile: DelayProfile,
+    /// ξ(k) for k < 0 (default: the initial state).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub state_history: Option<Vec<Real>>,
+    /// τ(k) for k < 0 (default: zero).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input_history: Option<Vec<Real>>,
+}
+
+impl DelayConfig {
+    /// Checks the bounds and histories for a plant of `n` states and `m` inputs.
+    pub fn check(&self, n: usize, m: usize) -> Result<(), ConfigError> {
+        for (which, nominal, min, max) in [
+            ("state", self.state_nominal, self.state_min, self.state_max),
+            ("input", self.input_nominal, self.input_min, self.input_max),
+        ] {
+            if min < nominal {
+                return Err(ConfigError::invalid(
+                    format!("plant.delay.{which}_min"),
+                    min,
+                    format!(
+                        "≥ plant.delay.{which}_nominal = {nominal} (the total delay bound cannot be below its nominal part)"
+                    ),
+                ));
+            }
+            if max < min {
+                return Err(ConfigError::invalid(
+                    format!("plant.delay.{which}_max"),
+                    max,
+                    format!("≥ plant.delay.{which}_min = {min}"),
+                ));
+            }
+            if max > MAX_DELAY_STEPS {
+                return Err(ConfigError::invalid(
+                    format!("plant.delay.{which}_max"),
+                    max,
+                    format!("≤ {MAX_DELAY_STEPS} samples"),
+                ));
+            }
+            if matches!(self.profile, DelayProfile::Constant(_)) && min != max {
+                return Err(ConfigError::invalid(
+                    format!("plant.delay.{which}_max"),
+                    max,
+                    format!(
+                        "= plant.delay.{which}_min = {min} when plant.delay.profile = \"constant\""
+                    ),
+                ));
+            }
+        }
+        let (shape, hold) = self.profile.shape();
+        if hold == 0 {
+            let key = if shape == DelayShape::Sine {
+                "plant.delay.profile.period_steps"
+            } else {
+                "plant.delay.profile.hold_steps"
+            };
+            return Err(ConfigError::invalid(key, 0, "≥ 1 sample"));
+        }
+        for (key, history, len) in [
+            ("plant.delay.state_history", &self.state_history, n),
+            ("plant.delay.input_history", &self.input_history, m),
+        ] {
+            if let Some(h) = history {
+                crate::config::check_vector(key, h, len)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The schedules of the true state and input delays, seeded.
+    pub fn schedules(&self, state_seed: u64, input_seed: u64) -> (DelaySchedule, DelaySchedule) {
+        let (shape, hold) = self.profile.shape();
+        (
+            DelaySchedule::new(self.state_min, self.state_max, shape, hold, state_seed),
+            DelaySchedule::new(self.input_min, self.input_max, shape, hold, input_seed),
+        )
+    }
+}
+
 /// The total delay (samples) at each step: `nominal + uncertain(k)`, with the total kept in
 /// `[min, max]`.
 #[derive(Debug, Clone)]
 pub struct DelaySchedule {
     min: usize,
     max: usize,
-    profile: DelayProfile,
+    profile: DelayShape,
     hold_steps: usize,
     current: usize,
     step: usize,
@@ -120,19 +287,13 @@ pub struct DelaySchedule {
 impl DelaySchedule {
     /// A schedule for a total delay bounded by `min ..= max` samples (already validated:
     /// `min <= max`, `hold_steps >= 1`), seeded for reproducibility.
-    pub fn new(
-        min: usize,
-        max: usize,
-        profile: DelayProfile,
-        hold_steps: usize,
-        seed: u64,
-    ) -> Self {
+    pub fn new(min: usize, max: usize, profile: DelayShape, hold_steps: usize, seed: u64) -> Self {
         debug_assert!(min <= max && hold_steps >= 1);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let current = match profile {
-            DelayProfile::Constant => min,
-            DelayProfile::RandomWalk | DelayProfile::Sine => (min + max) / 2,
-            DelayProfile::Jump => rng.random_range(min..=max),
+            DelayShape::Constant => min,
+            DelayShape::RandomWalk | DelayShape::Sine => (min + max) / 2,
+            DelayShape::Jump => rng.random_range(min..=max),
         };
         DelaySchedule {
             min,
@@ -147,7 +308,7 @@ impl DelaySchedule {
 
     /// A constant delay of `d` samples.
     pub fn constant(d: usize) -> Self {
-        Self::new(d, d, DelayProfile::Constant, 1, 0)
+        Self::new(d, d, DelayShape::Constant, 1, 0)
     }
 
     /// The largest delay this schedule can produce.
@@ -161,9 +322,9 @@ impl DelaySchedule {
         self.step += 1;
         if k > 0 && k.is_multiple_of(self.hold_steps) {
             self.current = match self.profile {
-                DelayProfile::Constant => self.min,
-                DelayProfile::Jump => self.rng.random_range(self.min..=self.max),
-                DelayProfile::RandomWalk => {
+                DelayShape::Constant => self.min,
+                DelayShape::Jump => self.rng.random_range(self.min..=self.max),
+                DelayShape::RandomWalk => {
                     let step: i64 = self.rng.random_range(-1..=1);
                     let mut next = self.current as i64 + step;
                     if next < self.min as i64 || next > self.max as i64 {
@@ -171,10 +332,10 @@ impl DelaySchedule {
                     }
                     next.clamp(self.min as i64, self.max as i64) as usize
                 }
-                DelayProfile::Sine => self.current,
+                DelayShape::Sine => self.current,
             };
         }
-        if self.profile == DelayProfile::Sine {
+        if self.profile == DelayShape::Sine {
             let mid = 0.5 * (self.min + self.max) as Real;
             let amp = 0.5 * (self.max - self.min) as Real;
             let phase = 2.0 * std::f64::consts::PI * k as Real / self.hold_steps as Real;
@@ -208,11 +369,7 @@ mod tests {
 
     #[test]
     fn time_varying_delays_never_leave_their_bounds() {
-        for profile in [
-            DelayProfile::RandomWalk,
-            DelayProfile::Jump,
-            DelayProfile::Sine,
-        ] {
+        for profile in [DelayShape::RandomWalk, DelayShape::Jump, DelayShape::Sine] {
             for (min, max, hold) in [(10, 14, 1), (16, 20, 3), (0, 40, 7), (12, 12, 5)] {
                 let mut s = DelaySchedule::new(min, max, profile, hold, 42);
                 let mut seen = std::collections::BTreeSet::new();
@@ -226,7 +383,7 @@ mod tests {
                 }
                 // Over 20,000 steps a varying profile must actually vary (when it can: a sine
                 // sampled once per period, hold = 1, is constant by construction).
-                if max > min && !(profile == DelayProfile::Sine && hold < 4) {
+                if max > min && !(profile == DelayShape::Sine && hold < 4) {
                     assert!(seen.len() > 1, "{profile:?} never varied");
                 }
             }
@@ -235,7 +392,7 @@ mod tests {
 
     #[test]
     fn fast_jumps_change_no_more_often_than_their_hold() {
-        let mut s = DelaySchedule::new(0, 4, DelayProfile::Jump, 5, 3);
+        let mut s = DelaySchedule::new(0, 4, DelayShape::Jump, 5, 3);
         let v: Vec<usize> = (0..1000).map(|_| s.next_delay()).collect();
         for (k, w) in v.windows(2).enumerate() {
             if (k + 1) % 5 != 0 {
@@ -247,11 +404,11 @@ mod tests {
     #[test]
     fn same_seed_same_schedule() {
         let a: Vec<usize> = {
-            let mut s = DelaySchedule::new(1, 5, DelayProfile::RandomWalk, 2, 9);
+            let mut s = DelaySchedule::new(1, 5, DelayShape::RandomWalk, 2, 9);
             (0..500).map(|_| s.next_delay()).collect()
         };
         let b: Vec<usize> = {
-            let mut s = DelaySchedule::new(1, 5, DelayProfile::RandomWalk, 2, 9);
+            let mut s = DelaySchedule::new(1, 5, DelayShape::RandomWalk, 2, 9);
             (0..500).map(|_| s.next_delay()).collect()
         };
         assert_eq!(a, b);

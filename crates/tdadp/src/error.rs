@@ -34,9 +34,22 @@ impl ConfigError {
         allowed: impl Into<String>,
     ) -> Self {
         ConfigError::Invalid {
-            key: key.into(),
-            value: value.to_string(),
+            key: crate::config::truncated(&key.into()),
+            value: crate::config::truncated(&value.to_string()),
             allowed: allowed.into(),
+        }
+    }
+
+    /// The same error about another key (a constructor names its parameter; the scenario
+    /// layer knows the key it came from).
+    pub fn for_key(self, key: impl Into<String>) -> Self {
+        match self {
+            ConfigError::Invalid { value, allowed, .. } => ConfigError::Invalid {
+                key: key.into(),
+                value,
+                allowed,
+            },
+            other => other,
         }
     }
 

@@ -70,6 +70,8 @@
 pub type Real = f64;
 
 pub mod approx;
+#[macro_use]
+pub mod config;
 pub mod control;
 pub mod delay;
 pub mod error;

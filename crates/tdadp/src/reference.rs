@@ -1,10 +1,12 @@
 //! Desired trajectories ξ_d(k) behind the small [`Reference`] trait.
 //!
 //! The paper's Section V asks the WMR to track `v_d = 1.2 m/s`, `ω_d = 1.2 cos(kT) rad/s`
-//! ([`ReferenceKind::Paper`]). The reference is known in advance, so a controller may evaluate
+//! ([`ReferenceConfig::Paper`]). The reference is known in advance, so a controller may evaluate
 //! it at future steps (preview feedforward, RESOLVED-7.15).
 
 use crate::Real;
+use crate::config::NoSettings;
+use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -16,61 +18,109 @@ pub trait Reference: Send + Sync {
     fn desired(&self, step: usize, out: &mut [Real]);
 }
 
-/// Shapes of desired trajectory.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ReferenceKind {
-    /// The paper's Section V: v_d = 1.2 m/s, ω_d = 1.2 cos(kT) rad/s (2 states).
-    Paper,
-    /// ξ_d = `value`.
-    Constant,
-    /// ξ_d,i = offset_i + amplitude_i sin(frequency_i t + phase_i).
-    Sinusoid,
-    /// A closed figure-eight path (lemniscate of Gerono, half-width `size_m`, one loop per
-    /// `period_s`) given as v/ω profiles (2 states).
-    FigureEight,
-    /// ξ_d = 0: regulation.
-    Zero,
+/// `[reference]` with `kind = "constant"`: ξ_d = `value`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstantReference {
+    /// The desired state, in state units.
+    pub value: Vec<Real>,
 }
 
-/// Settings of the desired trajectory (`[reference]` of a scenario).
+/// `[reference]` with `kind = "sinusoid"`: ξ_d,i = offset_i + amplitude_i sin(frequency_i t +
+/// phase_i).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SinusoidReference {
+    /// Offset per state, in state units.
+    pub offset: Vec<Real>,
+    /// Amplitude per state, in state units.
+    pub amplitude: Vec<Real>,
+    /// Angular frequency per state, rad/s.
+    pub frequency_rad_s: Vec<Real>,
+    /// Phase per state, rad.
+    pub phase_rad: Vec<Real>,
+}
+
+/// `[reference]` with `kind = "figure-eight"`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct ReferenceConfig {
-    /// Which trajectory (default `paper` for the WMR).
-    pub kind: ReferenceKind,
-    /// `constant`: the desired state, in state units.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub value: Vec<Real>,
-    /// `sinusoid`: offset per state, in state units.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub offset: Vec<Real>,
-    /// `sinusoid`: amplitude per state, in state units.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub amplitude: Vec<Real>,
-    /// `sinusoid`: angular frequency per state, rad/s.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub frequency_rad_s: Vec<Real>,
-    /// `sinusoid`: phase per state, rad.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub phase_rad: Vec<Real>,
-    /// `figure-eight`: half-width of the path, m (default 2).
+pub struct FigureEightReference {
+    /// Half-width of the path, m (default 2).
     pub size_m: Real,
-    /// `figure-eight`: time for one loop of the path, s (default 20).
+    /// Time for one loop of the path, s (default 20).
     pub period_s: Real,
 }
 
-impl Default for ReferenceConfig {
+impl Default for FigureEightReference {
     fn default() -> Self {
-        ReferenceConfig {
-            kind: ReferenceKind::Paper,
-            value: Vec::new(),
-            offset: Vec::new(),
-            amplitude: Vec::new(),
-            frequency_rad_s: Vec::new(),
-            phase_rad: Vec::new(),
+        FigureEightReference {
             size_m: 2.0,
             period_s: 20.0,
+        }
+    }
+}
+
+kinded! {
+    /// The desired trajectory of a scenario (`[reference]`), by `kind`.
+    pub enum ReferenceConfig {
+        /// The paper's Section V: v_d = 1.2 m/s, ω_d = 1.2 cos(kT) rad/s (2 states).
+        "paper" => Paper(NoSettings),
+        /// ξ_d = `value`.
+        "constant" => Constant(ConstantReference),
+        /// ξ_d,i = offset_i + amplitude_i sin(frequency_i t + phase_i).
+        "sinusoid" => Sinusoid(SinusoidReference),
+        /// A closed figure-eight path (lemniscate of Gerono) given as v/ω profiles (2 states).
+        "figure-eight" => FigureEight(FigureEightReference),
+        /// ξ_d = 0: regulation.
+        "zero" => Zero(NoSettings),
+    }
+}
+
+impl ReferenceConfig {
+    /// Checks the reference for a plant of `n` states.
+    pub fn check(&self, n: usize) -> Result<(), ConfigError> {
+        use crate::config::{check_vector, positive};
+        match self {
+            ReferenceConfig::Paper(_) | ReferenceConfig::FigureEight(_) if n != 2 => {
+                Err(ConfigError::invalid(
+                    "reference.kind",
+                    format!("\"{}\"", self.kind()),
+                    format!("a reference for {n} states (this one is for 2 states [v, ω])"),
+                ))
+            }
+            ReferenceConfig::FigureEight(f) => {
+                positive("reference.size_m", f.size_m)?;
+                positive("reference.period_s", f.period_s)
+            }
+            ReferenceConfig::Constant(c) => check_vector("reference.value", &c.value, n),
+            ReferenceConfig::Sinusoid(c) => {
+                check_vector("reference.offset", &c.offset, n)?;
+                check_vector("reference.amplitude", &c.amplitude, n)?;
+                check_vector("reference.frequency_rad_s", &c.frequency_rad_s, n)?;
+                check_vector("reference.phase_rad", &c.phase_rad, n)
+            }
+            ReferenceConfig::Paper(_) | ReferenceConfig::Zero(_) => Ok(()),
+        }
+    }
+
+    /// The reference for an `n`-state plant sampled at `dt_s`.
+    pub fn build(&self, dt_s: Real, n: usize) -> Box<dyn Reference> {
+        match self {
+            ReferenceConfig::Paper(_) => Box::new(Sinusoid::paper(dt_s)),
+            ReferenceConfig::Constant(c) => Box::new(Sinusoid::constant(dt_s, c.value.clone())),
+            ReferenceConfig::Zero(_) => Box::new(Sinusoid::constant(dt_s, vec![0.0; n])),
+            ReferenceConfig::Sinusoid(c) => Box::new(Sinusoid {
+                dt_s,
+                offset: c.offset.clone(),
+                amplitude: c.amplitude.clone(),
+                frequency_rad_s: c.frequency_rad_s.clone(),
+                phase_rad: c.phase_rad.clone(),
+            }),
+            ReferenceConfig::FigureEight(f) => Box::new(FigureEight {
+                dt_s,
+                size_m: f.size_m,
+                period_s: f.period_s,
+            }),
         }
     }
 }

@@ -77,7 +77,9 @@ fn the_resistance_network_learns_the_zero_sum_game_solution() {
     let text = scenario(
         &case,
         20_000,
-        &format!("disturbance_inputs = 2\nq0 = [[{gamma2:?}, 0.0], [0.0, {gamma2:?}]]"),
+        &format!(
+            "resistance = {{ disturbance_inputs = 2, q0 = [[{gamma2:?}, 0.0], [0.0, {gamma2:?}]] }}"
+        ),
     )
     .replace(
         "r = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",

@@ -4,7 +4,7 @@
 use tdadp::Real;
 use tdadp::control::Built;
 use tdadp::control::open_loop::OpenLoop;
-use tdadp::delay::{DelayProfile, DelaySchedule};
+use tdadp::delay::{DelaySchedule, DelayShape};
 use tdadp::plant::Plant;
 use tdadp::plant::linear::LinearPlant;
 use tdadp::plant::wmr::{Discretization, Wmr, WmrParams};
@@ -229,11 +229,7 @@ fn time_varying_input_delay_applies_the_command_of_k_minus_t2_k() {
     let steps = 3000;
     let times: Vec<Real> = (0..steps).map(|k| k as Real * dt).collect();
     let torques: Vec<Vec<Real>> = (0..steps).map(|k| vec![0.001 * k as Real, 0.0]).collect();
-    for profile in [
-        DelayProfile::Jump,
-        DelayProfile::RandomWalk,
-        DelayProfile::Sine,
-    ] {
+    for profile in [DelayShape::Jump, DelayShape::RandomWalk, DelayShape::Sine] {
         let r = run_open_loop(
             Box::new(wmr(WmrParams::default(), [1.0, 0.0])),
             times.clone(),

@@ -4,6 +4,7 @@
 use tdadp::scenario::{Scenario, parse_override_value, presets};
 
 const LINEAR: &str = r#"
+schema = 2
 name = "lin"
 [plant]
 kind = "linear"
@@ -57,14 +58,14 @@ fn every_out_of_range_or_mistyped_value_names_its_key() {
         ("plant.soil.k_rc", "-0.1", "≥ 0"),
         ("plant.soil.sign_epsilon_m_s", "0.0", "> 0"),
         ("plant.soil.lug_phase", "\"moon\"", "paper"),
-        ("plant.soil.k_rc_step_time_s", "10.0", "k_rc_after_step"),
+        ("plant.soil.change", "{ time_s = 10.0 }", "k_rc"),
         ("plant.slope.kind", "\"cliff\"", "flat"),
         ("plant.delay.state_nominal", "-1", "usize"),
         ("plant.delay.input_nominal", "1.5", "usize"),
         ("plant.delay.state_min", "12", "nominal"),
         ("plant.delay.input_min", "9", "nominal"),
         ("plant.delay.state_max", "15", "state_min"),
-        ("plant.delay.hold_steps", "0", "≥ 1"),
+        ("plant.delay.profile.hold_steps", "0", "≥ 1"),
         ("plant.delay.profile", "\"wobble\"", "random-walk"),
         ("plant.delay.input_history", "[0.0]", "2"),
         ("actuator.torque_limit_nm", "0.0", "> 0"),
@@ -76,7 +77,7 @@ fn every_out_of_range_or_mistyped_value_names_its_key() {
         ("controller.kp", "[1.0]", "2"),
         ("controller.ki", "[-1.0, 1.0]", "≥ 0"),
         ("controller.anti_windup", "\"magic\"", "back-calculation"),
-        ("controller.anti_windup_time_s", "0.0", "> 0"),
+        ("controller.anti_windup.time_s", "0.0", "> 0"),
         ("plant.kind", "\"boat\"", "wmr"),
     ];
     for (key, value, hint) in cases {
@@ -143,13 +144,17 @@ fn malformed_toml_names_the_line() {
 
 #[test]
 fn missing_sections_are_named() {
-    let err = Scenario::from_toml("name = \"x\"", "t", &[])
+    let err = Scenario::from_toml("schema = 2\nname = \"x\"", "t", &[])
         .unwrap_err()
         .to_string();
     assert!(err.contains("plant"), "{err}");
-    let err = Scenario::from_toml("name = \"x\"\n[plant]\nkind = \"wmr\"", "t", &[])
-        .unwrap_err()
-        .to_string();
+    let err = Scenario::from_toml(
+        "schema = 2\nname = \"x\"\n[plant]\nkind = \"wmr\"",
+        "t",
+        &[],
+    )
+    .unwrap_err()
+    .to_string();
     assert!(err.contains("controller"), "{err}");
 }
 
@@ -167,7 +172,7 @@ fn linear_plant_rules() {
             "2 values",
         ),
         ("controller.torques", "[[0.0, 1.0]]", "1 values"),
-        ("controller.times_s", "[0.0, 1.0]", "one torque vector"),
+        ("controller.times_s", "[0.0, 1.0]", "one input vector"),
     ] {
         let msg = error_with(LINEAR, key, value);
         assert!(
@@ -221,7 +226,11 @@ fn regulator_settings_are_checked_with_the_rule_named() {
         ("controller.critic_rate", "1.0", "(0, 1)"),
         ("controller.critic_rate", "0.0", "(0, 1)"),
         ("controller.action_rate", "1.5", "(0, 1)"),
-        ("controller.resistance_rate", "-0.1", "(0, 1)"),
+        (
+            "controller.resistance",
+            "{ q0 = [[1.0, 0.0], [0.0, 1.0]], rate = -0.1 }",
+            "(0, 1)",
+        ),
         ("controller.initial_gain", "[[0.0, 0.0]]", "stabilizes"),
         ("controller.initial_gain", "[[0.5, 1.0, 2.0]]", "1 × 2"),
         ("controller.q", "[[1.0, 0.5], [0.0, 1.0]]", "symmetric"),
@@ -230,8 +239,8 @@ fn regulator_settings_are_checked_with_the_rule_named() {
         ("controller.r", "[[1.0, 0.0], [0.0, 1.0]]", "1 × 1"),
         ("controller.q", "[[1.0]]", "2 × 2"),
         (
-            "controller.q0",
-            "[[1.0, 0.0], [0.0, -1.0]]",
+            "controller.resistance",
+            "{ q0 = [[1.0, 0.0], [0.0, -1.0]] }",
             "positive definite",
         ),
         ("controller.q2", "[[5.0, 0.0], [0.0, 5.0]]", "[[Q1, Q2]"),
@@ -239,11 +248,15 @@ fn regulator_settings_are_checked_with_the_rule_named() {
         ("controller.window", "0", "1 ..= 100000"),
         ("controller.window", "100000000", "1 ..= 100000"),
         ("controller.learning_period", "0", "1 ..= 100000"),
-        ("controller.input_delay_estimate", "1000000", "1 ..= 100000"),
+        ("controller.input_delay_estimate", "1000000", "100000"),
         ("controller.critic_basis", "\"linear\"", "quadratic"),
         ("controller.action_basis", "\"rbf\"", "linear"),
         ("controller.critic_basis", "\"cubic\"", "quadratic"),
-        ("controller.disturbance_inputs", "1", "fewer"),
+        (
+            "controller.resistance",
+            "{ q0 = [[1.0]], disturbance_inputs = 1 }",
+            "fewer",
+        ),
         ("controller.reset_amplitude", "0.0", "> 0"),
     ];
     for (key, value, hint) in cases {

@@ -8,6 +8,7 @@ use tdadp::lq::dare;
 use tdadp::scenario::Scenario;
 
 const SCENARIO: &str = r#"
+schema = 2
 name = "tracking-linear"
 steps = 20000
 seed = 3
@@ -40,8 +41,7 @@ identifier_rate = [0.1, 0.1]
 error_box = [2.0, 2.0]
 identifier_box_lo = [-2.0, -2.0]
 identifier_box_hi = [2.0, 2.0]
-initial_critic = [0.0, 0.0]
-initial_action = [0.0, 0.0]
+initial_policy = { kind = "paper", critic = [0.0, 0.0], action = [0.0, 0.0] }
 initial_resistance = [0.0, 0.0]
 initial_identifier = [0.0, 0.0]
 p1 = [1.0, 1.0]

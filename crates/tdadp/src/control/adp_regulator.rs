@@ -19,10 +19,17 @@
 //! Excitation: optional periodic state resets (a fresh episode from a random state; columns
 //! and actor samples spanning a reset are skipped) and optional seeded, decaying probing noise.
 
-use super::{Controller, ControllerReport, EpisodeResets, Observation, mat_vec};
+use super::{
+    Built, Controller, ControllerContext, ControllerKind, ControllerReport, ControllerSettings,
+    EpisodeResets, ModelKnowledge, Observation, Weights, mat_vec, read_settings, table_of,
+};
 use crate::Real;
 use crate::approx::Basis;
+use crate::config::{
+    check_definite, check_matrix, check_vector, count, matrix, non_negative, positive, rate,
+};
 use crate::delay::DelayLine;
+use crate::error::{ConfigError, Warning};
 use crate::learning::critic::Critic;
 use crate::learning::regression::TargetRegression;
 use nalgebra::DMatrix;
@@ -140,27 +147,38 @@ impl AdpRegulator {
         dt_s: Real,
         seed: u64,
         parts: RegulatorParts,
-    ) -> Self {
+    ) -> Result<Self, ConfigError> {
         let settings = settings.clone();
         let n = parts.g.nrows();
         let m_u = parts.g.ncols();
         let h1 =
             &parts.cost.r[0] + &parts.cost.r[1] + parts.cost.r[1].transpose() + &parts.cost.r[2];
-        let action_map =
-            -0.5 * h1.try_inverse().expect("checked: Ĥ1 invertible") * parts.g.transpose();
-        let resistance_map = parts.cost.q0.as_ref().map(|q0| {
-            0.5 * q0.clone().try_inverse().expect("checked: Q0 invertible") * parts.e.transpose()
-        });
+        let h1_inv = h1.try_inverse().ok_or_else(|| {
+            ConfigError::invalid("controller.r", "H1 singular", "R1 + R2 + R2ᵀ + R3 > 0")
+        })?;
+        let action_map = -0.5 * h1_inv * parts.g.transpose();
+        let resistance_map = match parts.cost.q0.as_ref() {
+            Some(q0) => Some(
+                0.5 * q0.clone().try_inverse().ok_or_else(|| {
+                    ConfigError::invalid("controller.resistance.q0", "singular", "Q0 > 0")
+                })? * parts.e.transpose(),
+            ),
+            None => None,
+        };
         let q = parts.e.ncols();
         let resistance = parts
             .resistance_basis
             .as_ref()
-            .map(|b| TargetRegression::new(vec![0.0; b.len() * q], q, settings.resistance_rate));
+            .zip(settings.resistance.as_ref())
+            .map(|(b, r)| TargetRegression::new(vec![0.0; b.len() * q], q, r.rate))
+            .transpose()?;
         let (t1, t2) = (settings.state_delay_estimate, settings.input_delay_estimate);
         let l_c = parts.critic_basis.len();
-        AdpRegulator {
-            critic: Critic::new(parts.critic_initial, settings.critic_rate, settings.window),
-            action: TargetRegression::new(parts.action_initial, m_u, settings.action_rate),
+        Ok(AdpRegulator {
+            critic: Critic::new(parts.critic_initial, settings.critic_rate, settings.window)
+                .map_err(|e| e.for_key("controller.window"))?,
+            action: TargetRegression::new(parts.action_initial, m_u, settings.action_rate)
+                .map_err(|e| e.for_key("controller.initial_gain"))?,
             rng: ChaCha8Rng::seed_from_u64(seed),
             states: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
             commands: DelayLine::new(m_u, t2 + 1, &vec![0.0; m_u]),
@@ -194,7 +212,7 @@ impl AdpRegulator {
             dt_s,
             n,
             m_u,
-        }
+        })
     }
 
     /// The excitation resets of the settings: every `reset_every` steps a fresh episode from
@@ -439,18 +457,41 @@ pub enum BasisChoice {
     LinearRbf,
 }
 
+/// The resistance network of the regulator and its weight in the zero-sum cost
+/// (`[controller.resistance]`; absent: no resistance network).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResistanceNetwork {
+    /// Q0: weight of the resistance in the zero-sum cost (q × q, symmetric > 0), required.
+    pub q0: Vec<Vec<Real>>,
+    /// Resistance basis φ_Δ (default `linear`).
+    #[serde(default = "linear_basis")]
+    pub basis: BasisChoice,
+    /// α_Δ in (0, 1) (default 0.05).
+    #[serde(default = "default_resistance_rate")]
+    pub rate: Real,
+    /// Number of trailing plant inputs driven by Δ̂ (a simulated worst-case adversary, the LQ
+    /// game of docs/method.md §3); 0 (default): Δ̂ only enters the cost (q = n).
+    #[serde(default)]
+    pub disturbance_inputs: usize,
+}
+
+fn linear_basis() -> BasisChoice {
+    BasisChoice::Linear
+}
+
+fn default_resistance_rate() -> Real {
+    0.05
+}
+
 /// `[controller]` with `kind = "adp-regulator"` (docs/scenario.md).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AdpRegulatorConfig {
-    /// Always `adp-regulator`.
-    pub kind: String,
     /// Critic basis φ_c (default `quadratic`).
     pub critic_basis: BasisChoice,
     /// Action basis φ_τ (default `linear`).
     pub action_basis: BasisChoice,
-    /// Resistance basis φ_Δ (default `linear`; used only with `q0`).
-    pub resistance_basis: BasisChoice,
     /// Q1 (n × n, symmetric ≥ 0), required.
     pub q: Vec<Vec<Real>>,
     /// R1 (m × m, symmetric > 0), required.
@@ -467,12 +508,12 @@ pub struct AdpRegulatorConfig {
     /// R3: weight of τ(k − T̂2) (default 0).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub r3: Option<Vec<Vec<Real>>>,
-    /// Q0: weight of the resistance in the zero-sum cost (absent: no resistance network).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub q0: Option<Vec<Vec<Real>>>,
-    /// Number of trailing plant inputs driven by the resistance network Δ̂ (a simulated
-    /// worst-case adversary, the LQ game of docs/method.md §3); 0 (default): Δ̂ only enters the cost.
-    pub disturbance_inputs: usize,
+    /// The resistance network (absent: none).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::config::optional_table"
+    )]
+    pub resistance: Option<ResistanceNetwork>,
     /// K0 with τ = −K0 ξ at the start (m × n), required; must stabilize the plant.
     pub initial_gain: Vec<Vec<Real>>,
     /// Initial critic weights (default 0).
@@ -482,8 +523,6 @@ pub struct AdpRegulatorConfig {
     pub critic_rate: Real,
     /// α_τ in (0, 1) (default 0.05: an actor slower than the critic).
     pub action_rate: Real,
-    /// α_Δ in (0, 1) (default 0.05).
-    pub resistance_rate: Real,
     /// Critic window j + 1, columns (default 100).
     pub window: usize,
     /// Learning period n_L, samples (default 1 = the literal paper).
@@ -514,23 +553,19 @@ pub struct AdpRegulatorConfig {
 impl Default for AdpRegulatorConfig {
     fn default() -> Self {
         AdpRegulatorConfig {
-            kind: "adp-regulator".into(),
             critic_basis: BasisChoice::Quadratic,
             action_basis: BasisChoice::Linear,
-            resistance_basis: BasisChoice::Linear,
             q: Vec::new(),
             r: Vec::new(),
             q2: None,
             q3: None,
             r2: None,
             r3: None,
-            q0: None,
-            disturbance_inputs: 0,
+            resistance: None,
             initial_gain: Vec::new(),
             initial_critic: None,
             critic_rate: 0.9,
             action_rate: 0.05,
-            resistance_rate: 0.05,
             window: 100,
             learning_period: 1,
             actor_start_step: 1000,
@@ -545,6 +580,315 @@ impl Default for AdpRegulatorConfig {
             rbf_box: 3.0,
         }
     }
+}
+
+/// The `adp-regulator` controller kind.
+pub const KIND: ControllerKind = ControllerKind {
+    name: "adp-regulator",
+    summary: "the Section III learners (critic, action, resistance) regulating a linear plant",
+    read: read_settings::<AdpRegulatorConfig>,
+};
+
+/// `[[Q1, Q2], [Q2ᵀ, Q3]]`.
+fn block(a: &DMatrix<Real>, b: &DMatrix<Real>, c: &DMatrix<Real>) -> DMatrix<Real> {
+    let n = a.nrows();
+    let mut m = DMatrix::zeros(2 * n, 2 * n);
+    m.view_mut((0, 0), (n, n)).copy_from(a);
+    m.view_mut((0, n), (n, n)).copy_from(b);
+    m.view_mut((n, 0), (n, n)).copy_from(&b.transpose());
+    m.view_mut((n, n), (n, n)).copy_from(c);
+    m
+}
+
+fn zeros_or(m: &Option<Vec<Vec<Real>>>, r: usize) -> DMatrix<Real> {
+    m.as_ref()
+        .map_or_else(|| DMatrix::zeros(r, r), |m| matrix(m))
+}
+
+impl AdpRegulatorConfig {
+    /// Number of controlled inputs m_u of a plant with m inputs.
+    fn controlled_inputs(&self, m: usize) -> usize {
+        m - self.resistance.as_ref().map_or(0, |r| r.disturbance_inputs)
+    }
+
+    /// The weights of eq. (20): Q1 … Q3 and R1 … R3 (checked shapes).
+    fn weights(&self, n: usize, m_u: usize) -> ([DMatrix<Real>; 3], [DMatrix<Real>; 3]) {
+        (
+            [
+                matrix(&self.q),
+                zeros_or(&self.q2, n),
+                zeros_or(&self.q3, n),
+            ],
+            [
+                matrix(&self.r),
+                zeros_or(&self.r2, m_u),
+                zeros_or(&self.r3, m_u),
+            ],
+        )
+    }
+
+    fn check_weights(&self, n: usize, m_u: usize) -> Result<(), ConfigError> {
+        for (key, v, dim, what) in [
+            ("controller.q", &self.q, n, "Q1"),
+            ("controller.r", &self.r, m_u, "R1"),
+        ] {
+            if v.is_empty() {
+                return Err(ConfigError::invalid(
+                    key,
+                    "missing",
+                    format!("{what}, a {dim} × {dim} matrix"),
+                ));
+            }
+            check_matrix(key, v, dim, Some(dim))?;
+        }
+        for (key, v, dim) in [
+            ("controller.q2", &self.q2, n),
+            ("controller.q3", &self.q3, n),
+            ("controller.r2", &self.r2, m_u),
+            ("controller.r3", &self.r3, m_u),
+        ] {
+            if let Some(v) = v {
+                check_matrix(key, v, dim, Some(dim))?;
+            }
+        }
+        let (qs, rs) = self.weights(n, m_u);
+        check_definite("controller.q", &qs[0], false)?;
+        check_definite("controller.r", &rs[0], true)?;
+        check_definite("controller.q3", &qs[2], false)?;
+        check_definite("controller.r3", &rs[2], false)?;
+        check_definite("controller.q2", &block(&qs[0], &qs[1], &qs[2]), false).map_err(|_| {
+            ConfigError::invalid(
+                "controller.q2",
+                "[[Q1, Q2], [Q2ᵀ, Q3]] indefinite",
+                "Q2 with [[Q1, Q2], [Q2ᵀ, Q3]] ≥ 0",
+            )
+        })?;
+        check_definite("controller.r2", &block(&rs[0], &rs[1], &rs[2]), false).map_err(|_| {
+            ConfigError::invalid(
+                "controller.r2",
+                "[[R1, R2], [R2ᵀ, R3]] indefinite",
+                "R2 with [[R1, R2], [R2ᵀ, R3]] ≥ 0",
+            )
+        })?;
+        let h1 = &rs[0] + &rs[1] + rs[1].transpose() + &rs[2];
+        check_definite("controller.r", &h1, true).map_err(|_| {
+            ConfigError::invalid(
+                "controller.r",
+                "H1 = R1 + R2 + R2ᵀ + R3 singular",
+                "weights with H1 positive definite",
+            )
+        })
+    }
+
+    fn check_resistance(&self, n: usize, m: usize) -> Result<(), ConfigError> {
+        let Some(r) = &self.resistance else {
+            return Ok(());
+        };
+        if r.disturbance_inputs >= m {
+            return Err(ConfigError::invalid(
+                "controller.resistance.disturbance_inputs",
+                r.disturbance_inputs,
+                format!("fewer than the plant's {m} inputs (the rest are controlled)"),
+            ));
+        }
+        let q = if r.disturbance_inputs > 0 {
+            r.disturbance_inputs
+        } else {
+            n
+        };
+        check_matrix("controller.resistance.q0", &r.q0, q, Some(q))?;
+        check_definite("controller.resistance.q0", &matrix(&r.q0), true)?;
+        rate("controller.resistance.rate", r.rate)?;
+        if matches!(r.basis, BasisChoice::Quadratic | BasisChoice::QuadraticRbf) {
+            return Err(ConfigError::invalid(
+                "controller.resistance.basis",
+                format!("{:?}", r.basis),
+                "\"linear\", \"rbf\" or \"linear+rbf\"",
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_learning(&self, n: usize) -> Result<(), ConfigError> {
+        use BasisChoice as B;
+        rate("controller.critic_rate", self.critic_rate)?;
+        rate("controller.action_rate", self.action_rate)?;
+        // Upper bounds keep set-up memory sane (a window is stored, a delay is a buffer).
+        count("controller.window", self.window, 100_000)?;
+        count("controller.learning_period", self.learning_period, 100_000)?;
+        count("controller.rbf_count", self.rbf_count, 10_000)?;
+        for (key, v) in [
+            ("controller.state_delay_estimate", self.state_delay_estimate),
+            ("controller.input_delay_estimate", self.input_delay_estimate),
+        ] {
+            if v > crate::delay::MAX_DELAY_STEPS {
+                return Err(ConfigError::invalid(
+                    key,
+                    v,
+                    format!("≤ {} samples", crate::delay::MAX_DELAY_STEPS),
+                ));
+            }
+        }
+        positive("controller.rbf_width", self.rbf_width)?;
+        positive("controller.rbf_box", self.rbf_box)?;
+        if self.reset_every > 0 {
+            positive("controller.reset_amplitude", self.reset_amplitude)?;
+        }
+        non_negative("controller.noise_amplitude", self.noise_amplitude)?;
+        if let Some(t) = self.noise_decay_s {
+            positive("controller.noise_decay_s", t)?;
+        }
+        if matches!(self.critic_basis, B::Linear | B::LinearRbf) {
+            return Err(ConfigError::invalid(
+                "controller.critic_basis",
+                "\"linear\"",
+                "\"quadratic\", \"rbf\" or \"quadratic+rbf\" (a cost is not linear)",
+            ));
+        }
+        if !matches!(self.action_basis, B::Linear | B::LinearRbf) {
+            return Err(ConfigError::invalid(
+                "controller.action_basis",
+                format!("{:?}", self.action_basis),
+                "\"linear\" or \"linear+rbf\" (the initial gain must be representable)",
+            ));
+        }
+        if let Some(w) = &self.initial_critic {
+            let len = make_basis(self.critic_basis, n, self).len();
+            check_vector("controller.initial_critic", w, len)?;
+        }
+        Ok(())
+    }
+}
+
+impl ControllerSettings for AdpRegulatorConfig {
+    fn kind(&self) -> &'static str {
+        "adp-regulator"
+    }
+    fn to_table(&self) -> toml::Table {
+        table_of(self)
+    }
+    fn clone_box(&self) -> Box<dyn ControllerSettings> {
+        Box::new(self.clone())
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+    /// It uses g (the model's B) in its action target; the model's A only to check that the
+    /// initial gain is admissible.
+    fn knowledge(&self) -> ModelKnowledge {
+        ModelKnowledge::InputGain
+    }
+    fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
+        if ctx.plant_kind != "linear" {
+            return Err(ConfigError::invalid(
+                "controller.kind",
+                "\"adp-regulator\"",
+                "\"adp-regulator\" needs plant.kind = \"linear\" (use adp-tracker for the wmr)",
+            ));
+        }
+        let (n, m) = (ctx.state_dim, ctx.input_dim);
+        self.check_resistance(n, m)?;
+        let m_u = self.controlled_inputs(m);
+        self.check_weights(n, m_u)?;
+        self.check_learning(n)?;
+        if self.initial_gain.is_empty() {
+            return Err(ConfigError::invalid(
+                "controller.initial_gain",
+                "missing",
+                format!("K0, a {m_u} × {n} matrix with τ = −K0 ξ"),
+            ));
+        }
+        check_matrix("controller.initial_gain", &self.initial_gain, m_u, Some(n))?;
+        // The initial policy must be admissible (Theorem 1): A − B_u K0 Schur.
+        let model = ctx.model()?;
+        let a = model.linearize(&vec![0.0; n]);
+        let b_u = model.input_gain().columns(0, m_u).into_owned();
+        let closed = &a - &b_u * matrix(&self.initial_gain);
+        let rho = crate::lq::spectral_radius(&closed);
+        if rho >= 1.0 {
+            return Err(ConfigError::invalid(
+                "controller.initial_gain",
+                format!("spectral radius of A − B K0 = {rho:.4}"),
+                "a gain that stabilizes the plant (spectral radius < 1)",
+            ));
+        }
+        let mut warnings = Vec::new();
+        if ctx.plant_has_delays {
+            warnings.push(Warning {
+                key: "controller.initial_gain".into(),
+                message: "the stability check of K0 ignores the plant's delays".into(),
+            });
+        }
+        Ok(warnings)
+    }
+    fn build(
+        &self,
+        ctx: &ControllerContext<'_>,
+        _weights: Option<&Weights>,
+    ) -> Result<Built, ConfigError> {
+        let seed = crate::seed::stream_seed(ctx.seed, crate::seed::REGULATOR);
+        let b = ctx.model()?.input_gain();
+        Ok(Built {
+            controller: Box::new(build_regulator(self, &b, ctx.dt_s, seed)?),
+            resets: AdpRegulator::resets(self, seed),
+        })
+    }
+}
+
+/// Assembles the Section III regulator from its (checked) settings and the input matrix B of
+/// the linear plant (its controlled columns, then the disturbance columns).
+fn build_regulator(
+    c: &AdpRegulatorConfig,
+    b: &DMatrix<Real>,
+    dt_s: Real,
+    seed: u64,
+) -> Result<AdpRegulator, ConfigError> {
+    let n = b.nrows();
+    let q_dist = c.resistance.as_ref().map_or(0, |r| r.disturbance_inputs);
+    let m_u = b.ncols() - q_dist;
+    let g = b.columns(0, m_u).into_owned();
+    let e = if q_dist > 0 {
+        b.columns(m_u, q_dist).into_owned()
+    } else {
+        DMatrix::identity(n, n)
+    };
+    let critic_basis = make_basis(c.critic_basis, n, c);
+    let action_basis = make_basis(c.action_basis, n, c);
+    let resistance_basis = c.resistance.as_ref().map(|r| make_basis(r.basis, n, c));
+    // τ = −K0 ξ: the linear block of the action weights is −K0ᵀ (row-major L × m), the rest 0.
+    let k0 = matrix(&c.initial_gain);
+    let mut action_initial = vec![0.0; action_basis.len() * m_u];
+    for j in 0..n {
+        for col in 0..m_u {
+            action_initial[j * m_u + col] = -k0[(col, j)];
+        }
+    }
+    let critic_initial = c
+        .initial_critic
+        .clone()
+        .unwrap_or_else(|| vec![0.0; critic_basis.len()]);
+    let (q, r) = c.weights(n, m_u);
+    let cost = StageCost {
+        q,
+        r,
+        q0: c.resistance.as_ref().map(|r| matrix(&r.q0)),
+    };
+    AdpRegulator::new(
+        c,
+        dt_s,
+        seed,
+        RegulatorParts {
+            critic_basis,
+            action_basis,
+            resistance_basis,
+            critic_initial,
+            action_initial,
+            g,
+            e,
+            drives_disturbance: q_dist > 0,
+            cost,
+        },
+    )
 }
 
 /// Builds a basis on ℝⁿ from a choice.

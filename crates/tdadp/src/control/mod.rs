@@ -42,14 +42,24 @@
 //! `control` is the hot path: it must not allocate, lock or do I/O (size every buffer when the
 //! controller is built). The other methods have defaults; a learning controller reports its
 //! diagnostics and exposes its weights through them.
+//!
+//! # Built-in kinds
+//!
+//! Each kind is one module holding its settings (the `[controller]` section of a scenario,
+//! checked there), its builder and the controller; [`CONTROLLERS`] lists them. Adding a kind is
+//! one module and one line in [`CONTROLLERS`]. A controller of your own needs none of that to
+//! run on any scenario's plant, delays and reference: see `tdadp::experiment`.
 
 pub mod adp_regulator;
 pub mod adp_tracker;
+pub mod design;
 pub mod diagnostics;
 pub mod open_loop;
 pub mod pid;
 
 use crate::Real;
+use crate::error::{ConfigError, Warning};
+use crate::plant::Model;
 use crate::reference::Reference;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -192,6 +202,155 @@ impl Built {
             controller,
             resets: None,
         }
+    }
+}
+
+/// Every built-in kind of controller a scenario can name (`[controller] kind = …`).
+pub const CONTROLLERS: &[ControllerKind] = &[
+    pid::KIND,
+    open_loop::KIND,
+    adp_regulator::KIND,
+    adp_tracker::KIND,
+];
+
+/// The controller kind called `name`.
+pub fn controller_kind(name: &str) -> Option<&'static ControllerKind> {
+    CONTROLLERS.iter().find(|k| k.name == name)
+}
+
+/// How a kind reads its settings from the table at a dotted path.
+pub type ReadSettings<T> = fn(toml::Value, &str) -> Result<Box<T>, ConfigError>;
+
+/// A kind of controller: its name in a scenario and how its settings are read.
+#[derive(Debug, Clone, Copy)]
+pub struct ControllerKind {
+    /// `kind` in `[controller]`.
+    pub name: &'static str,
+    /// One line for the docs.
+    pub summary: &'static str,
+    /// Reads the `[controller]` table (without `kind` and `model`) at the dotted path given.
+    pub read: ReadSettings<dyn ControllerSettings>,
+}
+
+/// Reads settings of type `T` from a table (the `read` of a [`ControllerKind`]).
+pub fn read_settings<T>(
+    value: toml::Value,
+    path: &str,
+) -> Result<Box<dyn ControllerSettings>, ConfigError>
+where
+    T: ControllerSettings + serde::de::DeserializeOwned + 'static,
+{
+    Ok(Box::new(crate::config::from_value::<T>(value, path)?))
+}
+
+/// What a controller knows of the plant, declared in every comparison table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelKnowledge {
+    /// Nothing: it acts on the measurements alone.
+    None,
+    /// The input gain g (the actuator map), nothing of the dynamics.
+    InputGain,
+    /// A nominal model of the plant (`[controller.model]`), which need not be the true plant.
+    Nominal,
+    /// The true plant.
+    Exact,
+}
+
+impl ModelKnowledge {
+    /// How comparison tables print it.
+    pub fn label(self) -> &'static str {
+        match self {
+            ModelKnowledge::None => "none",
+            ModelKnowledge::InputGain => "g only",
+            ModelKnowledge::Nominal => "nominal model",
+            ModelKnowledge::Exact => "exact",
+        }
+    }
+}
+
+/// What a controller's settings are checked against and built with: the plant's shape, the
+/// sampling period, the reference, the nominal model (for a controller that uses one), the
+/// actuator limit it knows and its seed.
+pub struct ControllerContext<'a> {
+    /// The plant's kind (`wmr`, `linear`).
+    pub plant_kind: &'a str,
+    /// n.
+    pub state_dim: usize,
+    /// m.
+    pub input_dim: usize,
+    /// T, s.
+    pub dt_s: Real,
+    /// Steps planned.
+    pub steps: usize,
+    /// The scenario seed (each controller derives its own streams, [`crate::seed`]).
+    pub seed: u64,
+    /// The actuator limit on the applied input, which the controller may know.
+    pub input_limit: Option<Real>,
+    /// The desired trajectory.
+    pub reference: &'a dyn Reference,
+    /// The nominal model, for a controller whose knowledge is at least g.
+    pub model: Option<&'a dyn Model>,
+    /// Names of the plant's declared measurements ([`Observation::measurements`]).
+    pub measurement_names: Vec<String>,
+    /// Whether the plant has delays at all (for the checks of settings that ignore them; a
+    /// controller never learns the true delays).
+    pub plant_has_delays: bool,
+}
+
+impl ControllerContext<'_> {
+    /// The nominal model, or an error naming the controller (the scenario layer gives one to
+    /// every controller that declares it uses one).
+    pub fn model(&self) -> Result<&dyn Model, ConfigError> {
+        self.model.ok_or_else(|| {
+            ConfigError::invalid(
+                "controller.model",
+                "none",
+                "a nominal model (this controller uses one)",
+            )
+        })
+    }
+}
+
+/// The settings of a controller as a scenario gives them: checked, then built.
+pub trait ControllerSettings: std::fmt::Debug + Send + Sync {
+    /// The kind.
+    fn kind(&self) -> &'static str;
+    /// The settings as TOML keys (the resolved scenario: every key that applies).
+    fn to_table(&self) -> toml::Table;
+    /// A boxed copy.
+    fn clone_box(&self) -> Box<dyn ControllerSettings>;
+    /// The settings as `Any`, to read a particular kind's settings.
+    fn as_any(&self) -> &dyn std::any::Any;
+    /// What the controller knows of the plant (None: it gets no `[controller.model]`).
+    fn knowledge(&self) -> ModelKnowledge;
+    /// Checks every rule against the context (errors name the key under `controller.`);
+    /// returns warnings for settings that are allowed but questionable.
+    fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError>;
+    /// The controller, starting from `weights` if given (a warm start).
+    fn build(
+        &self,
+        ctx: &ControllerContext<'_>,
+        weights: Option<&Weights>,
+    ) -> Result<Built, ConfigError>;
+    /// A `weights.json` the controller starts from, as a path the caller reads (relative to
+    /// the scenario file), if the settings name one.
+    fn initial_weights(&self) -> Option<&str> {
+        None
+    }
+}
+
+impl Clone for Box<dyn ControllerSettings> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
+/// The settings as a TOML table (for [`ControllerSettings::to_table`]).
+pub(crate) fn table_of<T: Serialize>(settings: &T) -> toml::Table {
+    match toml::Value::try_from(settings) {
+        Ok(toml::Value::Table(t)) => t,
+        _ => toml::Table::new(),
     }
 }
 

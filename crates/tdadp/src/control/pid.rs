@@ -13,28 +13,58 @@
 //! The feedforward knows only the nominal model (flat ground, nominal soil, no lug ripple, no
 //! delay); `p` is the preview in samples (0: none; T̂2 compensates the nominal input delay).
 
-use super::{Controller, Observation};
+use super::{
+    Built, Controller, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge,
+    Observation, Weights, read_settings, table_of,
+};
 use crate::Real;
-use crate::plant::wmr::WmrParams;
+use crate::config::{NoSettings, count, non_negative, positive};
+use crate::error::{ConfigError, Warning};
+use crate::plant::wmr::{WmrModel, WmrParams};
 use serde::{Deserialize, Serialize};
 
-/// How the integrator is kept from winding up while the actuator saturates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum AntiWindup {
-    /// No protection.
-    None,
-    /// Back-calculation: the integrator is driven back by the saturation excess with time
-    /// constant `anti_windup_time_s`.
-    BackCalculation,
+/// The `pid` controller kind.
+pub const KIND: ControllerKind = ControllerKind {
+    name: "pid",
+    summary: "PID with nominal-model feedforward, preview and anti-windup (wmr plants)",
+    read: read_settings::<PidConfig>,
+};
+
+/// Back-calculation settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BackCalculation {
+    /// Tracking time constant T_t, s (> 0; default 0.02).
+    pub time_s: Real,
+}
+
+impl Default for BackCalculation {
+    fn default() -> Self {
+        BackCalculation { time_s: 0.02 }
+    }
+}
+
+kinded! {
+    /// How the integrator is kept from winding up while the actuator saturates.
+    pub enum AntiWindup {
+        /// No protection.
+        "none" => None(NoSettings),
+        /// Back-calculation: the integrator is driven back by the saturation excess with time
+        /// constant `time_s`.
+        "back-calculation" => BackCalculation(BackCalculation),
+    }
+}
+
+impl Default for AntiWindup {
+    fn default() -> Self {
+        AntiWindup::BackCalculation(BackCalculation::default())
+    }
 }
 
 /// Settings of the PID baseline (`[controller]` with `kind = "pid"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PidConfig {
-    /// Always `pid`.
-    pub kind: String,
     /// Proportional gain per channel [v, ω], 1/s (default [40, 40]).
     pub kp: [Real; 2],
     /// Integral gain per channel, 1/s² (default [400, 400]).
@@ -43,10 +73,8 @@ pub struct PidConfig {
     pub kd: [Real; 2],
     /// Time constant of the first-order filter on the error derivative, s (default 0.005).
     pub derivative_filter_s: Real,
-    /// Anti-windup scheme (default `back-calculation`).
+    /// Anti-windup scheme (default `back-calculation` with T_t = 0.02 s).
     pub anti_windup: AntiWindup,
-    /// Tracking time constant T_t of the back-calculation, s (default 0.02).
-    pub anti_windup_time_s: Real,
     /// Whether to add the nominal-model feedforward (default true).
     pub feedforward: bool,
     /// Preview of the reference in the feedforward, samples (default 0).
@@ -56,17 +84,88 @@ pub struct PidConfig {
 impl Default for PidConfig {
     fn default() -> Self {
         PidConfig {
-            kind: "pid".into(),
             kp: [40.0, 40.0],
             ki: [400.0, 400.0],
             kd: [0.0, 0.0],
             derivative_filter_s: 0.005,
-            anti_windup: AntiWindup::BackCalculation,
-            anti_windup_time_s: 0.02,
+            anti_windup: AntiWindup::default(),
             feedforward: true,
             preview_steps: 0,
         }
     }
+}
+
+impl ControllerSettings for PidConfig {
+    fn kind(&self) -> &'static str {
+        "pid"
+    }
+    fn to_table(&self) -> toml::Table {
+        table_of(self)
+    }
+    fn clone_box(&self) -> Box<dyn ControllerSettings> {
+        Box::new(self.clone())
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+    /// The feedforward is the nominal model's inverse dynamics; the feedback maps accelerations
+    /// to torques through the model's input gain.
+    fn knowledge(&self) -> ModelKnowledge {
+        if self.feedforward {
+            ModelKnowledge::Nominal
+        } else {
+            ModelKnowledge::InputGain
+        }
+    }
+    fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
+        wmr_model(ctx)?;
+        for (key, v) in [("kp", self.kp), ("ki", self.ki), ("kd", self.kd)] {
+            for (i, x) in v.iter().enumerate() {
+                non_negative(&format!("controller.{key}[{i}]"), *x)?;
+            }
+        }
+        non_negative("controller.derivative_filter_s", self.derivative_filter_s)?;
+        if let AntiWindup::BackCalculation(b) = &self.anti_windup {
+            positive("controller.anti_windup.time_s", b.time_s)?;
+        }
+        if self.preview_steps > 0 {
+            count(
+                "controller.preview_steps",
+                self.preview_steps,
+                crate::delay::MAX_DELAY_STEPS,
+            )?;
+        }
+        Ok(Vec::new())
+    }
+    fn build(
+        &self,
+        ctx: &ControllerContext<'_>,
+        _weights: Option<&Weights>,
+    ) -> Result<Built, ConfigError> {
+        let model = wmr_model(ctx)?;
+        Ok(Built::new(Box::new(Pid::new(
+            self.clone(),
+            model.params.clone(),
+            ctx.dt_s,
+            ctx.input_limit,
+        ))))
+    }
+}
+
+/// The WMR model a PID needs (its feedback acts in the coordinates of ξ = [v, ω]).
+fn wmr_model<'a>(ctx: &ControllerContext<'a>) -> Result<&'a WmrModel, ConfigError> {
+    ctx.model
+        .and_then(|m| m.as_any().downcast_ref::<WmrModel>())
+        .ok_or_else(|| {
+            ConfigError::invalid(
+                "controller.kind",
+                "\"pid\"",
+                format!(
+                    "\"pid\" needs plant.kind = \"wmr\" (its nominal model), not \"{}\"",
+                    ctx.plant_kind
+                ),
+            )
+        })
 }
 
 /// The PID baseline. See the module docs for the law.
@@ -140,7 +239,11 @@ impl Controller for Pid {
             tau[1] += ff[1];
         }
         let mut excess_accel = [0.0; 2];
-        if let (Some(limit), AntiWindup::BackCalculation) = (self.torque_limit_nm, c.anti_windup) {
+        let mut time_s = 1.0;
+        if let (Some(limit), AntiWindup::BackCalculation(b)) =
+            (self.torque_limit_nm, &c.anti_windup)
+        {
+            time_s = b.time_s;
             let clipped = [
                 tau[0].clamp(-limit, limit) - tau[0],
                 tau[1].clamp(-limit, limit) - tau[1],
@@ -151,8 +254,7 @@ impl Controller for Pid {
             // A channel without integral action has nothing to wind up (and nothing that
             // would bring a back-calculated integrator back once saturation ends).
             if c.ki[i] > 0.0 {
-                self.integral[i] +=
-                    self.dt_s * (c.ki[i] * e[i] + excess_accel[i] / c.anti_windup_time_s);
+                self.integral[i] += self.dt_s * (c.ki[i] * e[i] + excess_accel[i] / time_s);
             }
         }
         command[0] = tau[0];

@@ -19,6 +19,7 @@
 //! afresh for the norm), the reference the fast path is tested against.
 
 use crate::Real;
+use crate::error::ConfigError;
 use crate::kernels::{self, LANES, dot, sum_of_squares};
 
 /// How the critic's weights are updated from the window.
@@ -82,14 +83,16 @@ impl Critic {
     pub const REFRESH: usize = 4096;
 
     /// A critic of `len` weights starting at `initial`, with rate α_J and a window of
-    /// `window` (= j + 1) columns.
-    pub fn new(initial: Vec<Real>, rate: Real, window: usize) -> Self {
+    /// `window` (= j + 1, at least 1) columns.
+    pub fn new(initial: Vec<Real>, rate: Real, window: usize) -> Result<Self, ConfigError> {
         let l = initial.len();
-        assert!(window >= 1);
+        if window == 0 {
+            return Err(ConfigError::invalid("window", 0, "at least 1 column"));
+        }
         let stride = kernels::padded(l.max(1), LANES);
         let mut weights = initial;
         weights.resize(stride, 0.0);
-        Critic {
+        Ok(Critic {
             len: l,
             weights,
             rate,
@@ -113,7 +116,7 @@ impl Critic {
             zeros: vec![0.0; stride],
             scratch: vec![0.0; stride],
             residuals: vec![0.0; window],
-        }
+        })
     }
 
     /// Switches to `law` (resetting the least-squares covariance).
@@ -522,7 +525,7 @@ mod tests {
     fn incremental_window_sums_equal_the_direct_computation() {
         // Many pushes through a short window (evictions), across a refresh boundary.
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let mut c = Critic::new(vec![0.1; 6], 0.5, 17);
+        let mut c = Critic::new(vec![0.1; 6], 0.5, 17).unwrap();
         for k in 0..(Critic::REFRESH + 1000) {
             let col: Vec<Real> = (0..6).map(|_| rng.random_range(-2.0..2.0)).collect();
             c.push(&col, rng.random_range(0.0..5.0));
@@ -546,8 +549,10 @@ mod tests {
         // with updates skipped now and then (a pending update applied on its own).
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let initial: Vec<Real> = (0..13).map(|_| rng.random_range(-1.0..1.0)).collect();
-        let mut fast = Critic::new(initial.clone(), 0.3, 9);
-        let mut literal = Critic::new(initial, 0.3, 9).with_reference_arithmetic(true);
+        let mut fast = Critic::new(initial.clone(), 0.3, 9).unwrap();
+        let mut literal = Critic::new(initial, 0.3, 9)
+            .unwrap()
+            .with_reference_arithmetic(true);
         for k in 0..(Critic::REFRESH + 500) {
             if k == 3000 {
                 fast.clear_window();
@@ -595,7 +600,7 @@ mod tests {
     #[test]
     fn update_is_the_normalized_gradient_of_eq_22() {
         // Compare against ΔΦ E_Jᵀ computed column by column.
-        let mut c = Critic::new(vec![0.3, -0.2], 0.7, 3);
+        let mut c = Critic::new(vec![0.3, -0.2], 0.7, 3).unwrap();
         let cols = [[1.0, 0.5], [-0.4, 2.0], [0.3, 0.3]];
         let costs = [1.0, 0.2, 0.5];
         for (col, r) in cols.iter().zip(costs) {
@@ -633,12 +638,15 @@ mod least_squares_tests {
         // Columns of size 1e-3 (as at T = 1 ms) with costs r = −w*ᵀΔφ: the gradient law barely
         // moves (the +I of its normalizer dominates) while least squares solves the equations.
         let w_star = [2.0, -1.0, 0.5];
-        let mut ls = Critic::new(vec![0.0; 3], 0.5, 30).with_law(CriticLaw::LeastSquares {
-            forgetting: 1.0,
-            max_trace: 1e12,
-            initial_covariance: 1e10,
-        });
-        let mut gd = Critic::new(vec![0.0; 3], 0.5, 30);
+        let mut ls =
+            Critic::new(vec![0.0; 3], 0.5, 30)
+                .unwrap()
+                .with_law(CriticLaw::LeastSquares {
+                    forgetting: 1.0,
+                    max_trace: 1e12,
+                    initial_covariance: 1e10,
+                });
+        let mut gd = Critic::new(vec![0.0; 3], 0.5, 30).unwrap();
         for k in 0..300 {
             let t = k as Real;
             let col = [

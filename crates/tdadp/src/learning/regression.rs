@@ -15,6 +15,7 @@
 //! measured x(k); the fixed point of this regression is the implicit solution of (15).
 
 use crate::Real;
+use crate::error::ConfigError;
 use crate::kernels::{dot, sum_of_squares};
 
 /// `Ŵᵀφ` trained by normalized regression toward a target (eq. 28, 37, 56, 59).
@@ -29,14 +30,20 @@ pub struct TargetRegression {
 impl TargetRegression {
     /// A network of L = `initial.len() / outputs` basis functions and `outputs` outputs, with
     /// weights `initial` (row-major L × m: `initial[j * m + c]` = weight of φ_j in output c).
-    pub fn new(initial: Vec<Real>, outputs: usize, rate: Real) -> Self {
-        assert!(outputs > 0 && initial.len().is_multiple_of(outputs));
-        TargetRegression {
+    pub fn new(initial: Vec<Real>, outputs: usize, rate: Real) -> Result<Self, ConfigError> {
+        if outputs == 0 || !initial.len().is_multiple_of(outputs) {
+            return Err(ConfigError::invalid(
+                "weights",
+                format!("{} weights for {outputs} outputs", initial.len()),
+                "at least one output and a whole number of weights per output",
+            ));
+        }
+        Ok(TargetRegression {
             weights: initial,
             outputs,
             rate,
             error: vec![0.0; outputs],
-        }
+        })
     }
 
     /// Number of outputs m.
@@ -111,7 +118,7 @@ mod tests {
     fn converges_to_a_linear_target_under_persistent_excitation() {
         // Target y* = A x with x cycling through a basis: the normalized LMS contracts the
         // error by (1 − α/(1+|x|²)) per visit, so 2000 visits leave nothing measurable.
-        let mut net = TargetRegression::new(vec![0.0; 6], 2, 0.5);
+        let mut net = TargetRegression::new(vec![0.0; 6], 2, 0.5).unwrap();
         let a = [[1.0, -2.0, 0.5], [0.3, 0.0, 4.0]];
         let xs = [
             [1.0, 0.0, 0.0],

@@ -7,12 +7,123 @@
 //! - [`wmr::Wmr`]: the wheeled mobile robot on deformable soil of the seed paper's Section V,
 //!   eq. (70)–(73).
 //! - [`linear::LinearPlant`]: `x(k+1) = A x(k − T1) + B u(k − T2)` of any size.
+//!
+//! Each kind of plant is one module holding its settings (the `[plant]` section of a scenario,
+//! checked there), its builder and its nominal [`Model`] (what a controller may know of it);
+//! [`PLANTS`] lists the kinds. Adding a plant is one module and one line in [`PLANTS`].
 
 pub mod linear;
 pub mod terrain;
 pub mod wmr;
 
 use crate::Real;
+use crate::error::{ConfigError, Warning};
+use crate::reference::ReferenceConfig;
+use nalgebra::DMatrix;
+
+/// Every kind of plant a scenario can name (`[plant] kind = …`).
+pub const PLANTS: &[PlantKind] = &[wmr::KIND, linear::KIND];
+
+/// The plant kind called `name`.
+pub fn plant_kind(name: &str) -> Option<&'static PlantKind> {
+    PLANTS.iter().find(|k| k.name == name)
+}
+
+/// A kind of plant: its name in a scenario and how its settings are read.
+#[derive(Debug, Clone, Copy)]
+pub struct PlantKind {
+    /// `kind` in `[plant]`.
+    pub name: &'static str,
+    /// One line for the docs and `tdadp scenario list`.
+    pub summary: &'static str,
+    /// Reads the `[plant]` table (without `kind` and `delay`) at the dotted path given.
+    pub read: crate::control::ReadSettings<dyn PlantSettings>,
+}
+
+/// The settings of a plant, as a scenario gives them: checked, then built.
+pub trait PlantSettings: std::fmt::Debug + Send + Sync {
+    /// The kind.
+    fn kind(&self) -> &'static str;
+    /// The settings as TOML keys (the resolved scenario: every key that applies).
+    fn to_table(&self) -> toml::Table;
+    /// A boxed copy.
+    fn clone_box(&self) -> Box<dyn PlantSettings>;
+    /// (state dimension n, input dimension m), once checked.
+    fn dims(&self) -> (usize, usize);
+    /// Checks every rule (errors name the key under `plant.`).
+    fn check(&self) -> Result<Vec<Warning>, ConfigError>;
+    /// The plant, sampled at `dt_s`.
+    fn build(&self, dt_s: Real) -> Box<dyn Plant>;
+    /// The reference a scenario gets when it names none.
+    fn default_reference(&self) -> ReferenceConfig;
+    /// Whether the state is `[v, ω]` of a unicycle, so that a planar pose can be integrated
+    /// (the path figure).
+    fn planar_pose(&self) -> bool {
+        false
+    }
+    /// Reads a controller's nominal model of this kind of plant (`[controller.model]`, None:
+    /// the default model) at the dotted path given.
+    fn read_model(
+        &self,
+        value: Option<toml::Value>,
+        path: &str,
+    ) -> Result<Box<dyn ModelSettings>, ConfigError>;
+}
+
+impl Clone for Box<dyn PlantSettings> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
+/// Reads settings of type `T` from a table (the `read` of a [`PlantKind`]).
+pub fn read_settings<T>(
+    value: toml::Value,
+    path: &str,
+) -> Result<Box<dyn PlantSettings>, ConfigError>
+where
+    T: PlantSettings + serde::de::DeserializeOwned + 'static,
+{
+    Ok(Box::new(crate::config::from_value::<T>(value, path)?))
+}
+
+/// What a controller may know of the plant: a nominal, delay-free, disturbance-free model
+/// `ξ(k+1) = F(ξ(k), τ(k))`, sampled at the scenario's period.
+pub trait Model: std::fmt::Debug + Send + Sync {
+    /// n.
+    fn state_dim(&self) -> usize;
+    /// m.
+    fn input_dim(&self) -> usize;
+    /// g = ∂F/∂τ (n × m; constant for an affine plant).
+    fn input_gain(&self) -> DMatrix<Real>;
+    /// A = ∂F/∂ξ at the state `x` held by its equilibrium input (n × n).
+    fn linearize(&self, x: &[Real]) -> DMatrix<Real>;
+    /// One nominal step: `next = F(x, u)`. Must not allocate.
+    fn predict(&self, x: &[Real], u: &[Real], next: &mut [Real]);
+    /// The input that takes `x` to `next` in one nominal step (the feedforward), when g is
+    /// invertible. Must not allocate.
+    fn inverse(&self, x: &[Real], next: &[Real], u: &mut [Real]);
+    /// The model as `Any`, for a controller that needs a particular kind.
+    fn as_any(&self) -> &dyn std::any::Any;
+}
+
+/// A nominal model as a scenario gives it (`[controller.model]`).
+pub trait ModelSettings: std::fmt::Debug + Send + Sync {
+    /// The settings as TOML keys.
+    fn to_table(&self) -> toml::Table;
+    /// A boxed copy.
+    fn clone_box(&self) -> Box<dyn ModelSettings>;
+    /// Checks every rule (errors name the key under `path`).
+    fn check(&self, path: &str) -> Result<(), ConfigError>;
+    /// The model, sampled at `dt_s`.
+    fn build(&self, dt_s: Real) -> Box<dyn Model>;
+}
+
+impl Clone for Box<dyn ModelSettings> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
 
 /// What a plant needs to advance one sample: the current and delayed state and the input that
 /// actually reaches it (already delayed and saturated by the simulation).

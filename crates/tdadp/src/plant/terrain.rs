@@ -13,6 +13,8 @@
 //! rest, so that a resting robot is not pushed backwards by the soil (see `docs/model.md`).
 
 use crate::Real;
+use crate::config::{NoSettings, all_finite, finite, non_negative, positive};
+use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// Soil and wheel–soil interaction parameters.
@@ -36,12 +38,22 @@ pub struct Soil {
     pub slip: Real,
     /// ε of the smooth sign tanh(v_i / ε), m/s (default 0.01).
     pub sign_epsilon_m_s: Real,
-    /// Optional time at which k_RC changes (soil changes during the run), s.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub k_rc_step_time_s: Option<Real>,
-    /// k_RC after `k_rc_step_time_s`, dimensionless.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub k_rc_after_step: Option<Real>,
+    /// A change of k_RC during the run (the soil changes), if any.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::config::optional_table"
+    )]
+    pub change: Option<SoilChange>,
+}
+
+/// `[plant.soil.change]`: from `time_s` on, k_RC is `k_rc`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SoilChange {
+    /// When the soil changes, s (≥ 0).
+    pub time_s: Real,
+    /// k_RC from then on, dimensionless (≥ 0).
+    pub k_rc: Real,
 }
 
 impl Default for Soil {
@@ -55,8 +67,7 @@ impl Default for Soil {
             lug_phase: LugPhase::Paper,
             slip: 0.1,
             sign_epsilon_m_s: 0.01,
-            k_rc_step_time_s: None,
-            k_rc_after_step: None,
+            change: None,
         }
     }
 }
@@ -74,10 +85,33 @@ pub enum LugPhase {
 impl Soil {
     /// k_RC in force at time `t_s`.
     pub fn k_rc_at(&self, t_s: Real) -> Real {
-        match (self.k_rc_step_time_s, self.k_rc_after_step) {
-            (Some(t0), Some(after)) if t_s >= t0 => after,
+        match &self.change {
+            Some(c) if t_s >= c.time_s => c.k_rc,
             _ => self.k_rc,
         }
+    }
+
+    /// Checks the soil (`prefix`: its dotted key, e.g. `plant.soil`).
+    pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        non_negative(&key("rc0"), self.rc0)?;
+        non_negative(&key("k_rc"), self.k_rc)?;
+        non_negative(&key("lug_ripple"), self.lug_ripple)?;
+        all_finite(&key("lug_phase_offset_rad"), &self.lug_phase_offset_rad)?;
+        non_negative(&key("slip"), self.slip)?;
+        if self.slip >= 1.0 {
+            return Err(ConfigError::invalid(
+                key("slip"),
+                self.slip,
+                "a slip ratio in [0, 1)",
+            ));
+        }
+        positive(&key("sign_epsilon_m_s"), self.sign_epsilon_m_s)?;
+        if let Some(c) = &self.change {
+            non_negative(&key("change.time_s"), c.time_s)?;
+            non_negative(&key("change.k_rc"), c.k_rc)?;
+        }
+        Ok(())
     }
 
     /// The resistance coefficient R_C0 + k_RC s + A_RC cos(N_lug (ϑ − ξ0)) at time `t_s` for
@@ -95,28 +129,31 @@ impl Soil {
     }
 }
 
-/// The terrain slope θ as a function of time.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `[plant.slope]` with `kind = "constant"`: θ = `angle_deg`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct Slope {
-    /// `flat` (θ = 0, the paper's default), `constant` (θ = `angle_deg`) or `sine`
-    /// (θ = `amplitude_deg` · sin(2π t / `period_s`)).
-    pub kind: SlopeKind,
-    /// Constant slope angle, degrees (default 0). Used by `constant`.
+pub struct ConstantSlope {
+    /// Slope angle, degrees (|θ| < 90; default 0).
     pub angle_deg: Real,
-    /// Amplitude of the sinusoidal slope, degrees (default 10). Used by `sine`.
-    pub amplitude_deg: Real,
-    /// Period of the sinusoidal slope, s (default 10). Used by `sine`.
-    pub period_s: Real,
     /// ψ: heading with respect to the fall line, degrees (default 0: straight up the slope).
     pub heading_to_fall_line_deg: Real,
 }
 
-impl Default for Slope {
+/// `[plant.slope]` with `kind = "sine"`: θ = `amplitude_deg` · sin(2π t / `period_s`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SineSlope {
+    /// Amplitude, degrees (|·| < 90; default 10).
+    pub amplitude_deg: Real,
+    /// Period, s (> 0; default 10).
+    pub period_s: Real,
+    /// ψ: heading with respect to the fall line, degrees (default 0).
+    pub heading_to_fall_line_deg: Real,
+}
+
+impl Default for SineSlope {
     fn default() -> Self {
-        Slope {
-            kind: SlopeKind::Flat,
-            angle_deg: 0.0,
+        SineSlope {
             amplitude_deg: 10.0,
             period_s: 10.0,
             heading_to_fall_line_deg: 0.0,
@@ -124,27 +161,65 @@ impl Default for Slope {
     }
 }
 
-/// Shapes of the slope profile.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SlopeKind {
-    /// θ = 0.
-    Flat,
-    /// θ = `angle_deg`.
-    Constant,
-    /// θ = `amplitude_deg` · sin(2π t / `period_s`).
-    Sine,
+kinded! {
+    /// The terrain slope θ as a function of time (`[plant.slope]`), by `kind`.
+    pub enum Slope {
+        /// θ = 0 (the paper's default).
+        "flat" => Flat(NoSettings),
+        /// A constant slope.
+        "constant" => Constant(ConstantSlope),
+        /// A sinusoidal hill profile.
+        "sine" => Sine(SineSlope),
+    }
+}
+
+impl Default for Slope {
+    fn default() -> Self {
+        Slope::Flat(NoSettings {})
+    }
 }
 
 impl Slope {
     /// θ at time `t_s`, radians.
     pub fn angle_rad(&self, t_s: Real) -> Real {
-        match self.kind {
-            SlopeKind::Flat => 0.0,
-            SlopeKind::Constant => self.angle_deg.to_radians(),
-            SlopeKind::Sine => {
-                self.amplitude_deg.to_radians()
-                    * (2.0 * std::f64::consts::PI * t_s / self.period_s).sin()
+        match self {
+            Slope::Flat(_) => 0.0,
+            Slope::Constant(c) => c.angle_deg.to_radians(),
+            Slope::Sine(s) => {
+                s.amplitude_deg.to_radians() * (2.0 * std::f64::consts::PI * t_s / s.period_s).sin()
+            }
+        }
+    }
+
+    /// ψ, the heading with respect to the fall line, radians (0 on flat ground).
+    pub fn heading_rad(&self) -> Real {
+        match self {
+            Slope::Flat(_) => 0.0,
+            Slope::Constant(c) => c.heading_to_fall_line_deg.to_radians(),
+            Slope::Sine(s) => s.heading_to_fall_line_deg.to_radians(),
+        }
+    }
+
+    /// Checks the slope (`prefix`: its dotted key, e.g. `plant.slope`).
+    pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        let below_90 = |k: &str, v: Real| {
+            finite(&key(k), v)?;
+            if v.abs() >= 90.0 {
+                return Err(ConfigError::invalid(key(k), v, "|·| < 90 degrees"));
+            }
+            Ok(())
+        };
+        match self {
+            Slope::Flat(_) => Ok(()),
+            Slope::Constant(c) => {
+                below_90("angle_deg", c.angle_deg)?;
+                finite(&key("heading_to_fall_line_deg"), c.heading_to_fall_line_deg)
+            }
+            Slope::Sine(s) => {
+                below_90("amplitude_deg", s.amplitude_deg)?;
+                positive(&key("period_s"), s.period_s)?;
+                finite(&key("heading_to_fall_line_deg"), s.heading_to_fall_line_deg)
             }
         }
     }

@@ -23,15 +23,20 @@
 //! the `−d2 ω(k) ω(k − T1)` term of the first row (β = 0).
 
 use super::terrain::{LugPhase, Slope, Soil};
-use super::{Plant, PlantInput};
+use super::{Model, ModelSettings, Plant, PlantInput, PlantKind, PlantSettings};
 use crate::Real;
+use crate::config::{check_vector, finite, from_value, non_negative, positive};
+use crate::error::{ConfigError, Warning};
+use crate::reference::ReferenceConfig;
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 /// How eq. (72) is sampled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Discretization {
     /// Euler step of eq. (72): the identity acts on ξ(k). Default.
+    #[default]
     Euler,
     /// Eq. (73) literally: the identity acts on ξ(k − T1).
     #[serde(rename = "literal-73")]
@@ -66,6 +71,7 @@ pub struct WmrParams {
     /// c_ω: viscous drive-train loss on ω, N·m·s (default 0.05).
     pub viscous_omega_n_m_s: Real,
     /// Wheel–soil interaction.
+    #[serde(deserialize_with = "crate::config::table")]
     pub soil: Soil,
     /// Terrain slope profile.
     pub slope: Slope,
@@ -92,6 +98,31 @@ impl Default for WmrParams {
 }
 
 impl WmrParams {
+    /// Checks the physical parameters, the soil and the slope (`prefix`: their dotted key).
+    pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        positive(&key("mass_kg"), self.mass_kg)?;
+        positive(&key("inertia_kg_m2"), self.inertia_kg_m2)?;
+        positive(&key("wheel_radius_m"), self.wheel_radius_m)?;
+        non_negative(&key("lug_height_m"), self.lug_height_m)?;
+        non_negative(&key("lug_ratio"), self.lug_ratio)?;
+        positive(&key("half_track_m"), self.half_track_m)?;
+        finite(&key("com_offset_m"), self.com_offset_m)?;
+        non_negative(&key("gravity_m_s2"), self.gravity_m_s2)?;
+        finite(&key("body_pitch_deg"), self.body_pitch_deg)?;
+        if self.body_pitch_deg.abs() >= 90.0 {
+            return Err(ConfigError::invalid(
+                key("body_pitch_deg"),
+                self.body_pitch_deg,
+                "|β| < 90",
+            ));
+        }
+        non_negative(&key("viscous_v_n_s_m"), self.viscous_v_n_s_m)?;
+        non_negative(&key("viscous_omega_n_m_s"), self.viscous_omega_n_m_s)?;
+        self.soil.check(&key("soil"))?;
+        self.slope.check(&key("slope"))
+    }
+
     /// r_s = r + λ_s h: the lug-corrected (equivalent shearing) wheel radius, m.
     pub fn shear_radius_m(&self) -> Real {
         self.wheel_radius_m + self.lug_ratio * self.lug_height_m
@@ -192,7 +223,7 @@ impl WmrParams {
             self.viscous_v_n_s_m * xi[0],
             self.viscous_omega_n_m_s * xi[1],
         ];
-        let psi = self.slope.heading_to_fall_line_deg.to_radians();
+        let psi = self.slope.heading_rad();
         let g = [
             self.mass_kg * self.gravity_m_s2 * theta_rad.sin() * psi.cos(),
             0.0,
@@ -323,6 +354,284 @@ impl Plant for Wmr {
         signals[0] = t_de[0];
         signals[1] = t_de[1];
         signals[2] = theta;
+    }
+}
+
+/// The `wmr` plant kind.
+pub const KIND: PlantKind = PlantKind {
+    name: "wmr",
+    summary: "the wheeled mobile robot on deformable soil of Section V, eq. (70)–(73)",
+    read: read_wmr,
+};
+
+fn read_wmr(value: toml::Value, path: &str) -> Result<Box<dyn PlantSettings>, ConfigError> {
+    let toml::Value::Table(mut t) = value else {
+        return Err(ConfigError::Parse {
+            message: format!("`{path}`: expected a table"),
+        });
+    };
+    let mut config = WmrConfig::default();
+    if let Some(v) = t.remove("discretization") {
+        config.discretization = from_value(v, &format!("{path}.discretization"))?;
+    }
+    if let Some(v) = t.remove("initial_state") {
+        config.initial_state = from_value(v, &format!("{path}.initial_state"))?;
+    }
+    config.params = from_value(toml::Value::Table(t), path)?;
+    Ok(Box::new(config))
+}
+
+/// `[plant]` with `kind = "wmr"`: the discretization, the initial state and the robot's
+/// physical parameters, soil and slope.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WmrConfig {
+    /// `euler` (default, Euler step of eq. (72)) or `literal-73` (eq. (73) as printed).
+    pub discretization: Discretization,
+    /// ξ(0) = [v, ω], [m/s, rad/s] (default [0, 0]).
+    pub initial_state: [Real; 2],
+    /// Physical parameters, soil and slope.
+    pub params: WmrParams,
+}
+
+impl PlantSettings for WmrConfig {
+    fn kind(&self) -> &'static str {
+        "wmr"
+    }
+    fn to_table(&self) -> toml::Table {
+        let mut t = toml::Table::new();
+        t.insert(
+            "discretization".into(),
+            toml::Value::try_from(self.discretization).expect("an enum serializes"),
+        );
+        t.insert(
+            "initial_state".into(),
+            toml::Value::try_from(self.initial_state).expect("numbers serialize"),
+        );
+        if let Ok(toml::Value::Table(params)) = toml::Value::try_from(&self.params) {
+            t.extend(params);
+        }
+        t
+    }
+    fn clone_box(&self) -> Box<dyn PlantSettings> {
+        Box::new(self.clone())
+    }
+    fn dims(&self) -> (usize, usize) {
+        (2, 2)
+    }
+    fn check(&self) -> Result<Vec<Warning>, ConfigError> {
+        self.params.check("plant")?;
+        check_vector("plant.initial_state", &self.initial_state, 2)?;
+        Ok(Vec::new())
+    }
+    fn build(&self, dt_s: Real) -> Box<dyn Plant> {
+        Box::new(Wmr {
+            params: self.params.clone(),
+            dt_s,
+            discretization: self.discretization,
+            initial_state: self.initial_state,
+        })
+    }
+    fn default_reference(&self) -> ReferenceConfig {
+        ReferenceConfig::Paper(Default::default())
+    }
+    fn planar_pose(&self) -> bool {
+        true
+    }
+    /// The default model is the paper's parameter table, whatever the true plant: a
+    /// controller's knowledge does not follow changes of the plant.
+    fn read_model(
+        &self,
+        value: Option<toml::Value>,
+        path: &str,
+    ) -> Result<Box<dyn ModelSettings>, ConfigError> {
+        Ok(Box::new(match value {
+            Some(v) => from_value::<WmrModelConfig>(v, path)?,
+            None => WmrModelConfig::default(),
+        }))
+    }
+}
+
+/// The soil as a nominal model knows it: no lug ripple, no change during the run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NominalSoil {
+    /// R_C0 (default 0.084).
+    pub rc0: Real,
+    /// k_RC (default 0.064).
+    pub k_rc: Real,
+    /// s (default 0.1).
+    pub slip: Real,
+    /// ε of the smooth sign, m/s (default 0.01).
+    pub sign_epsilon_m_s: Real,
+}
+
+impl Default for NominalSoil {
+    fn default() -> Self {
+        let soil = Soil::default();
+        NominalSoil {
+            rc0: soil.rc0,
+            k_rc: soil.k_rc,
+            slip: soil.slip,
+            sign_epsilon_m_s: soil.sign_epsilon_m_s,
+        }
+    }
+}
+
+/// `[controller.model]` for a `wmr` plant: the robot as a controller's designer knows it (flat
+/// ground, nominal soil, no lug ripple, no delay). Defaults: the paper's parameter table
+/// (docs/model.md), whatever the true plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WmrModelConfig {
+    /// m, kg.
+    pub mass_kg: Real,
+    /// I, kg·m².
+    pub inertia_kg_m2: Real,
+    /// r, m.
+    pub wheel_radius_m: Real,
+    /// h, m.
+    pub lug_height_m: Real,
+    /// λ_s.
+    pub lug_ratio: Real,
+    /// d, m.
+    pub half_track_m: Real,
+    /// d2, m.
+    pub com_offset_m: Real,
+    /// g, m/s².
+    pub gravity_m_s2: Real,
+    /// β, degrees.
+    pub body_pitch_deg: Real,
+    /// c_v, N·s/m.
+    pub viscous_v_n_s_m: Real,
+    /// c_ω, N·m·s.
+    pub viscous_omega_n_m_s: Real,
+    /// The nominal soil.
+    #[serde(deserialize_with = "crate::config::table")]
+    pub soil: NominalSoil,
+}
+
+impl Default for WmrModelConfig {
+    fn default() -> Self {
+        let p = WmrParams::default();
+        WmrModelConfig {
+            mass_kg: p.mass_kg,
+            inertia_kg_m2: p.inertia_kg_m2,
+            wheel_radius_m: p.wheel_radius_m,
+            lug_height_m: p.lug_height_m,
+            lug_ratio: p.lug_ratio,
+            half_track_m: p.half_track_m,
+            com_offset_m: p.com_offset_m,
+            gravity_m_s2: p.gravity_m_s2,
+            body_pitch_deg: p.body_pitch_deg,
+            viscous_v_n_s_m: p.viscous_v_n_s_m,
+            viscous_omega_n_m_s: p.viscous_omega_n_m_s,
+            soil: NominalSoil::default(),
+        }
+    }
+}
+
+impl WmrModelConfig {
+    /// The model as plant parameters (no ripple, flat ground, no soil change).
+    pub fn params(&self) -> WmrParams {
+        WmrParams {
+            mass_kg: self.mass_kg,
+            inertia_kg_m2: self.inertia_kg_m2,
+            wheel_radius_m: self.wheel_radius_m,
+            lug_height_m: self.lug_height_m,
+            lug_ratio: self.lug_ratio,
+            half_track_m: self.half_track_m,
+            com_offset_m: self.com_offset_m,
+            gravity_m_s2: self.gravity_m_s2,
+            body_pitch_deg: self.body_pitch_deg,
+            viscous_v_n_s_m: self.viscous_v_n_s_m,
+            viscous_omega_n_m_s: self.viscous_omega_n_m_s,
+            soil: Soil {
+                rc0: self.soil.rc0,
+                k_rc: self.soil.k_rc,
+                lug_ripple: 0.0,
+                slip: self.soil.slip,
+                sign_epsilon_m_s: self.soil.sign_epsilon_m_s,
+                ..Soil::default()
+            },
+            slope: Slope::default(),
+        }
+    }
+}
+
+impl ModelSettings for WmrModelConfig {
+    fn to_table(&self) -> toml::Table {
+        match toml::Value::try_from(self) {
+            Ok(toml::Value::Table(t)) => t,
+            _ => toml::Table::new(),
+        }
+    }
+    fn clone_box(&self) -> Box<dyn ModelSettings> {
+        Box::new(self.clone())
+    }
+    fn check(&self, path: &str) -> Result<(), ConfigError> {
+        self.params().check(path)
+    }
+    fn build(&self, dt_s: Real) -> Box<dyn Model> {
+        Box::new(WmrModel {
+            params: self.params(),
+            dt_s,
+        })
+    }
+}
+
+/// The WMR's nominal model: the Euler step of eq. (72) on flat ground with the nominal soil,
+/// no lug ripple, no delay.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WmrModel {
+    /// The nominal parameters.
+    pub params: WmrParams,
+    /// T, s.
+    pub dt_s: Real,
+}
+
+impl Model for WmrModel {
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn input_dim(&self) -> usize {
+        2
+    }
+    fn input_gain(&self) -> DMatrix<Real> {
+        let g = self.params.input_gain(self.dt_s);
+        DMatrix::from_fn(2, 2, |i, j| g[i][j])
+    }
+    /// The Jacobian of the nominal step at `x` under the torque that holds it (central
+    /// differences of the nominal acceleration, h = 1e-6): `A = I + T ∂ξ̇/∂ξ`.
+    fn linearize(&self, x: &[Real]) -> DMatrix<Real> {
+        let p = &self.params;
+        let x = [x[0], x[1]];
+        let tau0 = p.nominal_inverse_dynamics(x, [0.0, 0.0]);
+        let h = 1e-6;
+        let mut a = DMatrix::identity(2, 2);
+        for j in 0..2 {
+            let (mut plus, mut minus) = (x, x);
+            plus[j] += h;
+            minus[j] -= h;
+            let (fp, fm) = (p.nominal_accel(plus, tau0), p.nominal_accel(minus, tau0));
+            for i in 0..2 {
+                a[(i, j)] += self.dt_s * (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        a
+    }
+    fn predict(&self, x: &[Real], u: &[Real], next: &mut [Real]) {
+        let accel = self.params.nominal_accel([x[0], x[1]], [u[0], u[1]]);
+        next[0] = x[0] + self.dt_s * accel[0];
+        next[1] = x[1] + self.dt_s * accel[1];
+    }
+    fn inverse(&self, x: &[Real], next: &[Real], u: &mut [Real]) {
+        let rate = [(next[0] - x[0]) / self.dt_s, (next[1] - x[1]) / self.dt_s];
+        let tau = self.params.nominal_inverse_dynamics([x[0], x[1]], rate);
+        u[0] = tau[0];
+        u[1] = tau[1];
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
     }
 }
 

@@ -1,177 +1,65 @@
-//! Scenarios: a plant, its true delays, an actuator, a reference and a controller, in TOML.
+//! Scenarios: a plant with its true delays, an actuator, a sensor, a reference and a
+//! controller, in TOML (the file format, version [`SCHEMA_VERSION`]).
 //!
 //! The path from text to a running loop has three stages, each testable alone:
 //!
-//! 1. [`Scenario::from_toml`] parses the text (plus `--set` overrides), rejects unknown keys and
-//!    wrong types, and fills defaults;
+//! 1. [`Scenario::from_toml`] parses the text (plus `--set` overrides): every section is read
+//!    by the module of its kind (plants in [`crate::plant::PLANTS`], controllers in
+//!    [`crate::control::CONTROLLERS`]); unknown keys, keys of another kind and wrong types are
+//!    rejected with the dotted key and the keys valid there;
 //! 2. [`Scenario::check`] checks every range and consistency rule once, returning warnings for
 //!    settings that are allowed but questionable; a [`CheckedScenario`] exists only after it;
-//! 3. [`CheckedScenario::build`] makes the [`Simulation`].
+//! 3. [`CheckedScenario::build`] makes the [`Simulation`] (or
+//!    [`CheckedScenario::build_with_controller`] with a controller of the caller's).
 //!
-//! Every key, its unit and default are documented in `docs/scenario.md`; the built-in presets
-//! ([`presets`]) are TOML files shipped in `scenarios/`.
+//! A resolved scenario ([`Scenario::to_toml`]) holds every key that applies, defaults
+//! included, and parses back to the same scenario. Every key, its unit and default are
+//! documented in `docs/scenario.md`; the built-in presets ([`presets`]) ship as TOML files.
+//! Files of version 1 (tdadp 0.1) are named as such, and [`upgrade`] rewrites them.
 
-mod check;
-mod parse;
 pub mod presets;
-pub mod tracker;
+mod upgrade;
+
+pub use upgrade::upgrade;
 
 use crate::Real;
-use crate::control::adp_regulator::{
-    AdpRegulator, AdpRegulatorConfig, RegulatorParts, StageCost, make_basis,
+use crate::config::{from_value, non_negative, parse_table, positive, set_dotted, truncated};
+use crate::control::{
+    Built, CONTROLLERS, ControllerContext, ControllerSettings, ModelKnowledge, Weights,
+    controller_kind,
 };
-use crate::control::open_loop::OpenLoop;
-use crate::control::pid::{Pid, PidConfig};
-use crate::control::{Built, Weights};
-use crate::delay::{DelayProfile, DelaySchedule};
+use crate::delay::DelayConfig;
 use crate::error::{ConfigError, Warning};
-use crate::plant::Plant;
-use crate::plant::linear::LinearPlant;
-use crate::plant::wmr::{Discretization, Wmr, WmrParams};
-use crate::reference::{FigureEight, Reference, ReferenceConfig, ReferenceKind, Sinusoid};
+use crate::plant::{Model, ModelSettings, PLANTS, PlantSettings, plant_kind};
+use crate::reference::ReferenceConfig;
 use crate::seed::{self, stream_seed};
-use crate::sim::{DelayedPlant, PlantSetup, Simulation};
+use crate::sim::{DelayedPlant, MeasurementNoise, PlantSetup, Simulation};
 use serde::{Deserialize, Serialize};
 use toml::{Table, Value};
 
-pub use parse::{parse_override_value, set_dotted};
+pub use crate::config::{parse_override_value, set_dotted as set_key};
 
-/// Version of the layout of `summary.json` and of the scenario format.
-pub const SCHEMA_VERSION: u32 = 1;
-
-/// A complete scenario, every default filled in. Serializes to TOML that parses back to the
-/// same scenario.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Scenario {
-    /// Name, used in output folders and summaries.
-    pub name: String,
-    /// One-line description.
-    pub description: String,
-    /// Number of steps to run (default 20000).
-    pub steps: usize,
-    /// Seed of every random process of the run (delays, probing noise).
-    pub seed: u64,
-    /// Sampling period T, s (default 0.001).
-    pub dt_s: Real,
-    /// The plant, its initial state and its true delays.
-    pub plant: PlantConfig,
-    /// Actuator limits.
-    pub actuator: ActuatorConfig,
-    /// The desired trajectory.
-    pub reference: ReferenceConfig,
-    /// The controller.
-    pub controller: ControllerConfig,
-    /// Divergence bounds.
-    pub limits: LimitsConfig,
-    /// What is recorded.
-    pub output: OutputConfig,
-}
-
-/// The plant section (`[plant]`), by `kind`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(untagged)]
-pub enum PlantConfig {
-    /// `kind = "wmr"`: the wheeled mobile robot of Section V.
-    Wmr(WmrConfig),
-    /// `kind = "linear"`: x(k+1) = A x(k − T1) + B u(k − T2).
-    Linear(LinearConfig),
-}
-
-/// `[plant]` with `kind = "wmr"`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct WmrConfig {
-    /// Always `wmr`.
-    pub kind: String,
-    /// `euler` (default, Euler step of eq. (72)) or `literal-73` (eq. (73) as printed).
-    pub discretization: Discretization,
-    /// ξ(0) = [v, ω], [m/s, rad/s] (default [0, 0]).
-    pub initial_state: [Real; 2],
-    /// Physical parameters, soil and slope.
-    #[serde(flatten)]
-    pub params: WmrParams,
-    /// The true delays.
-    pub delay: DelayConfig,
-}
-
-/// `[plant]` with `kind = "linear"`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LinearConfig {
-    /// Always `linear`.
-    pub kind: String,
-    /// A, n × n, rows.
-    pub a: Vec<Vec<Real>>,
-    /// B, n × m, rows.
-    pub b: Vec<Vec<Real>>,
-    /// x(0), length n.
-    pub x0: Vec<Real>,
-    /// The true delays.
-    #[serde(default = "DelayConfig::none")]
-    pub delay: DelayConfig,
-}
-
-/// The true delays of the plant (`[plant.delay]`), in samples. Each total delay is a nominal
-/// part plus an uncertain part: `T = T_0 + T_k` with the total kept in `[min, max]`, so
-/// `T_k ∈ [min − T_0, max − T_0]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DelayConfig {
-    /// T1,0: nominal state delay, samples (default 0).
-    pub state_nominal: usize,
-    /// Lower bound of the total state delay T1, samples (≥ `state_nominal`; default 0).
-    pub state_min: usize,
-    /// Upper bound of the total state delay T1, samples (default 0).
-    pub state_max: usize,
-    /// T2,0: nominal input delay, samples (default 0).
-    pub input_nominal: usize,
-    /// Lower bound of the total input delay T2, samples (≥ `input_nominal`; default 0).
-    pub input_min: usize,
-    /// Upper bound of the total input delay T2, samples (default 0).
-    pub input_max: usize,
-    /// How the uncertain parts move: `constant` (min = max), `random-walk` (slow, default),
-    /// `jump` (fast) or `sine`.
-    pub profile: DelayProfile,
-    /// Samples between moves (`random-walk`, `jump`) or the period (`sine`) (default 500).
-    pub hold_steps: usize,
-    /// ξ(k) for k < 0 (default: the initial state).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub state_history: Option<Vec<Real>>,
-    /// τ(k) for k < 0 (default: zero).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub input_history: Option<Vec<Real>>,
-}
-
-impl DelayConfig {
-    /// No delay at all.
-    pub fn none() -> Self {
-        DelayConfig {
-            state_nominal: 0,
-            state_min: 0,
-            state_max: 0,
-            input_nominal: 0,
-            input_min: 0,
-            input_max: 0,
-            profile: DelayProfile::Constant,
-            hold_steps: 500,
-            state_history: None,
-            input_history: None,
-        }
-    }
-}
-
-impl Default for DelayConfig {
-    fn default() -> Self {
-        Self::none()
-    }
-}
+/// Version of the scenario format this library reads and writes (the `schema` key), and of
+/// the output files it describes.
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// `[actuator]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct ActuatorConfig {
-    /// |τ_i| limit on the applied input, N·m (default: none).
+    /// |τ_i| limit on the applied input, input units (N·m for the WMR; default: none).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub torque_limit_nm: Option<Real>,
+}
+
+/// `[sensor]`: what a controller measures of the state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
+    /// Standard deviation of white Gaussian noise on each measured state component, in the
+    /// state's units (default: exact measurements). Seeded from the scenario seed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_std: Option<Vec<Real>>,
 }
 
 /// `[limits]`: a run stops as diverged when a signal leaves these bounds or is not finite.
@@ -210,45 +98,48 @@ impl Default for OutputConfig {
     }
 }
 
-/// The controller section (`[controller]`), by `kind`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(untagged)]
-pub enum ControllerConfig {
-    /// `kind = "pid"`.
-    Pid(PidConfig),
-    /// `kind = "open-loop"`.
-    OpenLoop(OpenLoopConfig),
-    /// `kind = "adp-regulator"`: the Section III learners on a linear plant.
-    AdpRegulator(Box<AdpRegulatorConfig>),
-    /// `kind = "adp-tracker"`: the Section IV tracker.
-    AdpTracker(Box<tracker::TrackerConfig>),
+/// A complete scenario, every default filled in. Serializes to TOML that parses back to the
+/// same scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Name, used in output folders and summaries.
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// Number of steps to run (default 20000).
+    pub steps: usize,
+    /// Seed of every random process of the run (delays, probing noise, sensor noise).
+    pub seed: u64,
+    /// Sampling period T, s (default 0.001).
+    pub dt_s: Real,
+    /// The plant (`[plant]`).
+    pub plant: Box<dyn PlantSettings>,
+    /// The plant's true delays (`[plant.delay]`).
+    pub delay: DelayConfig,
+    /// Actuator limits.
+    pub actuator: ActuatorConfig,
+    /// What the controller measures.
+    pub sensor: SensorConfig,
+    /// The desired trajectory.
+    pub reference: ReferenceConfig,
+    /// The controller (`[controller]`).
+    pub controller: Box<dyn ControllerSettings>,
+    /// The controller's nominal model (`[controller.model]`), for a controller that uses one.
+    pub model: Option<Box<dyn ModelSettings>>,
+    /// Divergence bounds.
+    pub limits: LimitsConfig,
+    /// What is recorded.
+    pub output: OutputConfig,
 }
 
-impl ControllerConfig {
-    /// The `kind` string.
-    pub fn kind(&self) -> &str {
-        match self {
-            ControllerConfig::Pid(_) => "pid",
-            ControllerConfig::OpenLoop(_) => "open-loop",
-            ControllerConfig::AdpRegulator(_) => "adp-regulator",
-            ControllerConfig::AdpTracker(_) => "adp-tracker",
-        }
+impl PartialEq for Scenario {
+    fn eq(&self, other: &Self) -> bool {
+        self.to_table() == other.to_table()
     }
 }
 
-/// `[controller]` with `kind = "open-loop"`: a piecewise-constant torque schedule.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OpenLoopConfig {
-    /// Always `open-loop`.
-    pub kind: String,
-    /// Switching times, s, increasing.
-    pub times_s: Vec<Real>,
-    /// The input from each switching time on, one vector of m values per time, N·m.
-    pub torques: Vec<Vec<Real>>,
-}
-
-const TOP_KEYS: [&str; 11] = [
+const TOP_KEYS: [&str; 13] = [
+    "schema",
     "name",
     "description",
     "steps",
@@ -256,11 +147,61 @@ const TOP_KEYS: [&str; 11] = [
     "dt_s",
     "plant",
     "actuator",
+    "sensor",
     "reference",
     "controller",
     "limits",
     "output",
 ];
+
+/// Removes `key` from a table section and deserializes it (None if absent).
+fn take<T: serde::de::DeserializeOwned>(
+    section: &mut Table,
+    key: &str,
+    prefix: &str,
+) -> Result<Option<T>, ConfigError> {
+    section
+        .remove(key)
+        .map(|v| from_value(v, &crate::config::join(prefix, key)))
+        .transpose()
+}
+
+/// A section that must be a table (`plant`, `controller`): an array read by position or a
+/// bare value is refused.
+fn section(value: Value, key: &str) -> Result<Table, ConfigError> {
+    match value {
+        Value::Table(t) => Ok(t),
+        other => Err(ConfigError::Parse {
+            message: format!("`{key}`: expected a table, found {}", other.type_str()),
+        }),
+    }
+}
+
+/// The `kind` of a section, one of `kinds`.
+fn kind_of(t: &mut Table, key: &str, kinds: &[&str]) -> Result<String, ConfigError> {
+    let allowed = kinds
+        .iter()
+        .map(|k| format!("\"{k}\""))
+        .collect::<Vec<_>>()
+        .join(", ");
+    match t.remove("kind") {
+        Some(Value::String(s)) if kinds.contains(&s.as_str()) => Ok(s),
+        Some(Value::String(s)) => Err(ConfigError::invalid(
+            format!("{key}.kind"),
+            format!("\"{}\"", truncated(&s)),
+            allowed,
+        )),
+        Some(other) => Err(ConfigError::Parse {
+            message: format!(
+                "`{key}.kind`: expected a string, found {}",
+                other.type_str()
+            ),
+        }),
+        None => Err(ConfigError::Parse {
+            message: format!("`{key}.kind`: missing (one of {allowed})"),
+        }),
+    }
+}
 
 impl Scenario {
     /// Parses a scenario from TOML text, applying `overrides` (`key`, `value`) first.
@@ -270,49 +211,64 @@ impl Scenario {
         origin: &str,
         overrides: &[(String, Value)],
     ) -> Result<Self, ConfigError> {
-        let mut table = parse::parse_table(text, origin)?;
+        let mut table = parse_table(text, origin)?;
+        if !table.contains_key("schema") {
+            return Err(ConfigError::Parse {
+                message: format!(
+                    "`schema`: missing: {} is a version-1 scenario (tdadp 0.1); `tdadp scenario upgrade {}` rewrites it for version {SCHEMA_VERSION}",
+                    truncated(origin),
+                    truncated(origin)
+                ),
+            });
+        }
         for (key, value) in overrides {
             set_dotted(&mut table, key, value.clone())?;
         }
         Self::from_table(table)
     }
 
-    /// Builds a scenario from a TOML table.
+    /// Builds a scenario from a TOML table of the current version.
     pub fn from_table(mut t: Table) -> Result<Self, ConfigError> {
+        match t.remove("schema") {
+            Some(Value::Integer(v)) if v == i64::from(SCHEMA_VERSION) => {}
+            Some(other) => {
+                return Err(ConfigError::invalid(
+                    "schema",
+                    truncated(&other.to_string()),
+                    format!(
+                        "{SCHEMA_VERSION} (`tdadp scenario upgrade FILE` rewrites a version-1 file)"
+                    ),
+                ));
+            }
+            None => {
+                return Err(ConfigError::Parse {
+                    message: format!(
+                        "`schema`: missing (this tdadp reads version {SCHEMA_VERSION})"
+                    ),
+                });
+            }
+        }
         if let Some(unknown) = t.keys().find(|k| !TOP_KEYS.contains(&k.as_str())) {
             return Err(ConfigError::Parse {
                 message: format!(
-                    "`{unknown}`: unknown key (expected one of {})",
+                    "`{}`: unknown key (keys valid here: {})",
+                    truncated(unknown),
                     TOP_KEYS.join(", ")
                 ),
             });
         }
-        let name: String = parse::take(&mut t, "name", "")?.unwrap_or_else(|| "unnamed".into());
-        let description = parse::take(&mut t, "description", "")?.unwrap_or_default();
-        let steps = parse::take(&mut t, "steps", "")?.unwrap_or(20_000);
-        let seed = parse::take(&mut t, "seed", "")?.unwrap_or(0);
-        let dt_s = parse::take(&mut t, "dt_s", "")?.unwrap_or(0.001);
-        let plant_value = t.remove("plant").ok_or_else(|| ConfigError::Parse {
-            message: "`plant`: missing (a scenario needs a [plant] table)".into(),
-        })?;
-        let plant = parse_plant(plant_value)?;
-        let actuator = parse::take(&mut t, "actuator", "")?.unwrap_or_default();
-        let reference = match t.remove("reference") {
-            Some(v) => parse::from_value(v, "reference")?,
-            None => ReferenceConfig {
-                kind: match plant {
-                    PlantConfig::Wmr(_) => ReferenceKind::Paper,
-                    PlantConfig::Linear(_) => ReferenceKind::Zero,
-                },
-                ..ReferenceConfig::default()
-            },
-        };
-        let controller_value = t.remove("controller").ok_or_else(|| ConfigError::Parse {
-            message: "`controller`: missing (a scenario needs a [controller] table)".into(),
-        })?;
-        let controller = parse_controller(controller_value)?;
-        let limits = parse::take(&mut t, "limits", "")?.unwrap_or_default();
-        let output = parse::take(&mut t, "output", "")?.unwrap_or_default();
+        let name: String = take(&mut t, "name", "")?.unwrap_or_else(|| "unnamed".into());
+        let description = take(&mut t, "description", "")?.unwrap_or_default();
+        let steps = take(&mut t, "steps", "")?.unwrap_or(20_000);
+        let seed = take(&mut t, "seed", "")?.unwrap_or(0);
+        let dt_s = take(&mut t, "dt_s", "")?.unwrap_or(0.001);
+        let (plant, delay) = Self::read_plant(t.remove("plant"))?;
+        let actuator = take(&mut t, "actuator", "")?.unwrap_or_default();
+        let sensor = take(&mut t, "sensor", "")?.unwrap_or_default();
+        let reference = take(&mut t, "reference", "")?.unwrap_or_else(|| plant.default_reference());
+        let (controller, model) = Self::read_controller(t.remove("controller"), plant.as_ref())?;
+        let limits = take(&mut t, "limits", "")?.unwrap_or_default();
+        let output = take(&mut t, "output", "")?.unwrap_or_default();
         Ok(Scenario {
             name,
             description,
@@ -320,85 +276,215 @@ impl Scenario {
             seed,
             dt_s,
             plant,
+            delay,
             actuator,
+            sensor,
             reference,
             controller,
+            model,
             limits,
             output,
         })
     }
 
-    /// This scenario as TOML text (every key, defaults included).
+    fn read_plant(
+        value: Option<Value>,
+    ) -> Result<(Box<dyn PlantSettings>, DelayConfig), ConfigError> {
+        let value = value.ok_or_else(|| ConfigError::Parse {
+            message: "`plant`: missing (a scenario needs a [plant] table)".into(),
+        })?;
+        let mut t = section(value, "plant")?;
+        let kinds: Vec<&str> = PLANTS.iter().map(|k| k.name).collect();
+        let kind = kind_of(&mut t, "plant", &kinds)?;
+        let delay = take(&mut t, "delay", "plant")?.unwrap_or_default();
+        let read = plant_kind(&kind).expect("kind_of checked the name").read;
+        Ok((read(Value::Table(t), "plant")?, delay))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn read_controller(
+        value: Option<Value>,
+        plant: &dyn PlantSettings,
+    ) -> Result<(Box<dyn ControllerSettings>, Option<Box<dyn ModelSettings>>), ConfigError> {
+        let value = value.ok_or_else(|| ConfigError::Parse {
+            message: "`controller`: missing (a scenario needs a [controller] table)".into(),
+        })?;
+        let mut t = section(value, "controller")?;
+        let kinds: Vec<&str> = CONTROLLERS.iter().map(|k| k.name).collect();
+        let kind = kind_of(&mut t, "controller", &kinds)?;
+        let model = t.remove("model");
+        let read = controller_kind(&kind)
+            .expect("kind_of checked the name")
+            .read;
+        let controller = read(Value::Table(t), "controller")?;
+        let model = if controller.knowledge() == ModelKnowledge::None {
+            if model.is_some() {
+                return Err(ConfigError::Parse {
+                    message: format!(
+                        "`controller.model`: does not apply to kind \"{kind}\" (it uses no model of the plant)"
+                    ),
+                });
+            }
+            None
+        } else {
+            Some(plant.read_model(model, "controller.model")?)
+        };
+        Ok((controller, model))
+    }
+
+    /// The scenario as a TOML table (every key that applies, defaults included).
+    pub fn to_table(&self) -> Table {
+        let mut t = Table::new();
+        t.insert("schema".into(), Value::Integer(i64::from(SCHEMA_VERSION)));
+        t.insert("name".into(), Value::String(self.name.clone()));
+        t.insert(
+            "description".into(),
+            Value::String(self.description.clone()),
+        );
+        t.insert("steps".into(), value(&(self.steps as i64)));
+        t.insert("seed".into(), value(&(self.seed as i64)));
+        t.insert("dt_s".into(), Value::Float(self.dt_s));
+        let mut plant = Table::new();
+        plant.insert("kind".into(), Value::String(self.plant.kind().into()));
+        plant.extend(self.plant.to_table());
+        plant.insert("delay".into(), value(&self.delay));
+        t.insert("plant".into(), Value::Table(plant));
+        t.insert("actuator".into(), value(&self.actuator));
+        if self.sensor != SensorConfig::default() {
+            t.insert("sensor".into(), value(&self.sensor));
+        }
+        t.insert("reference".into(), value(&self.reference));
+        let mut controller = Table::new();
+        controller.insert("kind".into(), Value::String(self.controller.kind().into()));
+        controller.extend(self.controller.to_table());
+        if let Some(model) = &self.model {
+            controller.insert("model".into(), Value::Table(model.to_table()));
+        }
+        t.insert("controller".into(), Value::Table(controller));
+        t.insert("limits".into(), value(&self.limits));
+        t.insert("output".into(), value(&self.output));
+        tables_last(t)
+    }
+
+    /// This scenario as TOML text (every key that applies, defaults included).
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a scenario always serializes")
+        toml::to_string(&self.to_table()).expect("a TOML table serializes")
     }
 
     /// Checks every rule; returns the checked scenario and its warnings.
     pub fn check(self) -> Result<CheckedScenario, ConfigError> {
-        let warnings = check::check(&self)?;
+        let warnings = self.check_rules()?;
         Ok(CheckedScenario {
             scenario: self,
             warnings,
         })
     }
-}
 
-fn parse_plant(value: Value) -> Result<PlantConfig, ConfigError> {
-    let kind = parse::kind_of(&value, "plant", None)?;
-    match kind.as_str() {
-        "wmr" => {
-            let Value::Table(mut t) = value else {
-                unreachable!("kind_of found a key")
-            };
-            t.remove("kind");
-            let discretization =
-                parse::take(&mut t, "discretization", "plant")?.unwrap_or(Discretization::Euler);
-            let initial_state =
-                parse::take(&mut t, "initial_state", "plant")?.unwrap_or([0.0, 0.0]);
-            let delay = parse::take(&mut t, "delay", "plant")?.unwrap_or_default();
-            let params = parse::from_value(Value::Table(t), "plant")?;
-            Ok(PlantConfig::Wmr(WmrConfig {
-                kind,
-                discretization,
-                initial_state,
-                params,
-                delay,
-            }))
+    fn check_rules(&self) -> Result<Vec<Warning>, ConfigError> {
+        if self.steps == 0 || self.steps > 1_000_000_000 {
+            return Err(ConfigError::invalid(
+                "steps",
+                self.steps,
+                "an integer in 1 ..= 1e9",
+            ));
         }
-        "linear" => Ok(PlantConfig::Linear(parse::from_value(value, "plant")?)),
-        other => Err(ConfigError::invalid(
-            "plant.kind",
-            format!("\"{other}\""),
-            "\"wmr\" or \"linear\"",
-        )),
+        positive("dt_s", self.dt_s)?;
+        check_name(&self.name)?;
+        let mut warnings = self.plant.check()?;
+        let (n, m) = self.plant.dims();
+        self.delay.check(n, m)?;
+        if let Some(limit) = self.actuator.torque_limit_nm {
+            positive("actuator.torque_limit_nm", limit)?;
+        }
+        if let Some(std) = &self.sensor.noise_std {
+            crate::config::check_vector("sensor.noise_std", std, n)?;
+            for (i, s) in std.iter().enumerate() {
+                non_negative(&format!("sensor.noise_std[{i}]"), *s)?;
+            }
+        }
+        positive("limits.state_abs_max", self.limits.state_abs_max)?;
+        positive("limits.command_abs_max", self.limits.command_abs_max)?;
+        positive("limits.diagnostic_abs_max", self.limits.diagnostic_abs_max)?;
+        if self.output.record_every == 0 {
+            return Err(ConfigError::invalid("output.record_every", 0, "≥ 1"));
+        }
+        self.reference.check(n)?;
+        if let Some(model) = &self.model {
+            model.check("controller.model")?;
+        }
+        let (reference, model) = self.parts();
+        let ctx = self.context(reference.as_ref(), model.as_deref());
+        warnings.extend(self.controller.check(&ctx)?);
+        Ok(warnings)
+    }
+
+    /// The reference and the nominal model, built.
+    fn parts(&self) -> (Box<dyn crate::reference::Reference>, Option<Box<dyn Model>>) {
+        let (n, _) = self.plant.dims();
+        (
+            self.reference.build(self.dt_s, n),
+            self.model.as_ref().map(|m| m.build(self.dt_s)),
+        )
+    }
+
+    fn context<'a>(
+        &'a self,
+        reference: &'a dyn crate::reference::Reference,
+        model: Option<&'a dyn Model>,
+    ) -> ControllerContext<'a> {
+        let (n, m) = self.plant.dims();
+        ControllerContext {
+            plant_kind: self.plant.kind(),
+            state_dim: n,
+            input_dim: m,
+            dt_s: self.dt_s,
+            steps: self.steps,
+            seed: self.seed,
+            input_limit: self.actuator.torque_limit_nm,
+            reference,
+            model,
+            measurement_names: self.plant.build(self.dt_s).measurement_names(),
+            plant_has_delays: self.delay.state_max > 0 || self.delay.input_max > 0,
+        }
     }
 }
 
-fn parse_controller(value: Value) -> Result<ControllerConfig, ConfigError> {
-    let kind = parse::kind_of(&value, "controller", None)?;
-    match kind.as_str() {
-        "pid" => Ok(ControllerConfig::Pid(parse::from_value(
-            value,
-            "controller",
-        )?)),
-        "open-loop" => Ok(ControllerConfig::OpenLoop(parse::from_value(
-            value,
-            "controller",
-        )?)),
-        "adp-regulator" => Ok(ControllerConfig::AdpRegulator(Box::new(parse::from_value(
-            value,
-            "controller",
-        )?))),
-        "adp-tracker" => Ok(ControllerConfig::AdpTracker(Box::new(parse::from_value(
-            value,
-            "controller",
-        )?))),
-        other => Err(ConfigError::invalid(
-            "controller.kind",
-            format!("\"{other}\""),
-            "\"pid\", \"open-loop\", \"adp-regulator\" or \"adp-tracker\"",
-        )),
+/// A name that can be a folder name and a table title: 1 to 100 characters, no slashes,
+/// no control characters.
+fn check_name(name: &str) -> Result<(), ConfigError> {
+    let bad = name.trim().is_empty()
+        || name.chars().count() > 100
+        || name.contains(['/', '\\'])
+        || name.chars().any(char::is_control)
+        || name == "."
+        || name == "..";
+    if bad {
+        return Err(ConfigError::invalid(
+            "name",
+            format!("\"{}\"", name.escape_debug()),
+            "a non-empty name of at most 100 characters without slashes or control characters",
+        ));
     }
+    Ok(())
+}
+
+/// The table with each level's plain values before its sub-tables (the order TOML needs).
+fn tables_last(t: Table) -> Table {
+    let (tables, values): (Vec<_>, Vec<_>) = t
+        .into_iter()
+        .partition(|(_, v)| matches!(v, Value::Table(_)));
+    values
+        .into_iter()
+        .chain(tables.into_iter().map(|(k, v)| match v {
+            Value::Table(inner) => (k, Value::Table(tables_last(inner))),
+            other => (k, other),
+        }))
+        .collect()
+}
+
+/// A settings value as TOML (settings are plain data: this cannot fail).
+fn value<T: Serialize>(v: &T) -> Value {
+    Value::try_from(v).expect("settings serialize to TOML")
 }
 
 /// A scenario that passed every check; the only way to build a simulation.
@@ -419,6 +505,13 @@ impl CheckedScenario {
         &self.warnings
     }
 
+    /// Calls `f` with the context the scenario's controller is checked against and built
+    /// with (for designs and custom controllers).
+    pub fn with_context<R>(&self, f: impl FnOnce(&ControllerContext<'_>) -> R) -> R {
+        let (reference, model) = self.scenario.parts();
+        f(&self.scenario.context(reference.as_ref(), model.as_deref()))
+    }
+
     /// Builds the simulation, recording the trajectory if `record` is true.
     pub fn build(&self, record: bool) -> Result<Simulation, ConfigError> {
         self.build_with_weights(record, None)
@@ -432,29 +525,60 @@ impl CheckedScenario {
         record: bool,
         weights: Option<&Weights>,
     ) -> Result<Simulation, ConfigError> {
+        self.build_with_controller(record, |ctx| self.scenario.controller.build(ctx, weights))
+    }
+
+    /// Builds the simulation of this scenario's plant, delays, sensor and reference under a
+    /// controller of the caller's, made by `make` from the same context (and so the same
+    /// seeds) the scenario's own controller would get.
+    ///
+    /// ```
+    /// use tdadp::control::{Built, open_loop::OpenLoop};
+    /// let paper = tdadp::scenario::presets::find("paper").unwrap();
+    /// let checked = paper.checked_with(&[("steps", "100")]).unwrap();
+    /// let mut sim = checked
+    ///     .build_with_controller(false, |ctx| {
+    ///         let zero = OpenLoop { dt_s: ctx.dt_s, times_s: vec![0.0], torques: vec![vec![0.0; 2]] };
+    ///         Ok(Built::new(Box::new(zero)))
+    ///     })
+    ///     .unwrap();
+    /// sim.run();
+    /// assert_eq!(sim.finish().termination.steps_run(), 100);
+    /// ```
+    pub fn build_with_controller(
+        &self,
+        record: bool,
+        make: impl FnOnce(&ControllerContext<'_>) -> Result<Built, ConfigError>,
+    ) -> Result<Simulation, ConfigError> {
         let s = &self.scenario;
-        let (plant, delay): (Box<dyn Plant>, &DelayConfig) = match &s.plant {
-            PlantConfig::Wmr(w) => (
-                Box::new(Wmr {
-                    params: w.params.clone(),
-                    dt_s: s.dt_s,
-                    discretization: w.discretization,
-                    initial_state: w.initial_state,
-                }),
-                &w.delay,
-            ),
-            PlantConfig::Linear(l) => (
-                Box::new(LinearPlant {
-                    a: check::matrix(&l.a),
-                    b: check::matrix(&l.b),
-                    x0: nalgebra::DVector::from_column_slice(&l.x0),
-                    dt_s: s.dt_s,
-                }),
-                &l.delay,
-            ),
+        let plant = s.plant.build(s.dt_s);
+        let (reference, model) = s.parts();
+        let controller = make(&s.context(reference.as_ref(), model.as_deref()))?;
+        let (state_delay, input_delay) = s.delay.schedules(
+            stream_seed(s.seed, seed::STATE_DELAY),
+            stream_seed(s.seed, seed::INPUT_DELAY),
+        );
+        let setup = PlantSetup {
+            state_delay,
+            input_delay,
+            state_history: s
+                .delay
+                .state_history
+                .clone()
+                .unwrap_or_else(|| plant.initial_state()),
+            input_history: s
+                .delay
+                .input_history
+                .clone()
+                .unwrap_or_else(|| vec![0.0; plant.input_dim()]),
+            input_limit: s.actuator.torque_limit_nm,
+            state_abs_max: s.limits.state_abs_max,
+            command_abs_max: s.limits.command_abs_max,
+            measurement_noise: s.sensor.noise_std.clone().map(|std| MeasurementNoise {
+                std,
+                seed: stream_seed(s.seed, seed::MEASUREMENT_NOISE),
+            }),
         };
-        let n = plant.state_dim();
-        let reference = build_reference(s, n);
         if record {
             // The recorded trajectory is held in memory until the run ends: refuse a recording
             // that would not fit rather than abort on an allocation failure.
@@ -474,85 +598,6 @@ impl CheckedScenario {
                 ));
             }
         }
-        let limit = s.actuator.torque_limit_nm;
-        let controller = match &s.controller {
-            ControllerConfig::Pid(c) => {
-                let PlantConfig::Wmr(w) = &s.plant else {
-                    unreachable!("check() requires the wmr plant for pid")
-                };
-                Built::new(Box::new(Pid::new(
-                    c.clone(),
-                    w.params.clone(),
-                    s.dt_s,
-                    limit,
-                )))
-            }
-            ControllerConfig::AdpRegulator(c) => {
-                let PlantConfig::Linear(l) = &s.plant else {
-                    unreachable!("check() requires the linear plant for adp-regulator")
-                };
-                let seed = stream_seed(s.seed, seed::REGULATOR);
-                Built {
-                    controller: Box::new(build_regulator(c, l, s.dt_s, seed)),
-                    resets: AdpRegulator::resets(c, seed),
-                }
-            }
-            ControllerConfig::AdpTracker(c) => {
-                let mut built = tracker::build_tracker(c, s, stream_seed(s.seed, seed::TRACKER))?;
-                match (weights, &c.initial_weights) {
-                    (Some(w), _) => built.controller.load_weights(w).map_err(|e| {
-                        ConfigError::invalid(
-                            "controller.initial_weights",
-                            c.initial_weights.as_deref().unwrap_or("(given)"),
-                            format!("weights for this controller's bases: {e}"),
-                        )
-                    })?,
-                    (None, Some(path)) => {
-                        return Err(ConfigError::invalid(
-                            "controller.initial_weights",
-                            path,
-                            "a weights.json read by the caller (build_with_weights)",
-                        ));
-                    }
-                    (None, None) => {}
-                }
-                built
-            }
-            ControllerConfig::OpenLoop(c) => Built::new(Box::new(OpenLoop {
-                dt_s: s.dt_s,
-                times_s: c.times_s.clone(),
-                torques: c.torques.clone(),
-            })),
-        };
-        let setup = PlantSetup {
-            state_delay: DelaySchedule::new(
-                delay.state_min,
-                delay.state_max,
-                delay.profile,
-                delay.hold_steps,
-                stream_seed(s.seed, seed::STATE_DELAY),
-            ),
-            input_delay: DelaySchedule::new(
-                delay.input_min,
-                delay.input_max,
-                delay.profile,
-                delay.hold_steps,
-                stream_seed(s.seed, seed::INPUT_DELAY),
-            ),
-            state_history: delay
-                .state_history
-                .clone()
-                .unwrap_or_else(|| plant.initial_state()),
-            input_history: delay
-                .input_history
-                .clone()
-                .unwrap_or_else(|| vec![0.0; plant.input_dim()]),
-            input_limit: limit,
-            state_abs_max: s.limits.state_abs_max,
-            command_abs_max: s.limits.command_abs_max,
-            measurement_noise: None,
-        };
-        let pose = matches!(s.plant, PlantConfig::Wmr(_));
         let sim = Simulation::new(
             DelayedPlant::new(plant, setup),
             controller,
@@ -562,94 +607,9 @@ impl CheckedScenario {
         )
         .log_learning();
         Ok(if record {
-            sim.record(s.output.record_every, pose)
+            sim.record(s.output.record_every, s.plant.planar_pose())
         } else {
             sim
         })
     }
-}
-
-/// The desired trajectory of a scenario for an n-state plant.
-pub fn build_reference(s: &Scenario, n: usize) -> Box<dyn Reference> {
-    match s.reference.kind {
-        ReferenceKind::Paper => Box::new(Sinusoid::paper(s.dt_s)),
-        ReferenceKind::Constant => Box::new(Sinusoid::constant(s.dt_s, s.reference.value.clone())),
-        ReferenceKind::Zero => Box::new(Sinusoid::constant(s.dt_s, vec![0.0; n])),
-        ReferenceKind::Sinusoid => Box::new(Sinusoid {
-            dt_s: s.dt_s,
-            offset: s.reference.offset.clone(),
-            amplitude: s.reference.amplitude.clone(),
-            frequency_rad_s: s.reference.frequency_rad_s.clone(),
-            phase_rad: s.reference.phase_rad.clone(),
-        }),
-        ReferenceKind::FigureEight => Box::new(FigureEight {
-            dt_s: s.dt_s,
-            size_m: s.reference.size_m,
-            period_s: s.reference.period_s,
-        }),
-    }
-}
-
-fn zeros_or(m: &Option<Vec<Vec<Real>>>, r: usize) -> nalgebra::DMatrix<Real> {
-    m.as_ref()
-        .map_or_else(|| nalgebra::DMatrix::zeros(r, r), |m| check::matrix(m))
-}
-
-/// Assembles the Section III regulator from its (checked) settings and the linear plant.
-fn build_regulator(
-    c: &AdpRegulatorConfig,
-    l: &LinearConfig,
-    dt_s: Real,
-    seed: u64,
-) -> AdpRegulator {
-    let b = check::matrix(&l.b);
-    let n = b.nrows();
-    let q_dist = c.disturbance_inputs;
-    let m_u = b.ncols() - q_dist;
-    let g = b.columns(0, m_u).into_owned();
-    let e = if q_dist > 0 {
-        b.columns(m_u, q_dist).into_owned()
-    } else {
-        nalgebra::DMatrix::identity(n, n)
-    };
-    let critic_basis = make_basis(c.critic_basis, n, c);
-    let action_basis = make_basis(c.action_basis, n, c);
-    let resistance_basis = c.q0.as_ref().map(|_| make_basis(c.resistance_basis, n, c));
-    // τ = −K0 ξ: the linear block of the action weights is −K0ᵀ (row-major L × m), the rest 0.
-    let k0 = check::matrix(&c.initial_gain);
-    let mut action_initial = vec![0.0; action_basis.len() * m_u];
-    for j in 0..n {
-        for col in 0..m_u {
-            action_initial[j * m_u + col] = -k0[(col, j)];
-        }
-    }
-    let critic_initial = c
-        .initial_critic
-        .clone()
-        .unwrap_or_else(|| vec![0.0; critic_basis.len()]);
-    let cost = StageCost {
-        q: [check::matrix(&c.q), zeros_or(&c.q2, n), zeros_or(&c.q3, n)],
-        r: [
-            check::matrix(&c.r),
-            zeros_or(&c.r2, m_u),
-            zeros_or(&c.r3, m_u),
-        ],
-        q0: c.q0.as_ref().map(|m| check::matrix(m)),
-    };
-    AdpRegulator::new(
-        c,
-        dt_s,
-        seed,
-        RegulatorParts {
-            critic_basis,
-            action_basis,
-            resistance_basis,
-            critic_initial,
-            action_initial,
-            g,
-            e,
-            drives_disturbance: q_dist > 0,
-            cost,
-        },
-    )
 }

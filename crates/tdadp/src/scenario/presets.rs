@@ -1,7 +1,9 @@
-//! Built-in scenarios. The base presets are TOML files shipped in `scenarios/` and compiled
-//! into the binary; the robustness presets derive from `paper` by a few documented overrides.
+//! Built-in scenarios. The base presets are TOML files shipped in the crate's `presets/` folder
+//! and compiled into the binary; the robustness presets derive from `paper` by a few
+//! documented overrides.
 
-use super::{CheckedScenario, Scenario, parse_override_value};
+use super::{CheckedScenario, Scenario};
+use crate::config::parse_override_value;
 use crate::error::ConfigError;
 
 /// Where a preset's TOML comes from.
@@ -34,17 +36,17 @@ pub const PRESETS: &[Preset] = &[
     Preset {
         name: "paper",
         summary: "Section V with the ADP tracker (practical profile): WMR on sand, v_d = 1.2, ω_d = 1.2 cos(kT), delays 18/12 estimated",
-        source: Source::File(include_str!("../../../../scenarios/paper.toml")),
+        source: Source::File(include_str!("../../presets/paper.toml")),
     },
     Preset {
         name: "paper-literal",
         summary: "Section V as printed: the ADP tracker with the paper's numbers, no fixes, no actuator limit",
-        source: Source::File(include_str!("../../../../scenarios/paper-literal.toml")),
+        source: Source::File(include_str!("../../presets/paper-literal.toml")),
     },
     Preset {
         name: "paper-pid",
         summary: "The paper scenario under the PID baseline with nominal-model feedforward",
-        source: Source::File(include_str!("../../../../scenarios/paper-pid.toml")),
+        source: Source::File(include_str!("../../presets/paper-pid.toml")),
     },
     Preset {
         name: "paper-mismatch",
@@ -69,7 +71,7 @@ pub const PRESETS: &[Preset] = &[
             overrides: &[
                 ("name", "\"paper-fast-delays\""),
                 ("plant.delay.profile", "\"jump\""),
-                ("plant.delay.hold_steps", "5"),
+                ("plant.delay.profile.hold_steps", "5"),
             ],
         },
     },
@@ -93,8 +95,8 @@ pub const PRESETS: &[Preset] = &[
             base: "paper",
             overrides: &[
                 ("name", "\"paper-soil-change\""),
-                ("plant.soil.k_rc_step_time_s", "10.0"),
-                ("plant.soil.k_rc_after_step", "0.2"),
+                ("plant.soil.change.time_s", "10.0"),
+                ("plant.soil.change.k_rc", "0.2"),
             ],
         },
     },
@@ -137,17 +139,17 @@ pub const PRESETS: &[Preset] = &[
     Preset {
         name: "open-loop",
         summary: "Model validation: the WMR under a torque schedule, no feedback",
-        source: Source::File(include_str!("../../../../scenarios/open-loop.toml")),
+        source: Source::File(include_str!("../../presets/open-loop.toml")),
     },
     Preset {
         name: "figure-eight",
         summary: "The WMR on sand following a closed figure-eight path under the PID baseline",
-        source: Source::File(include_str!("../../../../scenarios/figure-eight.toml")),
+        source: Source::File(include_str!("../../presets/figure-eight.toml")),
     },
     Preset {
         name: "lq-check",
         summary: "ADP core sanity case: the Section III learners find the LQR of a double integrator online",
-        source: Source::File(include_str!("../../../../scenarios/lq-check.toml")),
+        source: Source::File(include_str!("../../presets/lq-check.toml")),
     },
 ];
 

@@ -113,7 +113,8 @@ pub fn scenario(case: &Case, steps: usize, extra: &str) -> String {
     let (n, m) = (case.a.nrows(), case.b.ncols());
     let x0 = vec!["1.0"; n].join(", ");
     format!(
-        r#"name = "lq"
+        r#"schema = 2
+name = "lq"
 steps = {steps}
 seed = {seed}
 [plant]

@@ -19,16 +19,29 @@
 //!
 //! `z(k) = [ξ(k); ξ(k − T̂1)]`, `ĝ0 = g` and `Ĥ2 = S1 + S2 + S2ᵀ + S3` (RESOLVED-7.6, 7.9, 7.11).
 
+mod config;
+
+pub use config::{
+    CriticLawConfig, CriticStart, InitialPolicy, KIND, LeastSquaresCritic, LqrStart, MAX_NODES,
+    NominalModel, P0, PaperStart, TrackerConfig,
+};
+
 use super::diagnostics as names;
 use super::{Controller, Observation, Weights, mat_vec};
 use crate::Real;
 use crate::approx::Basis;
 use crate::delay::DelayLine;
+use crate::error::ConfigError;
 use crate::learning::critic::Critic;
 use crate::learning::identifier::IdentifierChannel;
 use crate::learning::regression::TargetRegression;
 use crate::reference::RecentDesired;
 use nalgebra::DMatrix;
+
+/// The seed of the excitation resets of a tracker seeded with `seed`.
+fn resets_seed(seed: u64) -> u64 {
+    crate::seed::stream_seed(seed, 12)
+}
 
 /// Which networks learn online (all true: the method; all false: frozen at the initial design).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -195,8 +208,8 @@ pub struct AdpTracker {
 }
 
 impl AdpTracker {
-    /// Assembles the tracker (g and Ĥ2 already checked invertible).
-    pub fn new(settings: TrackerSettings, parts: TrackerParts) -> Self {
+    /// Assembles the tracker; g and Ĥ2 = S1 + S2 + S2ᵀ + S3 must be invertible.
+    pub fn new(settings: TrackerSettings, parts: TrackerParts) -> Result<Self, ConfigError> {
         let n = parts.g.nrows();
         let h2 = DMatrix::from_fn(n, n, |i, j| {
             if i == j {
@@ -205,13 +218,17 @@ impl AdpTracker {
                 0.0
             }
         });
-        let action_map =
-            -0.5 * h2.try_inverse().expect("checked: Ĥ2 invertible") * parts.g.transpose();
-        let g_inv = parts
-            .g
-            .clone()
-            .try_inverse()
-            .expect("checked: g invertible");
+        let h2_inv = h2.try_inverse().ok_or_else(|| {
+            ConfigError::invalid("controller.s1", "H2 singular", "S1 + 2 S2 + S3 > 0")
+        })?;
+        let action_map = -0.5 * h2_inv * parts.g.transpose();
+        let g_inv = parts.g.clone().try_inverse().ok_or_else(|| {
+            ConfigError::invalid(
+                "controller.model",
+                "g singular",
+                "a model whose input gain g is invertible",
+            )
+        })?;
         let (t1, t2) = settings.delay_estimates;
         let vecs = |f: &dyn Fn(&TrackerChannel) -> usize| {
             parts
@@ -230,7 +247,7 @@ impl AdpTracker {
             rng_phase = crate::seed::stream_seed(rng_phase, 1);
             *p = (rng_phase >> 11) as Real / (1u64 << 53) as Real * 2.0 * std::f64::consts::PI;
         }
-        AdpTracker {
+        Ok(AdpTracker {
             noise_phases,
             states: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
             errors: DelayLine::new(n, t1 + 1, &vec![0.0; n]),
@@ -289,7 +306,7 @@ impl AdpTracker {
             channels: parts.channels,
             n,
             settings,
-        }
+        })
     }
 
     /// The per-channel networks.
