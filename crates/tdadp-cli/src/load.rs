@@ -1,16 +1,61 @@
-//! Finding a scenario: a file path or a built-in preset name, plus `--set` and `--seed`.
+//! Finding a scenario: a file path or a built-in preset name, plus `--set` and `--seed`; the
+//! weights file it names; sweep files; and `tdadp scenario upgrade`.
 
 use crate::Failure;
 use anyhow::anyhow;
-use tdadp::scenario::{CheckedScenario, Scenario, parse_override_value, presets};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use tdadp::config::parse_override_value;
+use tdadp::control::Weights;
+use tdadp::scenario::{CheckedScenario, Scenario, presets};
+
+/// The largest scenario or sweep file read (a scenario of a 64-state plant is about 100 kB).
+pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
+/// The largest `weights.json` read.
+pub const MAX_WEIGHTS_BYTES: u64 = 64 << 20;
 
 /// The error for an unknown preset name.
 pub fn unknown_preset(name: &str) -> anyhow::Error {
     let names: Vec<&str> = presets::PRESETS.iter().map(|p| p.name).collect();
     anyhow!(
-        "no scenario file or built-in preset called `{name}` (presets: {})",
+        "no scenario file or built-in preset called `{}` (presets: {})",
+        tdadp::config::truncated(name),
         names.join(", ")
     )
+}
+
+/// Reads a regular file of at most `max` bytes as text (a directory, a device or a huge file
+/// is an error naming it).
+pub fn read_text(path: &Path, max: u64) -> Result<String, Failure> {
+    let shown = path.display();
+    let meta =
+        std::fs::metadata(path).map_err(|e| Failure::input(anyhow!("cannot read {shown}: {e}")))?;
+    if meta.is_dir() {
+        return Err(Failure::input(anyhow!(
+            "cannot read {shown}: it is a directory"
+        )));
+    }
+    if !meta.is_file() {
+        return Err(Failure::input(anyhow!(
+            "cannot read {shown}: not a regular file"
+        )));
+    }
+    if meta.len() > max {
+        return Err(Failure::input(anyhow!(
+            "cannot read {shown}: {} bytes, more than the {max} allowed",
+            meta.len()
+        )));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(max + 1).read_to_string(&mut text))
+        .map_err(|e| Failure::input(anyhow!("cannot read {shown}: {e}")))?;
+    if text.len() as u64 > max {
+        return Err(Failure::input(anyhow!(
+            "cannot read {shown}: more than the {max} bytes allowed"
+        )));
+    }
+    Ok(text)
 }
 
 /// Parses `KEY=VALUE` overrides.
@@ -19,7 +64,8 @@ pub fn overrides(set: &[String], seed: Option<u64>) -> Result<Vec<(String, toml:
     for item in set {
         let (key, value) = item.split_once('=').ok_or_else(|| {
             Failure::input(anyhow!(
-                "--set `{item}`: expected KEY=VALUE, e.g. plant.mass_kg=30"
+                "--set `{}`: expected KEY=VALUE, e.g. plant.mass_kg=30",
+                tdadp::config::truncated(item)
             ))
         })?;
         out.push((key.trim().to_string(), parse_override_value(value.trim())));
@@ -32,38 +78,46 @@ pub fn overrides(set: &[String], seed: Option<u64>) -> Result<Vec<(String, toml:
     Ok(out)
 }
 
+/// A scenario as given on the command line: a file (read) or a preset name.
+fn scenario_of(what: &str, overrides: &[(String, toml::Value)]) -> Result<Scenario, Failure> {
+    let path = Path::new(what);
+    if path.exists() {
+        let text = read_text(path, MAX_SCENARIO_BYTES)?;
+        Scenario::from_toml(&text, what, overrides).map_err(Failure::input)
+    } else if let Some(p) = presets::find(what) {
+        p.load_with(overrides).map_err(Failure::input)
+    } else if what.ends_with(".toml") || what.contains(std::path::MAIN_SEPARATOR) {
+        Err(Failure::input(anyhow!(
+            "cannot read {}: no such file",
+            tdadp::config::truncated(what)
+        )))
+    } else {
+        Err(Failure::input(unknown_preset(what)))
+    }
+}
+
 /// A checked scenario with the learned weights it starts from, if it names any.
 pub struct Loaded {
     /// The scenario.
     pub checked: CheckedScenario,
     /// The content of `controller.initial_weights`.
-    pub weights: Option<tdadp::control::Weights>,
-}
-
-impl Loaded {
-    /// Builds the simulation (bad weights are bad input).
-    pub fn build(&self, record: bool) -> Result<tdadp::sim::Simulation, Failure> {
-        self.checked
-            .build_with_weights(record, self.weights.as_ref())
-            .map_err(Failure::input)
-    }
+    pub weights: Option<Weights>,
 }
 
 /// Loads, overrides and checks a scenario, and reads the weights file it names (relative to
 /// the scenario file's folder). Every problem is bad input (exit code 2).
 pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<Loaded, Failure> {
-    let checked = load_checked(what, set, seed)?;
+    let checked = scenario_of(what, &overrides(set, seed)?)?
+        .check()
+        .map_err(Failure::input)?;
     let weights = match checked.scenario().controller.initial_weights() {
         Some(file) => {
-            let base = std::path::Path::new(what)
+            let base = Path::new(what)
                 .parent()
-                .filter(|_| std::path::Path::new(what).is_file());
-            let path = base.map_or_else(|| std::path::PathBuf::from(file), |b| b.join(file));
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                Failure::input(anyhow!(
-                    "`controller.initial_weights`: cannot read {}: {e}",
-                    path.display()
-                ))
+                .filter(|_| Path::new(what).is_file());
+            let path = base.map_or_else(|| PathBuf::from(file), |b| b.join(file));
+            let text = read_text(&path, MAX_WEIGHTS_BYTES).map_err(|f| {
+                Failure::input(anyhow!("`controller.initial_weights`: {}", f.error))
             })?;
             let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
                 Failure::input(anyhow!(
@@ -71,12 +125,17 @@ pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<Loaded, Fai
                     path.display()
                 ))
             })?;
-            let weights = tdadp::control::Weights::from_json(&value).map_err(|e| {
+            let weights = Weights::from_json(&value).map_err(|e| {
                 Failure::input(anyhow!(
                     "`controller.initial_weights`: {} is not a weights file: {e}",
                     path.display()
                 ))
             })?;
+            // The weights must fit the controller's networks: a build now says so, before
+            // anything runs or is written.
+            checked
+                .build_with_weights(false, Some(&weights))
+                .map_err(Failure::input)?;
             Some(weights)
         }
         None => None,
@@ -84,33 +143,38 @@ pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<Loaded, Fai
     Ok(Loaded { checked, weights })
 }
 
-/// Loads, overrides and checks a scenario.
-pub fn load_checked(
-    what: &str,
-    set: &[String],
-    seed: Option<u64>,
-) -> Result<CheckedScenario, Failure> {
-    let overrides = overrides(set, seed)?;
-    let path = std::path::Path::new(what);
-    let scenario = if path.is_file() {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Failure::input(anyhow!("cannot read {what}: {e}")))?;
-        Scenario::from_toml(&text, what, &overrides)
-    } else if let Some(p) = presets::find(what) {
-        p.load_with(&overrides)
-    } else if what.ends_with(".toml") || what.contains(std::path::MAIN_SEPARATOR) {
-        return Err(Failure::input(anyhow!("cannot read {what}: no such file")));
-    } else {
-        return Err(Failure::input(unknown_preset(what)));
-    };
-    scenario.and_then(Scenario::check).map_err(Failure::input)
+/// The loader of a sweep file's `base` and `controllers`: a file relative to the sweep file,
+/// or a preset.
+pub fn sweep_loader(
+    dir: &Path,
+) -> impl Fn(&str) -> Result<Scenario, tdadp::error::ConfigError> + '_ {
+    move |what: &str| {
+        let path = dir.join(what);
+        if path.exists() {
+            let text = read_text(&path, MAX_SCENARIO_BYTES).map_err(|f| {
+                tdadp::error::ConfigError::Parse {
+                    message: format!("sweep: {}", f.error),
+                }
+            })?;
+            Scenario::from_toml(&text, &path.display().to_string(), &[])
+        } else {
+            match presets::find(what) {
+                Some(p) => p.load(),
+                None => Err(tdadp::error::ConfigError::Parse {
+                    message: format!(
+                        "sweep: no file or preset called `{}`",
+                        tdadp::config::truncated(what)
+                    ),
+                }),
+            }
+        }
+    }
 }
 
 /// `tdadp scenario upgrade FILE`: rewrites a version-1 scenario for the current format, keeping
 /// the original beside it as `FILE.v1` (comments are not carried over; the values are).
-pub fn upgrade(file: &std::path::Path) -> Result<u8, Failure> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| Failure::input(anyhow!("cannot read {}: {e}", file.display())))?;
+pub fn upgrade(file: &Path) -> Result<u8, Failure> {
+    let text = read_text(file, MAX_SCENARIO_BYTES)?;
     let origin = file.display().to_string();
     let table = tdadp::config::parse_table(&text, &origin).map_err(Failure::input)?;
     let upgraded = tdadp::scenario::upgrade(table).map_err(Failure::input)?;
@@ -133,10 +197,8 @@ pub fn upgrade(file: &std::path::Path) -> Result<u8, Failure> {
         backup.display(),
         toml::to_string(&upgraded).map_err(Failure::other)?
     );
-    let tmp = file.with_extension("upgrade.tmp");
-    std::fs::write(&tmp, out).map_err(Failure::other)?;
     std::fs::copy(file, &backup).map_err(Failure::other)?;
-    std::fs::rename(&tmp, file).map_err(Failure::other)?;
+    tdadp_output::folder::write_atomic(file, out.as_bytes()).map_err(Failure::other)?;
     say!(
         "upgraded {} ({}, version {}); the original is {}",
         file.display(),

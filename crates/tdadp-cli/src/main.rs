@@ -28,9 +28,9 @@ macro_rules! say {
 
 mod bench;
 mod compare;
-mod figures;
 mod load;
-mod output;
+mod plot;
+mod progress;
 mod run;
 mod sweep;
 
@@ -113,6 +113,9 @@ enum Command {
         /// With --slurm: runs per array task.
         #[arg(long, default_value_t = 50)]
         runs_per_task: usize,
+        /// Check every run and print the run table, without running anything.
+        #[arg(long)]
+        dry_run: bool,
     },
     /// Join the shard outputs of a sweep into results.csv (in the first folder).
     Merge {
@@ -132,9 +135,10 @@ enum Command {
         #[command(subcommand)]
         action: ScenarioAction,
     },
-    /// Redraw the figures of a finished run from its files.
+    /// Redraw the figures of a finished run from its files, or draw a sweep's metrics against
+    /// its swept keys.
     Plot {
-        /// The run's output folder.
+        /// The run's or the sweep's output folder.
         dir: PathBuf,
         /// Also write SVG figures.
         #[arg(long)]
@@ -185,7 +189,23 @@ impl Failure {
     }
 }
 
+/// On SIGINT or SIGTERM: remove this process's staging folders (no half-written result is
+/// left) and exit with 128 + the signal's number (130, 143). Finished results are never in a
+/// staging folder when this runs: a commit and this cleanup exclude each other.
+fn handle_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    if let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) {
+        std::thread::spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                tdadp_output::folder::remove_staging_folders();
+                std::process::exit(128 + signal);
+            }
+        });
+    }
+}
+
 fn main() -> ExitCode {
+    handle_signals();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run {
@@ -212,7 +232,16 @@ fn main() -> ExitCode {
             shard,
             slurm,
             runs_per_task,
-        } => sweep::sweep(&file, out, jobs, shard.as_deref(), slurm, runs_per_task),
+            dry_run,
+        } => sweep::sweep(sweep::SweepArgs {
+            file: &file,
+            out,
+            jobs,
+            shard: shard.as_deref(),
+            slurm,
+            runs_per_task,
+            dry_run,
+        }),
         Command::Merge { dirs } => sweep::merge(&dirs),
         Command::Compare {
             scenario,
@@ -247,7 +276,7 @@ fn main() -> ExitCode {
         Command::Scenario {
             action: ScenarioAction::Upgrade { file },
         } => load::upgrade(&file),
-        Command::Plot { dir, svg } => figures::replot(&dir, svg).map(|()| 0),
+        Command::Plot { dir, svg } => plot::plot(&dir, svg),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -1,42 +1,20 @@
 //! `tdadp run` and `tdadp check`.
 
-use crate::{Failure, figures, load, output};
-use indicatif::{ProgressBar, ProgressStyle};
-use std::io::IsTerminal;
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
-use tdadp::sim::{RunResult, Simulation, Termination};
+use crate::progress::Bar;
+use crate::{Failure, load};
+use std::path::{Path, PathBuf};
+use tdadp::experiment::{self, ControllerSource, RunOptions};
+use tdadp::sim::{RunResult, Termination};
 
-/// Runs `sim` to the end, with a progress bar on stderr if it is a terminal and the run takes
-/// longer than a second.
-pub fn run_with_progress(sim: &mut Simulation, label: &str) {
-    const CHUNK: usize = 2000;
-    let start = Instant::now();
-    let terminal = std::io::stderr().is_terminal();
-    let mut bar: Option<ProgressBar> = None;
-    while !sim.is_finished() {
-        sim.run_for(CHUNK);
-        if sim.steps_done() >= sim.steps_planned() {
-            sim.step(); // records completion
+/// The output folder: `--out` if given, otherwise `runs/NAME`, or `runs/NAME-2`, … if taken.
+/// An occupied `--out` is refused before anything runs (see `tdadp_output::folder`).
+pub fn out_dir(out: Option<PathBuf>, name: &str, force: bool) -> Result<PathBuf, Failure> {
+    match out {
+        Some(dir) => {
+            tdadp_output::folder::check_target(&dir, force).map_err(Failure::input)?;
+            Ok(dir)
         }
-        if bar.is_none() && terminal && start.elapsed() > Duration::from_secs(1) {
-            let b = ProgressBar::new(sim.steps_planned() as u64);
-            b.set_style(
-                ProgressStyle::with_template(
-                    "{prefix} [{bar:40}] {pos}/{len} steps, {per_sec}, ETA {eta}",
-                )
-                .expect("valid template")
-                .progress_chars("=> "),
-            );
-            b.set_prefix(label.to_string());
-            bar = Some(b);
-        }
-        if let Some(b) = &bar {
-            b.set_position(sim.steps_done() as u64);
-        }
-    }
-    if let Some(b) = bar {
-        b.finish_and_clear();
+        None => Ok(tdadp_output::folder::free_folder(Path::new("runs"), name)),
     }
 }
 
@@ -66,12 +44,18 @@ pub fn print_metrics(result: &RunResult) {
     }
     for e in &m.effort {
         say!(
-            "{:<10} RMS {:.3} N·m, peak applied {:.3} N·m, peak commanded {:.3} N·m",
+            "{:<10} RMS {:.3}, peak applied {:.3}, peak commanded {:.3}",
             e.input,
             e.rms,
             e.peak,
             e.peak_commanded
         );
+    }
+}
+
+fn print_warnings(checked: &tdadp::scenario::CheckedScenario) {
+    for w in checked.warnings() {
+        eprintln!("warning: `{}`: {}", w.key, w.message);
     }
 }
 
@@ -86,24 +70,25 @@ pub fn run(
 ) -> Result<u8, Failure> {
     let loaded = load::load(what, set, seed)?;
     let checked = &loaded.checked;
-    for w in checked.warnings() {
-        eprintln!("warning: `{}`: {}", w.key, w.message);
-    }
-    let scenario = checked.scenario();
-    let out_dir = output::choose_out_dir(out, &scenario.name, force)?;
-    let mut sim = loaded.build(true)?;
-    run_with_progress(&mut sim, &scenario.name);
-    let result = sim.finish();
-    let staging = output::Staging::new(&out_dir).map_err(Failure::other)?;
-    output::write_run(staging.path(), checked, &result).map_err(Failure::other)?;
-    if let Some(traj) = &result.trajectory {
-        figures::draw_all(traj, staging.path(), &scenario.name, svg).map_err(Failure::other)?;
-    }
-    staging.commit(force).map_err(Failure::other)?;
+    print_warnings(checked);
+    let name = &checked.scenario().name;
+    let target = out_dir(out, name, force)?;
+    let options = RunOptions {
+        record: true,
+        weights: loaded.weights.clone(),
+    };
+    let bar = Bar::new(name.clone(), "steps");
+    let output =
+        experiment::run_with_progress(checked, &ControllerSource::Scenario, &options, &bar)
+            .map_err(Failure::input)?;
+    bar.finish();
+    let result = output.result;
+    let written = tdadp_output::run::write_run(&target, checked, &result, svg, force)
+        .map_err(Failure::other)?;
     print_metrics(&result);
     match &result.termination {
         Termination::Completed { steps } => {
-            say!("completed {steps} steps; wrote {}", out_dir.display());
+            say!("completed {steps} steps; wrote {}", written.display());
             Ok(0)
         }
         Termination::Diverged {
@@ -112,7 +97,7 @@ pub fn run(
             value,
             bound,
         } => {
-            say!("wrote {}", out_dir.display());
+            say!("wrote {}", written.display());
             eprintln!(
                 "error: the run diverged at step {step}: {signal} = {value} (bound {bound:e}); what ran is written"
             );
@@ -124,19 +109,15 @@ pub fn run(
 /// `tdadp check`.
 pub fn check(what: &str, set: &[String]) -> Result<u8, Failure> {
     let loaded = load::load(what, set, None)?;
-    let checked = &loaded.checked;
-    for w in checked.warnings() {
-        eprintln!("warning: `{}`: {}", w.key, w.message);
-    }
-    let s = checked.scenario();
-    // Building catches the rules that need the assembled parts (e.g. the weights file).
-    loaded.build(false)?;
+    print_warnings(&loaded.checked);
+    let s = loaded.checked.scenario();
     say!(
-        "{}: ok ({} steps of {} s, controller {})",
+        "{}: ok ({} steps of {} s, controller {}, model knowledge: {})",
         s.name,
         s.steps,
         s.dt_s,
-        s.controller.kind()
+        s.controller.kind(),
+        s.controller.knowledge().label()
     );
     Ok(0)
 }

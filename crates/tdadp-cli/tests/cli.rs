@@ -183,37 +183,60 @@ fn bad_input_exits_2_with_one_line_naming_the_key_and_writes_nothing() {
 }
 
 #[test]
-fn an_existing_output_folder_is_never_clobbered_without_force() {
+fn force_replaces_only_a_folder_tdadp_wrote() {
     let dir = tempfile::tempdir().unwrap();
+    // A folder of the user's is never replaced, with or without --force.
     std::fs::create_dir(dir.path().join("keep")).unwrap();
     std::fs::write(dir.path().join("keep/precious.txt"), "data").unwrap();
-    let o = tdadp(
-        &["run", "paper", "--out", "keep", "--set", "steps=100"],
-        dir.path(),
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("--force"));
-    assert_eq!(
-        std::fs::read_to_string(dir.path().join("keep/precious.txt")).unwrap(),
-        "data"
-    );
+    for force in [false, true] {
+        let mut args = vec!["run", "paper", "--out", "keep", "--set", "steps=100"];
+        if force {
+            args.push("--force");
+        }
+        let o = tdadp(&args, dir.path());
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("not written by tdadp"),
+            "{}",
+            stderr(&o)
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("keep/precious.txt")).unwrap(),
+            "data"
+        );
+    }
+    // Nor a file.
+    std::fs::write(dir.path().join("afile"), "mine").unwrap();
     let o = tdadp(
         &[
             "run",
             "paper",
             "--out",
-            "keep",
+            "afile",
             "--set",
             "steps=100",
             "--force",
         ],
         dir.path(),
     );
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(
-        dir.path().join("keep/summary.json").is_file()
-            && !dir.path().join("keep/precious.txt").exists()
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("afile")).unwrap(),
+        "mine"
     );
+    // A folder tdadp wrote is refused without --force and replaced with it.
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", "paper", "--out", "mine", "--set", "steps=100"];
+        args.extend_from_slice(extra);
+        tdadp(&args, dir.path())
+    };
+    assert_eq!(run(&[]).status.code(), Some(0));
+    let o = run(&[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--force"));
+    let o = run(&["--force"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(dir.path().join("mine/summary.json").is_file());
     // Without --out, a second run goes next to the first instead of over it.
     for _ in 0..2 {
         assert_eq!(
@@ -447,8 +470,9 @@ fn compare_writes_a_table_with_every_variant() {
         &std::fs::read_to_string(dir.path().join("cmp/compare.json")).unwrap(),
     )
     .unwrap();
-    assert_eq!(doc["seeds"], 2);
-    assert_eq!(doc["variants"].as_array().unwrap().len(), 12);
+    assert_eq!(doc["comparison"]["seeds"].as_array().unwrap().len(), 2);
+    assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 12);
+    assert!(doc["schema_version"].is_number());
     for f in ["compare.md", "compare_errors.png", "compare_torques.png"] {
         assert!(dir.path().join("cmp").join(f).is_file(), "missing {f}");
     }

@@ -58,7 +58,7 @@ fn results_are_byte_identical_whatever_the_number_of_jobs() {
         String::from_utf8_lossy(&tdadp(&["sweep", "s.toml", "--out", "j1"], dir.path()).stdout)
             .into_owned();
     assert!(
-        stdout.contains("| adp | tail_rms_1 |") && stdout.contains("| pid |"),
+        stdout.contains("| adp | tail_rms_v |") && stdout.contains("| pid |"),
         "{stdout}"
     );
 }

@@ -75,6 +75,7 @@ pub mod config;
 pub mod control;
 pub mod delay;
 pub mod error;
+pub mod experiment;
 mod kernels;
 pub mod learning;
 pub mod lq;

@@ -152,6 +152,14 @@ pub trait Plant: Send + Sync {
     fn dt_s(&self) -> Real;
     /// Column names of the state components (e.g. `v`, `omega`).
     fn state_names(&self) -> Vec<String>;
+    /// Units of the state components, as tables print them (default `-`).
+    fn state_units(&self) -> Vec<String> {
+        vec!["-".into(); self.state_dim()]
+    }
+    /// Unit of the inputs, as tables print it (default `-`).
+    fn input_unit(&self) -> String {
+        "-".into()
+    }
     /// ξ(0).
     fn initial_state(&self) -> Vec<Real>;
     /// Length of the auxiliary internal state (0 if none).

@@ -295,6 +295,12 @@ impl Plant for Wmr {
     fn state_names(&self) -> Vec<String> {
         vec!["v".into(), "omega".into()]
     }
+    fn state_units(&self) -> Vec<String> {
+        vec!["m/s".into(), "rad/s".into()]
+    }
+    fn input_unit(&self) -> String {
+        "N·m".into()
+    }
     fn initial_state(&self) -> Vec<Real> {
         self.initial_state.to_vec()
     }

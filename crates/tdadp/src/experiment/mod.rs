@@ -1,0 +1,162 @@
+//! Experiments: runs, comparisons of controllers and parameter sweeps, as library calls with
+//! typed results (no files: `tdadp-output` writes them, the CLI and the Python package call
+//! both).
+//!
+//! - [`run`]: one scenario to the end, with progress; [`RunSummary`] is its metrics, sized by
+//!   the plant's channel count;
+//! - [`compare`]: a catalogue of controller variants on one scenario over several seeds,
+//!   with tuned baselines and variants of the caller's;
+//! - [`sweep`]: a grid and/or seeded random draws over scenario keys, numbered so that run i
+//!   depends on i alone (resumable, shardable, the same bytes whatever the thread count).
+//!
+//! A controller of your own runs wherever a built-in one does: give a [`ControllerFactory`]
+//! (any `Fn(&ControllerContext) -> Result<Built, ConfigError>`), which is built from the same
+//! context, seeds included, as the scenario's own controller.
+//!
+//! ```
+//! use tdadp::control::{Built, open_loop::OpenLoop};
+//! use tdadp::experiment::{self, ControllerSource};
+//! let checked = tdadp::scenario::presets::find("paper-pid").unwrap()
+//!     .checked_with(&[("steps", "1000")]).unwrap();
+//! let zero = ControllerSource::custom("zero", |ctx: &tdadp::control::ControllerContext<'_>| {
+//!     let m = ctx.input_dim;
+//!     Ok(Built::new(Box::new(OpenLoop { dt_s: ctx.dt_s, times_s: vec![0.0], torques: vec![vec![0.0; m]] })))
+//! });
+//! let run = experiment::run(&checked, &zero, &experiment::RunOptions::default()).unwrap();
+//! assert_eq!(run.summary.tail_rms.len(), 2);
+//! ```
+
+pub mod compare;
+mod summary;
+pub mod sweep;
+
+pub use summary::RunSummary;
+
+use crate::control::{Built, ControllerContext, Weights};
+use crate::error::ConfigError;
+use crate::scenario::CheckedScenario;
+use crate::sim::RunResult;
+use std::sync::Arc;
+
+/// Reports the progress of long work: the CLI draws a bar from it, Python prints it.
+pub trait Progress: Sync {
+    /// The work is `total` units (steps of a run, or runs).
+    fn start(&self, _total: u64) {}
+    /// `n` more units are done.
+    fn advance(&self, _n: u64) {}
+}
+
+/// No progress reporting.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoProgress;
+
+impl Progress for NoProgress {}
+
+/// Builds a controller from the context a scenario gives its controller.
+pub trait ControllerFactory: Send + Sync {
+    /// The controller for this context (its plant, sampling period, reference, model, seed).
+    fn build(&self, ctx: &ControllerContext<'_>) -> Result<Built, ConfigError>;
+}
+
+impl<F> ControllerFactory for F
+where
+    F: Fn(&ControllerContext<'_>) -> Result<Built, ConfigError> + Send + Sync,
+{
+    fn build(&self, ctx: &ControllerContext<'_>) -> Result<Built, ConfigError> {
+        self(ctx)
+    }
+}
+
+/// Which controller an experiment runs on a scenario.
+#[derive(Clone)]
+pub enum ControllerSource {
+    /// The scenario's own `[controller]`.
+    Scenario,
+    /// A controller of the caller's, with its name.
+    Custom {
+        /// Name in tables and file names.
+        name: String,
+        /// How to build it.
+        factory: Arc<dyn ControllerFactory>,
+    },
+}
+
+impl ControllerSource {
+    /// A custom controller called `name`, built by `factory`.
+    pub fn custom(name: impl Into<String>, factory: impl ControllerFactory + 'static) -> Self {
+        ControllerSource::Custom {
+            name: name.into(),
+            factory: Arc::new(factory),
+        }
+    }
+}
+
+impl std::fmt::Debug for ControllerSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ControllerSource::Scenario => write!(f, "Scenario"),
+            ControllerSource::Custom { name, .. } => write!(f, "Custom({name})"),
+        }
+    }
+}
+
+/// How to run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Record the trajectory (every `output.record_every` steps of the scenario).
+    pub record: bool,
+    /// Start the scenario's learning controller from these weights (a warm start).
+    pub weights: Option<Weights>,
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// Everything the simulation produced.
+    pub result: RunResult,
+    /// Its metrics in the shape of a table row.
+    pub summary: RunSummary,
+}
+
+/// Steps between two progress reports of a run.
+const PROGRESS_CHUNK: usize = 2000;
+
+/// Runs `checked` under `source` to the end.
+pub fn run(
+    checked: &CheckedScenario,
+    source: &ControllerSource,
+    options: &RunOptions,
+) -> Result<RunOutput, ConfigError> {
+    run_with_progress(checked, source, options, &NoProgress)
+}
+
+/// [`run`], reporting steps done to `progress`.
+pub fn run_with_progress(
+    checked: &CheckedScenario,
+    source: &ControllerSource,
+    options: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunOutput, ConfigError> {
+    let mut sim = match source {
+        ControllerSource::Scenario => {
+            checked.build_with_weights(options.record, options.weights.as_ref())?
+        }
+        ControllerSource::Custom { factory, .. } => {
+            checked.build_with_controller(options.record, |ctx| factory.build(ctx))?
+        }
+    };
+    progress.start(sim.steps_planned() as u64);
+    while !sim.is_finished() {
+        let before = sim.steps_done();
+        sim.run_for(PROGRESS_CHUNK);
+        progress.advance((sim.steps_done() - before) as u64);
+        if sim.steps_done() == before {
+            break;
+        }
+    }
+    let result = sim.finish();
+    Ok(RunOutput {
+        summary: RunSummary::of(&result),
+        result,
+    })
+}
