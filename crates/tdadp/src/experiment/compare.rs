@@ -386,11 +386,7 @@ fn with(
 ) -> Result<CheckedScenario, ConfigError> {
     let mut o = overrides.to_vec();
     o.push(("seed".into(), Value::Integer(seed as i64)));
-    let mut table = base.to_table();
-    for (key, value) in &o {
-        crate::config::set_dotted(&mut table, key, value.clone())?;
-    }
-    Scenario::from_table(table)?.check()
+    base.with_overrides(&o)?.check()
 }
 
 /// The tail RMS of channel `c`, infinity if the run diverged or failed.

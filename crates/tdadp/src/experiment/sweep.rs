@@ -26,7 +26,7 @@
 //! only when they are exactly what this sweep's run would write ([`Sweep::parse_rows`]).
 
 use super::{ControllerSource, RunOptions, RunSummary};
-use crate::config::{parse_table, set_dotted, truncated};
+use crate::config::{parse_table, truncated};
 use crate::error::ConfigError;
 use crate::scenario::{CheckedScenario, Scenario};
 use crate::sim::{Termination, Trajectory};
@@ -193,6 +193,39 @@ fn collect_zips(table: &Table, out: &mut Vec<(Vec<String>, Axis)>) -> Result<(),
     Ok(())
 }
 
+/// The `[controllers]` of a sweep (name → the `[controller]` table of a preset or file), or the
+/// base scenario's own controller.
+fn read_controllers(
+    value: Option<Value>,
+    base: &Scenario,
+    load: &dyn Fn(&str) -> Result<Scenario, ConfigError>,
+) -> Result<Vec<(String, Value)>, ConfigError> {
+    let mut controllers = Vec::new();
+    match value {
+        Some(Value::Table(c)) => {
+            for (name, v) in c {
+                let source = v.as_str().ok_or_else(|| {
+                    bad(
+                        &format!("controllers.{name}"),
+                        "a preset name or scenario file",
+                    )
+                })?;
+                let table = load(source)?.to_table();
+                controllers.push((name, table["controller"].clone()));
+            }
+        }
+        None => {}
+        Some(_) => return Err(bad("controllers", "a table of name = preset or file")),
+    }
+    if controllers.is_empty() {
+        controllers.push((
+            base.controller.kind().to_string(),
+            base.to_table()["controller"].clone(),
+        ));
+    }
+    Ok(controllers)
+}
+
 /// FNV-1a, for a stable fingerprint of a sweep definition.
 fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
@@ -297,29 +330,7 @@ impl Sweep {
             None => {}
             Some(_) => return Err(bad("zip", "a table of [zip.NAME] groups")),
         }
-        let mut controllers = Vec::new();
-        match t.remove("controllers") {
-            Some(Value::Table(c)) => {
-                for (name, v) in c {
-                    let source = v.as_str().ok_or_else(|| {
-                        bad(
-                            &format!("controllers.{name}"),
-                            "a preset name or scenario file",
-                        )
-                    })?;
-                    let table = load(source)?.to_table();
-                    controllers.push((name, table["controller"].clone()));
-                }
-            }
-            None => {}
-            Some(_) => return Err(bad("controllers", "a table of name = preset or file")),
-        }
-        if controllers.is_empty() {
-            controllers.push((
-                base.controller.kind().to_string(),
-                base.to_table()["controller"].clone(),
-            ));
-        }
+        let controllers = read_controllers(t.remove("controllers"), &base, load)?;
         let (axis_keys, axes): (Vec<Vec<String>>, Vec<Axis>) = axes.into_iter().unzip();
         let fingerprint = format!(
             "{:016x}",
@@ -418,12 +429,9 @@ impl Sweep {
     /// The scenario of run i, checked.
     pub fn scenario(&self, i: usize) -> Result<CheckedScenario, ConfigError> {
         let (c, values) = self.point(i);
-        let mut table = self.base.to_table();
-        set_dotted(&mut table, "controller", self.controllers[c].1.clone())?;
-        for (key, value) in self.keys().iter().zip(values) {
-            set_dotted(&mut table, key, value)?;
-        }
-        Scenario::from_table(table)?.check()
+        let mut overrides = vec![("controller".to_string(), self.controllers[c].1.clone())];
+        overrides.extend(self.keys().into_iter().zip(values));
+        self.base.with_overrides(&overrides)?.check()
     }
 
     /// Builds and checks every run of `runs` before any runs: the first invalid one is an error

@@ -25,16 +25,17 @@ pub use upgrade::upgrade;
 use crate::Real;
 use crate::config::{from_value, non_negative, parse_table, positive, set_dotted, truncated};
 use crate::control::{
-    Built, CONTROLLERS, ControllerContext, ControllerSettings, ModelKnowledge, Weights,
-    controller_kind,
+    Built, CONTROLLERS, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge,
+    Weights,
 };
 use crate::delay::DelayConfig;
 use crate::error::{ConfigError, Warning};
-use crate::plant::{Model, ModelSettings, PLANTS, PlantSettings, plant_kind};
+use crate::plant::{Model, ModelSettings, PLANTS, PlantKind, PlantSettings};
 use crate::reference::ReferenceConfig;
 use crate::seed::{self, stream_seed};
 use crate::sim::{DelayedPlant, MeasurementNoise, PlantSetup, Simulation};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 use toml::{Table, Value};
 
 pub use crate::config::{parse_override_value, set_dotted as set_key};
@@ -98,6 +99,53 @@ impl Default for OutputConfig {
     }
 }
 
+/// The kinds of plant and controller a scenario may name: the built-in ones
+/// ([`Registry::builtin`]), and any a program adds ([`Registry::with_controller`],
+/// [`Registry::with_plant`]) so that its own kinds are read from TOML like the built-in ones.
+#[derive(Debug, Clone)]
+pub struct Registry {
+    plants: Vec<PlantKind>,
+    controllers: Vec<ControllerKind>,
+}
+
+impl Registry {
+    /// The built-in kinds ([`crate::plant::PLANTS`], [`crate::control::CONTROLLERS`]).
+    pub fn builtin() -> Self {
+        Registry {
+            plants: PLANTS.to_vec(),
+            controllers: CONTROLLERS.to_vec(),
+        }
+    }
+
+    /// Adds (or replaces, by name) a controller kind.
+    pub fn with_controller(mut self, kind: ControllerKind) -> Self {
+        self.controllers.retain(|k| k.name != kind.name);
+        self.controllers.push(kind);
+        self
+    }
+
+    /// Adds (or replaces, by name) a plant kind.
+    pub fn with_plant(mut self, kind: PlantKind) -> Self {
+        self.plants.retain(|k| k.name != kind.name);
+        self.plants.push(kind);
+        self
+    }
+
+    fn plant(&self, name: &str) -> Option<&PlantKind> {
+        self.plants.iter().find(|k| k.name == name)
+    }
+
+    fn controller(&self, name: &str) -> Option<&ControllerKind> {
+        self.controllers.iter().find(|k| k.name == name)
+    }
+}
+
+impl Default for Registry {
+    fn default() -> Self {
+        Self::builtin()
+    }
+}
+
 /// A complete scenario, every default filled in. Serializes to TOML that parses back to the
 /// same scenario.
 #[derive(Debug, Clone)]
@@ -130,6 +178,8 @@ pub struct Scenario {
     pub limits: LimitsConfig,
     /// What is recorded.
     pub output: OutputConfig,
+    /// The kinds the scenario was read with (its variants are read with them too).
+    pub registry: Arc<Registry>,
 }
 
 impl PartialEq for Scenario {
@@ -211,6 +261,16 @@ impl Scenario {
         origin: &str,
         overrides: &[(String, Value)],
     ) -> Result<Self, ConfigError> {
+        Self::from_toml_in(text, origin, overrides, Arc::new(Registry::builtin()))
+    }
+
+    /// [`Scenario::from_toml`] with the kinds of `registry`.
+    pub fn from_toml_in(
+        text: &str,
+        origin: &str,
+        overrides: &[(String, Value)],
+        registry: Arc<Registry>,
+    ) -> Result<Self, ConfigError> {
         let mut table = parse_table(text, origin)?;
         if !table.contains_key("schema") {
             return Err(ConfigError::Parse {
@@ -224,11 +284,26 @@ impl Scenario {
         for (key, value) in overrides {
             set_dotted(&mut table, key, value.clone())?;
         }
-        Self::from_table(table)
+        Self::from_table_in(table, registry)
     }
 
     /// Builds a scenario from a TOML table of the current version.
-    pub fn from_table(mut t: Table) -> Result<Self, ConfigError> {
+    pub fn from_table(t: Table) -> Result<Self, ConfigError> {
+        Self::from_table_in(t, Arc::new(Registry::builtin()))
+    }
+
+    /// This scenario with `overrides` (dotted keys, as `--set` gives them), read with the same
+    /// kinds.
+    pub fn with_overrides(&self, overrides: &[(String, Value)]) -> Result<Self, ConfigError> {
+        let mut table = self.to_table();
+        for (key, value) in overrides {
+            set_dotted(&mut table, key, value.clone())?;
+        }
+        Self::from_table_in(table, self.registry.clone())
+    }
+
+    /// [`Scenario::from_table`] with the kinds of `registry`.
+    pub fn from_table_in(mut t: Table, registry: Arc<Registry>) -> Result<Self, ConfigError> {
         match t.remove("schema") {
             Some(Value::Integer(v)) if v == i64::from(SCHEMA_VERSION) => {}
             Some(other) => {
@@ -262,11 +337,12 @@ impl Scenario {
         let steps = take(&mut t, "steps", "")?.unwrap_or(20_000);
         let seed = take(&mut t, "seed", "")?.unwrap_or(0);
         let dt_s = take(&mut t, "dt_s", "")?.unwrap_or(0.001);
-        let (plant, delay) = Self::read_plant(t.remove("plant"))?;
+        let (plant, delay) = Self::read_plant(t.remove("plant"), &registry)?;
         let actuator = take(&mut t, "actuator", "")?.unwrap_or_default();
         let sensor = take(&mut t, "sensor", "")?.unwrap_or_default();
         let reference = take(&mut t, "reference", "")?.unwrap_or_else(|| plant.default_reference());
-        let (controller, model) = Self::read_controller(t.remove("controller"), plant.as_ref())?;
+        let (controller, model) =
+            Self::read_controller(t.remove("controller"), plant.as_ref(), &registry)?;
         let limits = take(&mut t, "limits", "")?.unwrap_or_default();
         let output = take(&mut t, "output", "")?.unwrap_or_default();
         Ok(Scenario {
@@ -284,20 +360,25 @@ impl Scenario {
             model,
             limits,
             output,
+            registry,
         })
     }
 
     fn read_plant(
         value: Option<Value>,
+        registry: &Registry,
     ) -> Result<(Box<dyn PlantSettings>, DelayConfig), ConfigError> {
         let value = value.ok_or_else(|| ConfigError::Parse {
             message: "`plant`: missing (a scenario needs a [plant] table)".into(),
         })?;
         let mut t = section(value, "plant")?;
-        let kinds: Vec<&str> = PLANTS.iter().map(|k| k.name).collect();
+        let kinds: Vec<&str> = registry.plants.iter().map(|k| k.name).collect();
         let kind = kind_of(&mut t, "plant", &kinds)?;
         let delay = take(&mut t, "delay", "plant")?.unwrap_or_default();
-        let read = plant_kind(&kind).expect("kind_of checked the name").read;
+        let read = registry
+            .plant(&kind)
+            .expect("kind_of checked the name")
+            .read;
         Ok((read(Value::Table(t), "plant")?, delay))
     }
 
@@ -305,15 +386,17 @@ impl Scenario {
     fn read_controller(
         value: Option<Value>,
         plant: &dyn PlantSettings,
+        registry: &Registry,
     ) -> Result<(Box<dyn ControllerSettings>, Option<Box<dyn ModelSettings>>), ConfigError> {
         let value = value.ok_or_else(|| ConfigError::Parse {
             message: "`controller`: missing (a scenario needs a [controller] table)".into(),
         })?;
         let mut t = section(value, "controller")?;
-        let kinds: Vec<&str> = CONTROLLERS.iter().map(|k| k.name).collect();
+        let kinds: Vec<&str> = registry.controllers.iter().map(|k| k.name).collect();
         let kind = kind_of(&mut t, "controller", &kinds)?;
         let model = t.remove("model");
-        let read = controller_kind(&kind)
+        let read = registry
+            .controller(&kind)
             .expect("kind_of checked the name")
             .read;
         let controller = read(Value::Table(t), "controller")?;

@@ -410,64 +410,24 @@ impl AdpTracker {
         }
     }
 
-    /// The costlier diagnostics, on a fixed schedule: the excitation measure needs an
-    /// eigen-decomposition (O(L³)), every 5000 steps; the Bellman residual over the window
-    /// (O(L · window)), with the learned and with the initial weights on the same window (their
-    /// ratio is what learning bought), every 10 critic updates. Between, the last values hold.
-    fn refresh_diagnostics(&mut self, k: usize) {
-        if k.is_multiple_of(5000) {
-            for (ch, x) in self.channels.iter_mut().zip(&mut self.excitation) {
-                *x = ch.critic.excitation();
-            }
+    /// A fresh episode: the histories restart from the current sample.
+    fn restart_histories(&mut self, x: &[Real]) {
+        for _ in 0..=self.states.max_delay() {
+            self.states.push(x);
+            self.errors.push(&self.e);
         }
-        if self.updates % 10 == 1 {
-            for i in 0..self.n {
-                let critic = &self.channels[i].critic;
-                self.residual[i] = critic.residual_rms();
-                self.residual_initial[i] = critic.residual_rms_with(&self.initial_critic[i]);
-            }
+        self.tau.fill(0.0);
+        for _ in 0..=self.commands.max_delay() {
+            self.commands.push(&self.tau);
+            self.feedbacks.push(&self.tau);
         }
-    }
-}
-
-impl Controller for AdpTracker {
-    fn name(&self) -> &str {
-        "adp-tracker"
+        self.prediction.copy_from_slice(x);
+        self.ident_error_prev.fill(0.0);
     }
 
-    fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
-        let n = self.n;
-        let k = obs.step;
-        let x = obs.state;
-        let (t1, t2) = self.settings.delay_estimates;
-        if obs.new_episode {
-            // An excitation reset: the histories restart from the new state.
-            self.have_previous = false;
-        }
-        self.xd.copy_from_slice(self.desired.get(obs.reference, k));
-        for i in 0..n {
-            self.e[i] = x[i] - self.xd[i];
-        }
-        if !self.have_previous {
-            // A fresh episode: histories restart from the current sample.
-            for _ in 0..=self.states.max_delay() {
-                self.states.push(x);
-                self.errors.push(&self.e);
-            }
-            self.tau.fill(0.0);
-            for _ in 0..=self.commands.max_delay() {
-                self.commands.push(&self.tau);
-                self.feedbacks.push(&self.tau);
-            }
-            self.prediction.copy_from_slice(x);
-            self.ident_error_prev.fill(0.0);
-        }
-        // 1. Identifier error ξ̃(k) = ξ(k) − ξ̂(k).
-        for i in 0..n {
-            self.ident_error[i] = x[i] - self.prediction[i];
-        }
-        // Bases at e(k) (and z(k)), needed by learning and control alike.
-        for i in 0..n {
+    /// The bases at e(k), needed by learning and control alike.
+    fn evaluate_bases(&mut self) {
+        for i in 0..self.n {
             let ch = &self.channels[i];
             // φ_ce and its Jacobian share their exponentials; a resistance basis identical to
             // the action's is not evaluated (nor stored) at all: φ_a and its history serve both.
@@ -485,10 +445,13 @@ impl Controller for AdpTracker {
                 }
             }
         }
-        if self.have_previous {
-            self.learn(k);
-        }
-        // 8. τ̂_e(k) (55), Δ̂(k) = Δ̂_e(e(k)) (68).
+    }
+
+    /// Step 8: τ̂_e(k) (55), Δ̂(k) = Δ̂_e(e(k)) (68), the feedforward (66) on the desired
+    /// trajectory previewed by p samples, and the total τ(k) of eq. (67) (with probing noise).
+    fn command(&mut self, obs: &Observation<'_>) {
+        let (n, k) = (self.n, obs.step);
+        let t1 = self.settings.delay_estimates.0;
         for i in 0..n {
             let ch = &self.channels[i];
             ch.action.predict(&self.phi_a[i], &mut self.tau_e[i..=i]);
@@ -499,7 +462,6 @@ impl Controller for AdpTracker {
             };
             ch.resistance.predict(phi_r, &mut self.dhat[i..=i]);
         }
-        // Feedforward (66) on the desired trajectory, previewed by p samples.
         let p = self.settings.preview_steps;
         self.work
             .copy_from_slice(self.desired.get(obs.reference, k + p));
@@ -534,8 +496,13 @@ impl Controller for AdpTracker {
                 self.tau[i] += self.settings.noise_amplitude * s;
             }
         }
-        command[..n].copy_from_slice(&self.tau);
-        // 9. Prediction ξ̂(k+1), eq. (63), with the command the plant is believed to receive.
+    }
+
+    /// Step 9: the prediction ξ̂(k+1), eq. (63), with the command the plant is believed to
+    /// receive (τ(k − T̂2), saturated to the known limit).
+    fn predict(&mut self, x: &[Real]) {
+        let n = self.n;
+        let (t1, t2) = self.settings.delay_estimates;
         self.states.push(x);
         self.commands.push(&self.tau);
         let x_del = self.states.delayed(t1);
@@ -562,18 +529,73 @@ impl Controller for AdpTracker {
             self.prediction[i] = base + self.target[i] + f_hat + self.dhat[i]
                 - self.settings.identifier_gain * self.ident_error[i];
         }
-        // 10. Push the histories of the sample k (the learners' "k − 1" at the next step).
+    }
+
+    /// Step 10: the histories of the sample k (the learners' "k − 1" at the next step).
+    fn push_sample(&mut self) {
         self.errors.push(&self.e);
         self.feedbacks.push(&self.tau_e);
         self.dhat_prev.copy_from_slice(&self.dhat);
         self.ident_error_prev.copy_from_slice(&self.ident_error);
-        for i in 0..n {
+        for i in 0..self.n {
             std::mem::swap(&mut self.phi_c[i], &mut self.phi_c_prev[i]);
             self.phi_a_hist[i].push(&self.phi_a[i]);
             if !self.channels[i].resistance_shares_action_basis {
                 self.phi_r_hist[i].push(&self.phi_r[i]);
             }
         }
+    }
+
+    /// The costlier diagnostics, on a fixed schedule: the excitation measure needs an
+    /// eigen-decomposition (O(L³)), every 5000 steps; the Bellman residual over the window
+    /// (O(L · window)), with the learned and with the initial weights on the same window (their
+    /// ratio is what learning bought), every 10 critic updates. Between, the last values hold.
+    fn refresh_diagnostics(&mut self, k: usize) {
+        if k.is_multiple_of(5000) {
+            for (ch, x) in self.channels.iter_mut().zip(&mut self.excitation) {
+                *x = ch.critic.excitation();
+            }
+        }
+        if self.updates % 10 == 1 {
+            for i in 0..self.n {
+                let critic = &self.channels[i].critic;
+                self.residual[i] = critic.residual_rms();
+                self.residual_initial[i] = critic.residual_rms_with(&self.initial_critic[i]);
+            }
+        }
+    }
+}
+
+impl Controller for AdpTracker {
+    fn name(&self) -> &str {
+        "adp-tracker"
+    }
+
+    fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
+        let k = obs.step;
+        if obs.new_episode {
+            // An excitation reset: the histories restart from the new state.
+            self.have_previous = false;
+        }
+        self.xd.copy_from_slice(self.desired.get(obs.reference, k));
+        for i in 0..self.n {
+            self.e[i] = obs.state[i] - self.xd[i];
+        }
+        if !self.have_previous {
+            self.restart_histories(obs.state);
+        }
+        // 1. Identifier error ξ̃(k) = ξ(k) − ξ̂(k).
+        for i in 0..self.n {
+            self.ident_error[i] = obs.state[i] - self.prediction[i];
+        }
+        self.evaluate_bases();
+        if self.have_previous {
+            self.learn(k);
+        }
+        self.command(obs);
+        command[..self.n].copy_from_slice(&self.tau);
+        self.predict(obs.state);
+        self.push_sample();
         self.have_previous = true;
         self.refresh_diagnostics(k);
     }

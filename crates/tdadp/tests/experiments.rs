@@ -1,0 +1,327 @@
+//! The experiments from Rust, without the command line: a plant kind and a controller kind
+//! written here (outside the library, as a user would) are read from TOML through a
+//! registry, checked, and go through run, compare and sweep like built-in ones; a 3-channel
+//! linear plant goes through compare (the WMR-only variants listed as skipped, with the reason)
+//! and sweep; and a controller given as a closure runs on a built-in scenario.
+
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use tdadp::Real;
+use tdadp::control::{
+    Built, Controller, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge,
+    Observation, Weights, read_settings,
+};
+use tdadp::error::{ConfigError, Warning};
+use tdadp::experiment::compare::{CompareOptions, Variant, compare};
+use tdadp::experiment::sweep::Sweep;
+use tdadp::experiment::{self, ControllerSource, RunOptions};
+use tdadp::plant::linear::{LinearModelConfig, LinearPlant};
+use tdadp::plant::{ModelSettings, Plant, PlantKind, PlantSettings};
+use tdadp::reference::ReferenceConfig;
+use tdadp::scenario::{Registry, Scenario};
+
+/// A test plant: n integrators, x(k+1) = x(k) + T·gain·u(k − T2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Integrators {
+    channels: usize,
+    gain: Real,
+}
+
+impl PlantSettings for Integrators {
+    fn kind(&self) -> &'static str {
+        "integrators"
+    }
+    fn to_table(&self) -> toml::Table {
+        toml::Value::try_from(self)
+            .unwrap()
+            .as_table()
+            .unwrap()
+            .clone()
+    }
+    fn clone_box(&self) -> Box<dyn PlantSettings> {
+        Box::new(self.clone())
+    }
+    fn dims(&self) -> (usize, usize) {
+        (self.channels, self.channels)
+    }
+    fn check(&self) -> Result<Vec<Warning>, ConfigError> {
+        if self.channels == 0 || self.channels > 8 {
+            return Err(ConfigError::invalid(
+                "plant.channels",
+                self.channels,
+                "1 ..= 8",
+            ));
+        }
+        Ok(Vec::new())
+    }
+    fn build(&self, dt_s: Real) -> Box<dyn Plant> {
+        let n = self.channels;
+        Box::new(LinearPlant {
+            a: nalgebra::DMatrix::identity(n, n),
+            b: nalgebra::DMatrix::identity(n, n) * (dt_s * self.gain),
+            x0: nalgebra::DVector::zeros(n),
+            dt_s,
+        })
+    }
+    fn default_reference(&self) -> ReferenceConfig {
+        ReferenceConfig::Zero(Default::default())
+    }
+    fn read_model(
+        &self,
+        _value: Option<toml::Value>,
+        _path: &str,
+    ) -> Result<Box<dyn ModelSettings>, ConfigError> {
+        let n = self.channels;
+        let eye = |s: Real| {
+            (0..n)
+                .map(|i| (0..n).map(|j| if i == j { s } else { 0.0 }).collect())
+                .collect()
+        };
+        Ok(Box::new(LinearModelConfig {
+            a: eye(1.0),
+            b: eye(0.001 * self.gain),
+        }))
+    }
+}
+
+/// A test controller: τ_i = gain · (ξ_d,i − ξ_i).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProportionalSettings {
+    gain: Real,
+}
+
+struct Proportional {
+    gain: Real,
+    desired: Vec<Real>,
+}
+
+impl Controller for Proportional {
+    fn name(&self) -> &str {
+        "proportional"
+    }
+    fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
+        obs.reference.desired(obs.step, &mut self.desired);
+        for (i, u) in command.iter_mut().enumerate() {
+            *u = self.gain * (self.desired[i] - obs.state[i]);
+        }
+    }
+}
+
+impl ControllerSettings for ProportionalSettings {
+    fn kind(&self) -> &'static str {
+        "proportional"
+    }
+    fn to_table(&self) -> toml::Table {
+        toml::Value::try_from(self)
+            .unwrap()
+            .as_table()
+            .unwrap()
+            .clone()
+    }
+    fn clone_box(&self) -> Box<dyn ControllerSettings> {
+        Box::new(self.clone())
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+    fn knowledge(&self) -> ModelKnowledge {
+        ModelKnowledge::None
+    }
+    fn check(&self, _ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
+        if !(self.gain.is_finite() && self.gain >= 0.0) {
+            return Err(ConfigError::invalid("controller.gain", self.gain, "≥ 0"));
+        }
+        Ok(Vec::new())
+    }
+    fn build(
+        &self,
+        ctx: &ControllerContext<'_>,
+        _weights: Option<&Weights>,
+    ) -> Result<Built, ConfigError> {
+        Ok(Built::new(Box::new(Proportional {
+            gain: self.gain,
+            desired: vec![0.0; ctx.state_dim],
+        })))
+    }
+}
+
+fn registry() -> Arc<Registry> {
+    Arc::new(
+        Registry::builtin()
+            .with_plant(PlantKind {
+                name: "integrators",
+                summary: "n integrators (a test plant)",
+                read: tdadp::plant::read_settings::<Integrators>,
+            })
+            .with_controller(ControllerKind {
+                name: "proportional",
+                summary: "a proportional law (a test controller)",
+                read: read_settings::<ProportionalSettings>,
+            }),
+    )
+}
+
+const CUSTOM: &str = r#"
+schema = 2
+name = "custom"
+steps = 2000
+dt_s = 0.001
+[plant]
+kind = "integrators"
+channels = 3
+gain = 2.0
+[plant.delay]
+input_min = 5
+input_max = 5
+input_nominal = 5
+[reference]
+kind = "constant"
+value = [1.0, -1.0, 0.5]
+[controller]
+kind = "proportional"
+gain = 20.0
+"#;
+
+#[test]
+fn a_plant_and_a_controller_of_the_users_read_check_and_run_like_built_in_ones() {
+    let s = Scenario::from_toml_in(CUSTOM, "custom", &[], registry()).unwrap();
+    // Unknown keys of the user's kinds are rejected with the keys valid there.
+    let bad = [("controller.colour".to_string(), toml::Value::Integer(1))];
+    let err = Scenario::from_toml_in(CUSTOM, "custom", &bad, registry())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("controller.colour") && err.contains("gain"),
+        "{err}"
+    );
+    // The built-in registry does not know them.
+    assert!(Scenario::from_toml(CUSTOM, "custom", &[]).is_err());
+    let checked = s.check().unwrap();
+    let run = experiment::run(
+        &checked,
+        &ControllerSource::Scenario,
+        &RunOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(run.summary.channels, ["x1", "x2", "x3"]);
+    // A stable proportional loop (pole 1 − T·gain·k = 0.96 per step, a 5-step delay) settles
+    // on the constant reference: after 1500 steps the error is far below 1e-6 of its start.
+    for c in 0..3 {
+        assert!(run.summary.tail_max[c].unwrap() < 1e-6, "{:?}", run.summary);
+    }
+    // The resolved TOML reads back to the same scenario with the same registry.
+    let again =
+        Scenario::from_toml_in(&checked.scenario().to_toml(), "again", &[], registry()).unwrap();
+    assert!(again == *checked.scenario());
+}
+
+#[test]
+fn a_three_channel_plant_goes_through_compare_and_sweep() {
+    let s = Scenario::from_toml_in(CUSTOM, "custom", &[], registry()).unwrap();
+    let checked = s.check().unwrap();
+    // A closure controller as an extra variant beside the scenario's own (none of the
+    // catalogue applies: the ADP variants need the tracker, the PID a wmr plant).
+    let zero = ControllerSource::custom("zero", |ctx: &ControllerContext<'_>| {
+        Ok(Built::new(Box::new(Proportional {
+            gain: 0.0,
+            desired: vec![0.0; ctx.state_dim],
+        })))
+    });
+    let own = Variant {
+        name: "scenario".into(),
+        learning: "–".into(),
+        knowledge: ModelKnowledge::None,
+        source: tdadp::experiment::compare::VariantSource::Overrides(vec![]),
+    };
+    let options = CompareOptions {
+        seeds: 2,
+        extra: vec![
+            own,
+            Variant::custom("zero", "–", ModelKnowledge::None, zero),
+        ],
+        record_every: 10,
+    };
+    let c = compare(&checked, &options).unwrap();
+    assert_eq!(c.channels.len(), 3);
+    let names: Vec<&str> = c.variants.iter().map(|v| v.name.as_str()).collect();
+    assert_eq!(names, ["scenario", "zero"]);
+    for skipped in ["adp-*", "pid", "pid-preview", "feedforward-only"] {
+        let s = c.skipped.iter().find(|s| s.name == skipped).unwrap();
+        assert!(!s.reason.is_empty());
+    }
+    // The table has a column per channel; the zero controller leaves the error at the
+    // reference: tail RMS |ξ_d| = 1, 1, 0.5 exactly (the plant starts at 0 and never moves).
+    let md = c.markdown();
+    assert!(md.contains("tail RMS e_x3"), "{md}");
+    let zero_row = &c.variants[1];
+    for (ch, want) in [1.0, 1.0, 0.5].iter().enumerate() {
+        let got = zero_row.tail_rms(ch).mean.unwrap();
+        assert!((got - want).abs() < 1e-12, "channel {ch}: {got}");
+    }
+    // A sweep over the controller's gain, with a zipped axis of two keys.
+    let text = r#"
+base = "custom"
+[parameters]
+"controller.gain" = [5.0, 20.0]
+[zip.reference]
+"reference.value" = [[1.0, 1.0, 1.0], [2.0, 2.0, 2.0]]
+"plant.gain" = [2.0, 1.0]
+"#;
+    let base = checked.scenario().clone();
+    let sweep = Sweep::from_toml(text, "s.toml", &|_| Ok(base.clone())).unwrap();
+    assert_eq!(sweep.total(), 4);
+    sweep.validate(0..4).unwrap();
+    let header = sweep.header();
+    for col in [
+        "reference.value",
+        "plant.gain",
+        "tail_rms_x1",
+        "tail_rms_x3",
+    ] {
+        assert!(header.split(',').any(|c| c == col), "{header}");
+    }
+    let (row, _) = sweep.run(3).unwrap();
+    assert!(row.line.starts_with("3,proportional,20,"), "{}", row.line);
+    // A row read back is accepted only if it is exactly this sweep's run.
+    let text = format!("{header}\n{}\n3,proportional,5.0,garbage\n", row.line);
+    let (rows, _) = sweep.parse_rows(&text).unwrap();
+    assert_eq!(rows.len(), 1);
+}
+
+#[test]
+fn a_closure_controller_runs_on_a_built_in_scenario_with_its_delays_and_reference() {
+    let checked = tdadp::scenario::presets::find("paper-pid")
+        .unwrap()
+        .checked_with(&[("steps", "3000")])
+        .unwrap();
+    // The scenario's context: the WMR's 2 channels, its sampling period, the paper reference
+    // and the nominal model (a controller that uses one).
+    let seen = Arc::new(std::sync::Mutex::new(None));
+    let record = seen.clone();
+    let source = ControllerSource::custom("p", move |ctx: &ControllerContext<'_>| {
+        *record.lock().unwrap() = Some((ctx.state_dim, ctx.dt_s, ctx.measurement_names.clone()));
+        Ok(Built::new(Box::new(Proportional {
+            gain: 5.0,
+            desired: vec![0.0; ctx.state_dim],
+        })))
+    });
+    let run = experiment::run(
+        &checked,
+        &source,
+        &RunOptions {
+            record: true,
+            weights: None,
+        },
+    )
+    .unwrap();
+    let (n, dt, measurements) = seen.lock().unwrap().clone().unwrap();
+    assert_eq!((n, dt), (2, 0.001));
+    assert_eq!(measurements, ["lug_phase_1_rad", "lug_phase_2_rad"]);
+    // The trajectory has the scenario's delays (10..14 samples) and the pose of a unicycle.
+    let t = run.result.trajectory.unwrap();
+    let delays = t.column("input_delay").unwrap();
+    assert!(delays.iter().all(|d| (10.0..=14.0).contains(d)));
+    assert!(t.column("x_m").is_some());
+}
