@@ -25,6 +25,7 @@ pub fn csv(c: &Comparison) -> String {
     }
     cols.push("peak_input".into());
     cols.push("rms_input".into());
+    cols.push("schema_version".into());
     let mut out = cols.join(",") + "\n";
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
     for v in &c.variants {
@@ -46,6 +47,7 @@ pub fn csv(c: &Comparison) -> String {
             fields.extend(run.rms.iter().map(|x| opt(Some(*x))));
             fields.push(format!("{}", run.peak_input));
             fields.push(format!("{}", run.rms_input));
+            fields.push(SCHEMA_VERSION.to_string());
             let _ = writeln!(out, "{}", fields.join(","));
         }
     }

@@ -33,7 +33,7 @@ fn plant_step(c: &mut Criterion) {
     let (x, xd, u) = ([1.2, 0.3], [1.19, 0.29], [1.3, 1.1]);
     let (mut next, mut aux, mut sig) = ([0.0; 2], [0.0; 2], [0.0; 3]);
     let mut k = 0;
-    c.bench_function("plant step (WMR, eq. 72)", |b| {
+    c.bench_function("plant step (WMR, eq. (72))", |b| {
         b.iter(|| {
             k += 1;
             let input = PlantInput {

@@ -368,13 +368,6 @@ pub fn matrix(rows: &[Vec<Real>]) -> DMatrix<Real> {
     DMatrix::from_fn(n, m, |i, j| rows[i][j])
 }
 
-/// A matrix as rows (for the resolved scenario and reports).
-pub fn rows_of(m: &DMatrix<Real>) -> Vec<Vec<Real>> {
-    (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-        .collect()
-}
-
 /// Symmetric within rounding, and its smallest eigenvalue ≥ 0 (`strict`: > 0).
 pub fn check_definite(key: &str, m: &DMatrix<Real>, strict: bool) -> Result<(), ConfigError> {
     let scale = m.norm();
@@ -433,16 +426,10 @@ pub fn per_channel<T: std::fmt::Debug>(key: &str, v: &[T], n: usize) -> Result<(
     }
 }
 
-/// A value as text for an error message, cut to 60 characters.
-pub fn truncated(text: &str) -> String {
-    const MAX: usize = 60;
-    if text.chars().count() <= MAX {
-        text.to_string()
-    } else {
-        let head: String = text.chars().take(MAX - 1).collect();
-        format!("{head}…")
-    }
-}
+pub use crate::error::truncated;
+
+/// How a kind (of plant, of controller) reads its settings from the table at a dotted path.
+pub type ReadSettings<T> = fn(toml::Value, &str) -> Result<Box<T>, ConfigError>;
 
 /// Parses TOML text into a table; a syntax error names the line and column.
 pub fn parse_table(text: &str, origin: &str) -> Result<Table, ConfigError> {

@@ -34,8 +34,8 @@ impl ConfigError {
         allowed: impl Into<String>,
     ) -> Self {
         ConfigError::Invalid {
-            key: crate::config::truncated(&key.into()),
-            value: crate::config::truncated(&value.to_string()),
+            key: truncated(&key.into()),
+            value: truncated(&value.to_string()),
             allowed: allowed.into(),
         }
     }
@@ -70,4 +70,15 @@ pub struct Warning {
     pub key: String,
     /// What is wrong and why it matters.
     pub message: String,
+}
+
+/// A value as text for an error message, cut to 60 characters.
+pub fn truncated(text: &str) -> String {
+    const MAX: usize = 60;
+    if text.chars().count() <= MAX {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(MAX - 1).collect();
+        format!("{head}…")
+    }
 }

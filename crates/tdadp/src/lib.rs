@@ -12,22 +12,28 @@
 //! controlled by neural networks that learn while they control, with the wheeled mobile robot
 //! (WMR) on deformable soil of the paper's Section V as the flagship plant.
 //!
-//! ## Layout
+//! ## Layout: floors, each using only the floors below it
 //!
-//! | module | what |
-//! |---|---|
-//! | [`plant`] | the [`plant::Plant`] trait; the WMR (eq. 70–73), soil and slope; linear plants |
-//! | [`delay`] | ring-buffer delay lines, bounded time-varying delay profiles |
-//! | [`approx`] | bases (Gaussian RBF, zero-shifted, quadratic, linear) with Jacobians |
-//! | [`learning`] | the update laws: critic (21–22, 53), action/resistance (28, 37, 56, 59), identifier (65) |
-//! | [`lq`] | Riccati references (LQR, LQ game, Lyapunov) |
-//! | [`mod@reference`] | desired trajectories (the paper's v_d = 1.2, ω_d = 1.2 cos(kT), …) |
-//! | [`control`] | the [`control::Controller`] trait; ADP regulator and tracker, PID baseline, open loop |
-//! | [`sim`] | the closed loop, termination, trajectories |
-//! | [`metrics`] | RMS/IAE/max tracking error per channel and window, control effort |
-//! | [`scenario`] | TOML scenarios: parse, check, build; built-in presets |
+//! | floor | module | what |
+//! |---|---|---|
+//! | experiments | [`experiment`] | run, compare (variant catalogue, tuned baselines), sweep (numbering, validation, resume rows, aggregation) |
+//! | file format | [`scenario`] | TOML scenarios: parse through a [`scenario::Registry`] of kinds, check, build; presets; version upgrade |
+//! | closed loop | [`sim`] | the executor, [`sim::DelayedPlant`] (eq. (1) with the true delays), observers (metrics, recorder, learning log) |
+//! | controllers | [`control`] | the [`control::Controller`] trait; one module per kind with its settings, checks and builder: ADP tracker and regulator, PID, open loop; design helpers |
+//! | systems and learning | [`plant`] | the [`plant::Plant`] trait and nominal [`plant::Model`]s; the WMR (eq. (70)–(73)), soil and slope; linear plants |
+//! | | [`delay`] | ring-buffer delay lines, bounded time-varying delay profiles |
+//! | | [`mod@reference`] | desired trajectories (the paper's v_d = 1.2, ω_d = 1.2 cos(kT), …) |
+//! | | [`approx`] | bases (Gaussian RBF, zero-shifted, quadratic, linear) with Jacobians |
+//! | | [`learning`] | the update laws: critic eq. (21)–(22), (53); action and resistance eq. (28), (37), (56), (59); identifier eq. (65) |
+//! | foundations | [`config`] | reading settings: typed values, kinded sections, errors that name the key |
+//! | | [`metrics`] | RMS/IAE/max tracking error per channel and window, control effort |
+//! | | [`lq`] | Riccati references (LQR, LQ game, Lyapunov) |
+//! | | [`seed`], [`error`] | seed streams; typed errors |
 //!
-//! The hot loops of a step (the Gaussians, the critic's window sweep of eq. 22) are vector
+//! `tests/architecture.rs` checks the floors from the sources (no module uses one above it,
+//! none two use each other).
+//!
+//! The hot loops of a step (the Gaussians, the critic's window sweep of eq. (22)) are vector
 //! kernels in the private module `kernels`, chosen for the CPU at run time; they give the same
 //! bits on every machine (docs/method.md §10). [`approx::exp_poly`] is the exponential they use.
 //!
@@ -38,11 +44,11 @@
 //! | eq. (1) | [`sim::Simulation::step`] with [`plant::Plant::step`] |
 //! | eq. (70)–(71) | [`plant::wmr`] (M, A, G, B, F_R, Υ, Γ, Ω), [`plant::terrain`] (T_De) |
 //! | eq. (72)–(73) | [`plant::wmr::Discretization`] |
-//! | eq. (16)–(18), (49)–(52) | [`approx`] bases, [`learning::critic::Critic::value`] |
-//! | eq. (20), (46) | [`control::adp_regulator::StageCost`], [`control::adp_tracker::TrackingCost`] |
-//! | eq. (21)–(22), (53) | [`learning::critic::Critic::update`] |
-//! | eq. (26)–(28), (55)–(56) | [`learning::regression::TargetRegression`] (action) |
-//! | eq. (34)–(37), (58)–(59) | [`learning::regression::TargetRegression`] (resistance) |
+//! | eq. (16)–(18), eq. (49)–(52) | [`approx`] bases, [`learning::critic::Critic::value`] |
+//! | eq. (20), eq. (46) | [`control::adp_regulator::StageCost`], [`control::adp_tracker::TrackingCost`] |
+//! | eq. (21)–(22), eq. (53) | [`learning::critic::Critic::update`] |
+//! | eq. (26)–(28), eq. (55)–(56) | [`learning::regression::TargetRegression`] (action) |
+//! | eq. (34)–(37), eq. (58)–(59) | [`learning::regression::TargetRegression`] (resistance) |
 //! | eq. (61)–(65) | [`learning::identifier::IdentifierChannel`] |
 //! | eq. (66)–(68) | [`control::adp_tracker::AdpTracker`] (feedforward and total control) |
 //! | Section III per-step algorithm | [`control::adp_regulator::AdpRegulator`] |
@@ -53,16 +59,15 @@
 //! Run the built-in `paper` scenario for one simulated second and read its metrics:
 //!
 //! ```
-//! use tdadp::scenario::{presets, Scenario};
-//! let scenario = presets::load("paper").unwrap();
-//! let overrides = [("steps".to_string(), toml::Value::Integer(1000))];
-//! let scenario = Scenario::from_toml(&scenario.to_toml(), "paper", &overrides).unwrap();
-//! let mut sim = scenario.check().unwrap().build(false).unwrap();
-//! sim.run();
-//! let result = sim.finish();
-//! assert!(!result.termination.diverged());
-//! println!("RMS error in v: {}", result.metrics.tracking[0].whole.rms);
+//! use tdadp::experiment::{self, ControllerSource, RunOptions};
+//! let paper = tdadp::scenario::presets::find("paper").unwrap();
+//! let checked = paper.checked_with(&[("steps", "1000")]).unwrap();
+//! let run = experiment::run(&checked, &ControllerSource::Scenario, &RunOptions::default()).unwrap();
+//! assert!(!run.result.termination.diverged());
+//! println!("RMS error in v: {}", run.summary.rms[0]);
 //! ```
+//!
+//! A controller of your own goes wherever a built-in one does: `examples/custom_controller.rs`.
 
 #![deny(missing_docs)]
 

@@ -19,6 +19,7 @@ use tdadp::plant::linear::{LinearModelConfig, LinearPlant};
 use tdadp::plant::{ModelSettings, Plant, PlantKind, PlantSettings};
 use tdadp::reference::ReferenceConfig;
 use tdadp::scenario::{Registry, Scenario};
+use tdadp::sim::{Observer, RunLayout, StepRecord};
 
 /// A test plant: n integrators, x(k+1) = x(k) + T·gain·u(k − T2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -324,4 +325,39 @@ fn a_closure_controller_runs_on_a_built_in_scenario_with_its_delays_and_referenc
     let delays = t.column("input_delay").unwrap();
     assert!(delays.iter().all(|d| (10.0..=14.0).contains(d)));
     assert!(t.column("x_m").is_some());
+}
+
+/// Counts the steps it sees and keeps the last error.
+#[derive(Default)]
+struct Counter {
+    started: usize,
+    steps: usize,
+    last_error: Vec<Real>,
+}
+
+impl Observer for Counter {
+    fn start(&mut self, layout: &RunLayout, _c: &dyn Controller) {
+        self.started += 1;
+        self.last_error = vec![0.0; layout.state_names.len()];
+    }
+    fn observe(&mut self, r: &StepRecord<'_>, _c: &dyn Controller) {
+        self.steps += 1;
+        self.last_error.copy_from_slice(r.error);
+    }
+}
+
+#[test]
+fn a_callers_observer_sees_every_step_once_after_one_start() {
+    let checked = tdadp::scenario::presets::find("paper-pid")
+        .unwrap()
+        .checked_with(&[("steps", "500")])
+        .unwrap();
+    let mut sim = checked.build(false).unwrap();
+    let mut counter = Counter::default();
+    sim.run_with(&mut [&mut counter]);
+    let result = sim.finish();
+    assert_eq!((counter.started, counter.steps), (1, 500));
+    // The last error the observer saw is the metrics' last sample: both are e(499).
+    assert_eq!(counter.last_error.len(), 2);
+    assert!(result.metrics.tracking[0].whole.max_abs >= counter.last_error[0].abs());
 }

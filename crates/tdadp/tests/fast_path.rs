@@ -50,7 +50,7 @@ fn fast_and_straightforward_arithmetic_agree_on_whole_runs() {
 
 #[test]
 fn the_c_library_exp_moves_a_run_less_than_one_ulp_of_a_parameter() {
-    // exp_poly and the C library's exp differ by at most one ulp (src/approx/exp.rs tests), on
+    // exp_poly and the C library's exp differ by at most one ulp (src/kernels/exp.rs tests), on
     // about 1.5 % of arguments. The closed loop amplifies such rounding-level changes; how much
     // is measured here by moving the Gaussians' width by one ulp (1.0 → 1.0 + 2⁻⁵²), a change
     // of every feature by about one ulp. Swapping the exp must not move the run more.

@@ -1,5 +1,5 @@
 //! Tracking reduces to regulation (docs/method.md §6): on a linear plant with an exact,
-//! frozen identifier the feedforward (66) is exact, the error obeys e(k+1) = A e + B τ_e, and
+//! frozen identifier the feedforward eq. (66) is exact, the error obeys e(k+1) = A e + B τ_e, and
 //! the tracking critic and action must learn the error-LQR solution.
 
 use nalgebra::DMatrix;

@@ -1,6 +1,6 @@
 //! Function approximators: linear-in-the-weights bases `φ(x)` with analytic Jacobians.
 //!
-//! A network of the paper is `ŷ = Wᵀ φ(x)` (eq. 16–18, 26, 34, 49–51): a fixed basis and
+//! A network of the paper is `ŷ = Wᵀ φ(x)` (eq. (16)–(18), 26, 34, 49–51): a fixed basis and
 //! learned output weights. The [`Basis`] trait is the seam; the bases are
 //!
 //! - [`GaussianRbf`]: `φ_j(x) = exp(−‖x − c_j‖² / w²)` with centres on a Halton set (or given),

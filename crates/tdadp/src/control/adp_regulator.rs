@@ -1,5 +1,5 @@
-//! The near-optimal regulator of Section III: critic (eq. 21–22), action (eq. 26–28) and
-//! resistance (eq. 34–37) networks learning online while they control.
+//! The near-optimal regulator of Section III: critic (eq. (21)–(22)), action (eq. (26)–(28)) and
+//! resistance (eq. (34)–(37)) networks learning online while they control.
 //!
 //! Per step k, once ξ(k) is measured (the causal, lagged scheme of RESOLVED-7.12):
 //!
@@ -37,7 +37,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::json;
 
-/// The weights of the stage cost (20): `r = ξᵀQ1ξ + 2ξᵀQ2ξ_d1 + ξ_d1ᵀQ3ξ_d1 + τᵀR1τ
+/// The weights of the stage cost eq. (20): `r = ξᵀQ1ξ + 2ξᵀQ2ξ_d1 + ξ_d1ᵀQ3ξ_d1 + τᵀR1τ
 /// + 2τᵀR2τ_d2 + τ_d2ᵀR3τ_d2 − Δ̂ᵀQ0Δ̂` with ξ_d1 = ξ(k−T̂1), τ_d2 = τ(k−T̂2).
 #[derive(Debug, Clone)]
 pub struct StageCost {
@@ -60,7 +60,7 @@ fn quad(m: &DMatrix<Real>, a: &[Real], b: &[Real]) -> Real {
 }
 
 impl StageCost {
-    /// Eq. (20) (and (46) on the error coordinates).
+    /// eq. (20) (and eq. (46) on the error coordinates).
     pub fn eval(&self, x: &[Real], x_del: &[Real], u: &[Real], u_del: &[Real], d: &[Real]) -> Real {
         let mut c = quad(&self.q[0], x, x)
             + 2.0 * quad(&self.q[1], x, x_del)

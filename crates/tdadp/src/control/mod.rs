@@ -1,6 +1,6 @@
 //! Controllers behind the small [`Controller`] trait.
 //!
-//! - [`adp_tracker::AdpTracker`]: the near-optimal tracker of Section IV (eq. 67);
+//! - [`adp_tracker::AdpTracker`]: the near-optimal tracker of Section IV (eq. (67));
 //! - [`adp_regulator::AdpRegulator`]: the Section III learners on a linear plant;
 //! - [`pid::Pid`]: PID with nominal-model feedforward and anti-windup, the baseline a control
 //!   engineer would use on the WMR;
@@ -213,13 +213,7 @@ pub const CONTROLLERS: &[ControllerKind] = &[
     adp_tracker::KIND,
 ];
 
-/// The controller kind called `name`.
-pub fn controller_kind(name: &str) -> Option<&'static ControllerKind> {
-    CONTROLLERS.iter().find(|k| k.name == name)
-}
-
-/// How a kind reads its settings from the table at a dotted path.
-pub type ReadSettings<T> = fn(toml::Value, &str) -> Result<Box<T>, ConfigError>;
+pub use crate::config::ReadSettings;
 
 /// A kind of controller: its name in a scenario and how its settings are read.
 #[derive(Debug, Clone, Copy)]

@@ -2,7 +2,7 @@
 //! tuning of the baselines, and the table (docs/method.md §8).
 //!
 //! The catalogue, for a scenario whose controller is the ADP tracker:
-//! - `adp` — the tracker as configured (critic law (53) by default);
+//! - `adp` — the tracker as configured (critic law eq. (53) by default);
 //! - `adp-ls` — the same with the least-squares critic (TDADP-4) started from zero, a 100-sample
 //!   learning period and a slower actor;
 //! - `adp-frozen` — no network learns (the initial design alone);

@@ -421,11 +421,6 @@ impl Sweep {
         (controller, values)
     }
 
-    /// The controller's name of run i.
-    pub fn controller_of(&self, i: usize) -> &str {
-        &self.controllers[self.point(i).0].0
-    }
-
     /// The scenario of run i, checked.
     pub fn scenario(&self, i: usize) -> Result<CheckedScenario, ConfigError> {
         let (c, values) = self.point(i);
@@ -482,6 +477,8 @@ impl Sweep {
         }
         cols.push("peak_input".into());
         cols.push("rms_input".into());
+        // The layout's version, on every row, so that a results.csv read alone says it.
+        cols.push("schema_version".into());
         cols
     }
 
@@ -601,6 +598,7 @@ fn metric_fields(s: &RunSummary) -> Vec<String> {
     out.extend(s.iae.iter().map(|x| f(Some(*x))));
     out.push(format!("{}", s.peak_input));
     out.push(format!("{}", s.rms_input));
+    out.push(crate::scenario::SCHEMA_VERSION.to_string());
     out
 }
 

@@ -1,5 +1,5 @@
 //! The hot loops of a control step, written for the vector unit: the Gaussians of a basis and
-//! the critic's window sums (eq. 22). Everything else in the step is small.
+//! the critic's window sums (eq. (22)). Everything else in the step is small.
 //!
 //! Each kernel is compiled for AVX-512, AVX2 (both with FMA), NEON and the baseline instruction
 //! set, and the best one for the CPU is chosen at run time (the `multiversion` crate; one

@@ -1,4 +1,4 @@
-//! The critic: `Ĵ(x) = ŵ_cᵀ φ_c(x)` (eq. 18) tuned by the windowed Bellman residual, eq. (21)–(22).
+//! The critic: `Ĵ(x) = ŵ_cᵀ φ_c(x)` (eq. (18)) tuned by the windowed Bellman residual, eq. (21)–(22).
 //!
 //! Over a window of j + 1 transitions with columns `Δφ_i = φ_c(x(i+1)) − φ_c(x(i))` and stage
 //! costs `r(i)`, the Bellman residual of eq. (21) is `E_J = ŵ_cᵀ ΔΦ + Π`, and eq. (22) takes
@@ -25,7 +25,7 @@ use crate::kernels::{self, LANES, dot, sum_of_squares};
 /// How the critic's weights are updated from the window.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CriticLaw {
-    /// Eq. (22)/(53): the normalized gradient step on the windowed Bellman residual.
+    /// eq. (22)/eq. (53): the normalized gradient step on the windowed Bellman residual.
     Gradient,
     /// Least-squares policy evaluation (TDADP-4 of docs/method.md): recursive least squares
     /// on the Bellman equation `ŵᵀΔφ = −r` with exponential forgetting λ, i.e. the weights
@@ -42,7 +42,7 @@ pub enum CriticLaw {
     },
 }
 
-/// The windowed critic of eq. (21)–(22) (and (53) on the error coordinates).
+/// The windowed critic of eq. (21)–(22) (and eq. (53) on the error coordinates).
 #[derive(Debug, Clone)]
 pub struct Critic {
     len: usize,

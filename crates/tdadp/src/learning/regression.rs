@@ -6,19 +6,19 @@
 //! Ŵ ← Ŵ − α φ (Ŵᵀφ − y*)ᵀ / (1 + φᵀφ),        0 < α < 1.
 //! ```
 //!
-//! - Action network, eq. (26)–(28) (and (55)–(56) for tracking): `y* = −½ H⁻¹ g0ᵀ ∇Ĵ(x(k+1))`,
-//!   the stationarity condition (15) of the DT-HJB with the critic's gradient.
-//! - Resistance network, eq. (34)–(37) (and (58)–(59)): `y* = +½ Q0⁻¹ ∇Ĵ(x(k+1))`, the
-//!   worst-case disturbance (35) of the zero-sum game.
+//! - Action network, eq. (26)–(28) (and eq. (55)–(56) for tracking): `y* = −½ H⁻¹ g0ᵀ ∇Ĵ(x(k+1))`,
+//!   the stationarity condition eq. (15) of the DT-HJB with the critic's gradient.
+//! - Resistance network, eq. (34)–(37) (and eq. (58)–(59)): `y* = +½ Q0⁻¹ ∇Ĵ(x(k+1))`, the
+//!   worst-case disturbance eq. (35) of the zero-sum game.
 //!
 //! With the lagged timing (RESOLVED-7.12) the regressor is φ(x(k−1)) and x(k+1) is the
-//! measured x(k); the fixed point of this regression is the implicit solution of (15).
+//! measured x(k); the fixed point of this regression is the implicit solution of eq. (15).
 
 use crate::Real;
 use crate::error::ConfigError;
 use crate::kernels::{dot, sum_of_squares};
 
-/// `Ŵᵀφ` trained by normalized regression toward a target (eq. 28, 37, 56, 59).
+/// `Ŵᵀφ` trained by normalized regression toward a target (eq. (28), eq. (37), eq. (56), eq. (59)).
 #[derive(Debug, Clone)]
 pub struct TargetRegression {
     weights: Vec<Real>,

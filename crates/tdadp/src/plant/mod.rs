@@ -24,11 +24,6 @@ use nalgebra::DMatrix;
 /// Every kind of plant a scenario can name (`[plant] kind = …`).
 pub const PLANTS: &[PlantKind] = &[wmr::KIND, linear::KIND];
 
-/// The plant kind called `name`.
-pub fn plant_kind(name: &str) -> Option<&'static PlantKind> {
-    PLANTS.iter().find(|k| k.name == name)
-}
-
 /// A kind of plant: its name in a scenario and how its settings are read.
 #[derive(Debug, Clone, Copy)]
 pub struct PlantKind {
@@ -37,7 +32,7 @@ pub struct PlantKind {
     /// One line for the docs and `tdadp scenario list`.
     pub summary: &'static str,
     /// Reads the `[plant]` table (without `kind` and `delay`) at the dotted path given.
-    pub read: crate::control::ReadSettings<dyn PlantSettings>,
+    pub read: crate::config::ReadSettings<dyn PlantSettings>,
 }
 
 /// The settings of a plant, as a scenario gives them: checked, then built.

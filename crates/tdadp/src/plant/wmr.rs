@@ -11,7 +11,7 @@
 //! ```
 //!
 //! rewritten as eq. (71), `ξ̇ = Υ ξ + Γ τ + Ω` with `Υ = −M⁻¹A`, `Γ = M⁻¹B` and
-//! `Ω = −M⁻¹(B T_De + F_R + G)` (the sign of Ω derived from (70); the paper's printed Ω
+//! `Ω = −M⁻¹(B T_De + F_R + G)` (the sign of Ω derived from eq. (70); the paper's printed Ω
 //! contradicts it). With the delays of eq. (72), `ξ̇(t) = Υ ξ(t − μ1) + Γ τ(t − μ2) + Ω(t)`,
 //! sampled at T:
 //!
@@ -38,7 +38,7 @@ pub enum Discretization {
     /// Euler step of eq. (72): the identity acts on ξ(k). Default.
     #[default]
     Euler,
-    /// Eq. (73) literally: the identity acts on ξ(k − T1).
+    /// eq. (73) literally: the identity acts on ξ(k − T1).
     #[serde(rename = "literal-73")]
     Literal73,
 }
@@ -217,7 +217,7 @@ impl WmrParams {
         let a_xi = self.mass_kg * self.com_offset_m * xi[1] * xi_delayed[1];
         let upsilon_xi = [-a_xi / m[0], 0.0];
         let gamma_tau = self.input_accel(tau);
-        // Ω = −M⁻¹ (B T_De + F_R + G), eq. (71) with the sign derived from (70).
+        // Ω = −M⁻¹ (B T_De + F_R + G), eq. (71) with the sign derived from eq. (70).
         let b_tde = self.input_force(t_de);
         let f_r = [
             self.viscous_v_n_s_m * xi[0],
@@ -243,7 +243,7 @@ impl WmrParams {
         [u[0] + g[0] + o[0], u[1] + g[1] + o[1]]
     }
 
-    /// The input gain of the sampled model, g = T Γ = T M⁻¹ B (eq. 73), row-major 2 × 2.
+    /// The input gain of the sampled model, g = T Γ = T M⁻¹ B (eq. (73)), row-major 2 × 2.
     pub fn input_gain(&self, dt_s: Real) -> [[Real; 2]; 2] {
         let c1 = self.input_accel([1.0, 0.0]);
         let c2 = self.input_accel([0.0, 1.0]);

@@ -306,7 +306,7 @@ impl Simulation {
             new_episode,
         };
         self.controller.control(&obs, &mut self.command);
-        // 3. Eq. (1) with the true delays (a bad command stops the run first).
+        // 3. eq. (1) with the true delays (a bad command stops the run first).
         if let Err(d) = self.plant.apply(&self.command) {
             self.termination = Some(d.into());
             return false;

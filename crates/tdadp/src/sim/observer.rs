@@ -38,7 +38,7 @@ pub struct StepRecord<'a> {
     pub measured: &'a [Real],
     /// ξ_d(k).
     pub desired: &'a [Real],
-    /// The tracking error e(k) = ξ(k) − ξ_d(k) (eq. 44), on the true state.
+    /// The tracking error e(k) = ξ(k) − ξ_d(k) (eq. (44)), on the true state.
     pub error: &'a [Real],
     /// The command τ(k).
     pub command: &'a [Real],

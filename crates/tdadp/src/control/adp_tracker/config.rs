@@ -51,7 +51,7 @@ impl Default for LeastSquaresCritic {
 kinded! {
     /// How critic-e learns (`critic_law`).
     pub enum CriticLawConfig {
-        /// Eq. (53): the normalized gradient step on the windowed Bellman residual.
+        /// eq. (53): the normalized gradient step on the windowed Bellman residual.
         "gradient" => Gradient(NoSettings),
         /// Recursive least squares on the Bellman equation (TDADP-4).
         "least-squares" => LeastSquares(LeastSquaresCritic),
@@ -144,7 +144,7 @@ impl Default for InitialPolicy {
     }
 }
 
-/// P0 of the tracking cost (46): a number, or `"auto"` (TDADP-3).
+/// P0 of the tracking cost eq. (46): a number, or `"auto"` (TDADP-3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum P0 {
     /// P0 = p0 · I.
@@ -189,7 +189,7 @@ impl<'de> Deserialize<'de> for P0 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrackerConfig {
-    /// How critic-e learns: `gradient` (eq. 53, the paper) or `least-squares` (TDADP-4).
+    /// How critic-e learns: `gradient` (eq. (53), the paper) or `least-squares` (TDADP-4).
     pub critic_law: CriticLawConfig,
     /// Gaussian nodes of critic-e per channel (paper: [23, 30]).
     pub critic_nodes: Vec<usize>,
@@ -244,7 +244,7 @@ pub struct TrackerConfig {
     pub initial_resistance: Vec<Real>,
     /// Initial identifier weight per channel (paper: [0.02, 0.02]).
     pub initial_identifier: Vec<Real>,
-    /// P1 diagonal of (46) (default [1, 1]).
+    /// P1 diagonal of eq. (46) (default [1, 1]).
     pub p1: Vec<Real>,
     /// P2 diagonal (default [0, 0]).
     pub p2: Vec<Real>,
@@ -256,7 +256,7 @@ pub struct TrackerConfig {
     pub s2: Vec<Real>,
     /// S3 diagonal (default [0, 0]).
     pub s3: Vec<Real>,
-    /// P0 = p0 · I, the resistance weight of (46) (default 1e6), or `"auto"` (TDADP-3).
+    /// P0 = p0 · I, the resistance weight of eq. (46) (default 1e6), or `"auto"` (TDADP-3).
     pub p0: P0,
     /// K_d of the identifier (default 0.3; theory: < 1/√3).
     pub identifier_gain: Real,
@@ -561,7 +561,7 @@ impl TrackerConfig {
         positive("controller.identifier_width", self.identifier_width)
     }
 
-    /// The weights of the tracking cost (46).
+    /// The weights of the tracking cost eq. (46).
     fn check_cost(&self, n: usize) -> Result<(), ConfigError> {
         for (key, v, strict) in [
             ("controller.p1", &self.p1, false),
@@ -851,7 +851,7 @@ impl ControllerSettings for TrackerConfig {
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }
-    /// The feedforward (66) and the identifier use g; the LQR start is designed on the
+    /// The feedforward eq. (66) and the identifier use g; the LQR start is designed on the
     /// nominal model's linearization.
     fn knowledge(&self) -> ModelKnowledge {
         match self.initial_policy {

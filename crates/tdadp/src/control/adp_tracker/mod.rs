@@ -5,17 +5,17 @@
 //! Per step k, with ξ(k) measured and ξ_d known (docs/method.md §5, the paper's per-step
 //! algorithm with the lagged timing of RESOLVED-7.12):
 //!
-//! 1. `e(k) = ξ(k) − ξ_d(k)` (44); identifier error `ξ̃(k) = ξ(k) − ξ̂(k)`;
-//! 2. identifier update (65) on `φ_d(z(k−1))` with `ξ̃(k) − K_d ξ̃(k−1)`;
-//! 3. per channel i the stage cost `r_e,i(k−1)` of (46), split additively over channels;
-//! 4. critic-e update (53) per channel on the column `(φ_ce,i(e(k)) − φ_ce,i(e(k−1)), r_e,i)`;
+//! 1. `e(k) = ξ(k) − ξ_d(k)` eq. (44); identifier error `ξ̃(k) = ξ(k) − ξ̂(k)`;
+//! 2. identifier update eq. (65) on `φ_d(z(k−1))` with `ξ̃(k) − K_d ξ̃(k−1)`;
+//! 3. per channel i the stage cost `r_e,i(k−1)` of eq. (46), split additively over channels;
+//! 4. critic-e update eq. (53) per channel on the column `(φ_ce,i(e(k)) − φ_ce,i(e(k−1)), r_e,i)`;
 //! 5. `∇Ĵ_e(e(k)) = Σ_i J_φce,i(e(k))ᵀ ŵ_ce,i`;
-//! 6. action-e update (56) on the sample k−1 toward `−½ Ĥ2⁻¹ ĝ0ᵀ ∇Ĵ_e(e(k))`;
-//! 7. resistance-e update (59) on the sample k−1 toward `+½ P0⁻¹ ∇Ĵ_e(e(k))`;
-//! 8. feedback `τ̂_e(k)` (55), feedforward `τ̂_d(k)` (66) evaluated on the desired trajectory
-//!    (optionally previewed by T̂2, RESOLVED-7.15), total `τ(k) = τ̂_d + τ̂_e (+ n(k))` (67) and
-//!    `Δ̂(k) = Δ̂_e(e(k))` (68, with Δ̂_d = 0: RESOLVED-7.14);
-//! 9. prediction `ξ̂(k+1) = ξ(k) + ĝ0 τ̂(k − T̂2) + ŵ_dᵀφ_d(z(k)) + Δ̂(k) − K_d ξ̃(k)` (63).
+//! 6. action-e update eq. (56) on the sample k−1 toward `−½ Ĥ2⁻¹ ĝ0ᵀ ∇Ĵ_e(e(k))`;
+//! 7. resistance-e update eq. (59) on the sample k−1 toward `+½ P0⁻¹ ∇Ĵ_e(e(k))`;
+//! 8. feedback `τ̂_e(k)` eq. (55), feedforward `τ̂_d(k)` eq. (66) evaluated on the desired trajectory
+//!    (optionally previewed by T̂2, RESOLVED-7.15), total `τ(k) = τ̂_d + τ̂_e (+ n(k))` eq. (67) and
+//!    `Δ̂(k) = Δ̂_e(e(k))` eq. (68), with Δ̂_d = 0 (RESOLVED-7.14);
+//! 9. prediction `ξ̂(k+1) = ξ(k) + ĝ0 τ̂(k − T̂2) + ŵ_dᵀφ_d(z(k)) + Δ̂(k) − K_d ξ̃(k)` eq. (63).
 //!
 //! `z(k) = [ξ(k); ξ(k − T̂1)]`, `ĝ0 = g` and `Ĥ2 = S1 + S2 + S2ᵀ + S3` (RESOLVED-7.6, 7.9, 7.11).
 
@@ -67,7 +67,7 @@ impl LearningSwitches {
     };
 }
 
-/// Per-channel weights of the tracking cost (46), diagonal: channel i takes `e_i`, `e_i(k−T̂1)`,
+/// Per-channel weights of the tracking cost eq. (46), diagonal: channel i takes `e_i`, `e_i(k−T̂1)`,
 /// `τ_e,i`, `τ_e,i(k−T̂2)` and `Δ̂_e,i`.
 #[derive(Debug, Clone)]
 pub struct TrackingCost {
@@ -118,7 +118,7 @@ pub struct TrackerChannel {
 pub struct TrackerSettings {
     /// T̂1, T̂2 (samples).
     pub delay_estimates: (usize, usize),
-    /// K_d of the identifier, (63).
+    /// K_d of the identifier, eq. (63).
     pub identifier_gain: Real,
     /// Normalize the identifier step by 1 + φᵀφ (RESOLVED-7.25).
     pub identifier_normalized: bool,
@@ -157,7 +157,7 @@ pub struct TrackerParts {
     pub cost: TrackingCost,
 }
 
-/// The adp-tracker controller (eq. 67).
+/// The adp-tracker controller (eq. (67)).
 pub struct AdpTracker {
     settings: TrackerSettings,
     cost: TrackingCost,
@@ -447,7 +447,7 @@ impl AdpTracker {
         }
     }
 
-    /// Step 8: τ̂_e(k) (55), Δ̂(k) = Δ̂_e(e(k)) (68), the feedforward (66) on the desired
+    /// Step 8: τ̂_e(k) eq. (55), Δ̂(k) = Δ̂_e(e(k)) eq. (68), the feedforward eq. (66) on the desired
     /// trajectory previewed by p samples, and the total τ(k) of eq. (67) (with probing noise).
     fn command(&mut self, obs: &Observation<'_>) {
         let (n, k) = (self.n, obs.step);

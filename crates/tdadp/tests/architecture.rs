@@ -1,0 +1,122 @@
+//! The library's floors (docs/architecture in the crate docs): each module uses only modules
+//! of its own floor or below, and no two modules use each other, directly or through others.
+//! Read from the sources: every `crate::NAME` a file of module M mentions is an edge M → NAME.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Bottom to top. A module may use any module of its floor or a lower one.
+const FLOORS: &[&[&str]] = &[
+    &["kernels", "seed", "error", "config", "metrics", "lq"],
+    &["approx", "delay", "reference", "plant", "learning"],
+    &["control"],
+    &["sim"],
+    &["scenario"],
+    &["experiment"],
+];
+
+fn floor_of(module: &str) -> usize {
+    FLOORS
+        .iter()
+        .position(|f| f.contains(&module))
+        .unwrap_or_else(|| panic!("module `{module}` is on no floor: add it to FLOORS"))
+}
+
+/// The top-level module of a source file (src/x.rs or src/x/...).
+fn module_of(path: &Path, src: &Path) -> Option<String> {
+    let rel = path.strip_prefix(src).ok()?;
+    let first = rel
+        .components()
+        .next()?
+        .as_os_str()
+        .to_string_lossy()
+        .into_owned();
+    let name = first.trim_end_matches(".rs").to_string();
+    (name != "lib").then_some(name)
+}
+
+fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            sources(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+/// The edges module → modules it uses.
+fn edges() -> BTreeMap<String, BTreeSet<String>> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for file in files {
+        let Some(module) = module_of(&file, &src) else {
+            continue;
+        };
+        // Code only: a doc link to a module above is documentation, not a use.
+        let text: String = std::fs::read_to_string(&file)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let uses = graph.entry(module.clone()).or_default();
+        for (i, _) in text.match_indices("crate::") {
+            let name: String = text[i + 7..]
+                .chars()
+                .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                .collect();
+            // `crate::Real` and other items of the crate root are not modules.
+            if !name.is_empty() && name.chars().next().unwrap().is_lowercase() && name != module {
+                uses.insert(name);
+            }
+        }
+    }
+    graph
+}
+
+#[test]
+fn every_module_uses_only_its_floor_and_below() {
+    for (module, uses) in edges() {
+        for used in uses {
+            assert!(
+                floor_of(&used) <= floor_of(&module),
+                "`{module}` (floor {}) uses `{used}` (floor {}), a floor above it",
+                floor_of(&module),
+                floor_of(&used)
+            );
+        }
+    }
+}
+
+#[test]
+fn no_modules_use_each_other() {
+    let graph = edges();
+    // Depth-first search for a cycle.
+    fn visit(
+        m: &str,
+        graph: &BTreeMap<String, BTreeSet<String>>,
+        path: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) {
+        if let Some(at) = path.iter().position(|p| p == m) {
+            panic!("import circle: {} → {m}", path[at..].join(" → "));
+        }
+        if done.contains(m) {
+            return;
+        }
+        path.push(m.to_string());
+        for next in graph.get(m).into_iter().flatten() {
+            visit(next, graph, path, done);
+        }
+        path.pop();
+        done.insert(m.to_string());
+    }
+    let mut done = BTreeSet::new();
+    for m in graph.keys() {
+        visit(m, &graph, &mut Vec::new(), &mut done);
+    }
+}
