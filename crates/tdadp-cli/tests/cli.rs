@@ -494,3 +494,15 @@ fn a_reader_that_goes_away_is_not_a_crash() {
     assert!(out.status.success(), "exit {:?}: {stderr}", out.status);
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[test]
+fn bench_runs_every_case() {
+    // One sample per case (each at least 50 ms): the cases are valid and none diverges.
+    let dir = tempfile::tempdir().unwrap();
+    let o = tdadp(&["bench", "--repeats", "1"], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = stdout(&o);
+    for case in tdadp::experiment::bench::CASES {
+        assert!(out.contains(case.label), "no {} in {out}", case.label);
+    }
+}

@@ -11,17 +11,6 @@ use tdadp::approx::{Basis, GaussianRbf};
 use tdadp::plant::wmr::{Discretization, Wmr, WmrParams};
 use tdadp::plant::{Plant, PlantInput};
 use tdadp::scenario::presets;
-use tdadp::sim::Simulation;
-
-fn simulation(preset: &str, overrides: &[(&str, &str)]) -> Simulation {
-    let mut o = overrides.to_vec();
-    o.push(("steps", "1000000000"));
-    let checked = presets::find(preset).unwrap().checked_with(&o).unwrap();
-    let mut sim = checked.build(false).unwrap();
-    // Past the start-up transient.
-    sim.run_for(2000);
-    sim
-}
 
 fn plant_step(c: &mut Criterion) {
     let plant = Wmr {
@@ -49,31 +38,24 @@ fn plant_step(c: &mut Criterion) {
 }
 
 fn closed_loop_steps(c: &mut Criterion) {
-    let zero = "{ kind = \"open-loop\", times_s = [0.0], torques = [[0.0, 0.0]] }";
-    for (label, preset, overrides) in [
-        (
-            "closed-loop step: plant only (zero command)",
-            "paper",
-            vec![("controller", zero)],
-        ),
-        ("closed-loop step: adp-tracker (paper)", "paper", vec![]),
-        (
-            "closed-loop step: adp-tracker, least-squares critic",
-            "paper",
-            vec![
-                ("controller.critic_law", "\"least-squares\""),
-                ("controller.ls_initial_covariance", "1.0"),
-            ],
-        ),
-        ("closed-loop step: pid (paper-pid)", "paper-pid", vec![]),
-        (
-            "closed-loop step: adp-regulator (lq-check)",
-            "lq-check",
-            vec![],
-        ),
-    ] {
-        let mut sim = simulation(preset, &overrides);
-        c.bench_function(label, |b| b.iter(|| black_box(sim.step())));
+    // The cases of `tdadp bench` (tdadp::experiment::bench), but the reference-arithmetic one
+    // (20× slower, not a speed of the product).
+    for case in tdadp::experiment::bench::CASES
+        .iter()
+        .filter(|c| !c.label.contains("reference loops"))
+    {
+        let mut o = case.overrides.to_vec();
+        o.push(("steps", "1000000000"));
+        let checked = presets::find(case.preset)
+            .unwrap()
+            .checked_with(&o)
+            .unwrap();
+        let mut sim = checked.build(false).unwrap();
+        // Past the start-up transient.
+        sim.run_for(2000);
+        c.bench_function(&format!("closed-loop step: {}", case.label), |b| {
+            b.iter(|| black_box(sim.step()))
+        });
     }
 }
 

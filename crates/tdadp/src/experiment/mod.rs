@@ -26,6 +26,7 @@
 //! assert_eq!(run.summary.tail_rms.len(), 2);
 //! ```
 
+pub mod bench;
 pub mod compare;
 mod summary;
 pub mod sweep;
