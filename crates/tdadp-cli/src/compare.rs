@@ -1,5 +1,5 @@
 //! `tdadp compare`: the library's comparison (`tdadp::experiment::compare`) with a progress
-//! bar, written to a folder and printed.
+//! bar and stored tunings, written to a folder and printed.
 
 use crate::progress::Bar;
 use crate::run::out_dir;
@@ -7,18 +7,34 @@ use crate::{Failure, load};
 use anyhow::anyhow;
 use std::path::PathBuf;
 use tdadp::experiment::compare::{self, CompareOptions};
+use tdadp::experiment::tuning::SearchSpace;
 
 /// The most seeds a comparison may ask for (every variant runs on each).
 pub const MAX_SEEDS: usize = 1000;
+
+/// The command's settings beyond the scenario and the output folder.
+pub struct Settings {
+    /// Evaluation seeds.
+    pub seeds: usize,
+    /// Folder of stored tunings (read, then written).
+    pub tunings: Option<PathBuf>,
+    /// The small search.
+    pub quick: bool,
+    /// Runs at the declared corners.
+    pub corners: bool,
+    /// Only these variants.
+    pub variants: Option<Vec<String>>,
+}
 
 /// `tdadp compare`.
 pub fn compare(
     what: &str,
     out: Option<PathBuf>,
     set: &[String],
-    seeds: usize,
+    settings: Settings,
     force: bool,
 ) -> Result<u8, Failure> {
+    let seeds = settings.seeds;
     if seeds == 0 || seeds > MAX_SEEDS {
         return Err(Failure::input(anyhow!(
             "--seeds {seeds}: an integer in 1 ..= {MAX_SEEDS}"
@@ -27,18 +43,35 @@ pub fn compare(
     let loaded = load::load(what, set, None)?;
     let scenario = loaded.checked.scenario();
     let target = out_dir(out, &format!("compare-{}", scenario.name), force)?;
+    let known = match &settings.tunings {
+        Some(dir) => tdadp_output::tunings::read_tunings(dir).map_err(Failure::input)?,
+        None => Vec::new(),
+    };
+    let options = CompareOptions {
+        seeds,
+        search: if settings.quick {
+            SearchSpace::quick()
+        } else {
+            SearchSpace::default()
+        },
+        known,
+        corners: settings.corners,
+        only: settings.variants,
+        ..CompareOptions::default()
+    };
     eprintln!(
         "comparing controllers on {} over {seeds} seed(s) (tuning the baselines first)…",
         scenario.name
     );
     let bar = Bar::new(format!("compare {}", scenario.name), "runs");
-    let options = CompareOptions {
-        seeds,
-        ..CompareOptions::default()
-    };
     let comparison =
         compare::compare_with_progress(&loaded.checked, &options, &bar).map_err(Failure::input)?;
     bar.finish();
+    if let Some(dir) = &settings.tunings {
+        for r in comparison.tuning.iter().filter(|r| !r.reused) {
+            tdadp_output::tunings::write_tuning(dir, &r.tuned).map_err(Failure::other)?;
+        }
+    }
     let written =
         tdadp_output::compare::write_comparison(&target, &loaded.checked, &comparison, force)
             .map_err(Failure::other)?;

@@ -31,6 +31,7 @@ mod compare;
 mod load;
 mod plot;
 mod progress;
+mod results;
 mod run;
 mod sweep;
 
@@ -83,9 +84,34 @@ enum Command {
         /// Repeat every controller over this many seeds (scenario seed, seed + 1, …).
         #[arg(long, default_value_t = 1)]
         seeds: usize,
+        /// A folder of stored tunings: reused where they match, new ones written there.
+        #[arg(long, value_name = "DIR")]
+        tunings: Option<PathBuf>,
+        /// Tune the baselines over a small search (a quick look; not for tables).
+        #[arg(long)]
+        quick: bool,
+        /// Skip the runs at the corners of the declared delays (no worst-corner column).
+        #[arg(long)]
+        no_corners: bool,
+        /// Run only these variants (comma-separated names).
+        #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+        variants: Option<Vec<String>>,
         /// Replace the output folder if it exists.
         #[arg(long)]
         force: bool,
+    },
+    /// Regenerate docs/results.md: every comparison of the built-in scenarios, reusing the
+    /// stored tunings of the baselines.
+    Results {
+        /// The file written (replaced as a whole).
+        #[arg(long, default_value = "docs/results.md")]
+        out: PathBuf,
+        /// The folder of stored tunings (read, and new tunings written).
+        #[arg(long, default_value = "docs/results/tunings")]
+        tunings: PathBuf,
+        /// Evaluation seeds per scenario.
+        #[arg(long, default_value_t = 3)]
+        seeds: usize,
     },
     /// Measure closed-loop steps per second for the paper preset and each controller.
     Bench {
@@ -225,6 +251,11 @@ fn main() -> ExitCode {
         ),
         Command::Check { scenario, set } => run::check(&scenario, &set),
         Command::Bench { repeats } => bench::bench(repeats),
+        Command::Results {
+            out,
+            tunings,
+            seeds,
+        } => results::results(&out, &tunings, seeds),
         Command::Sweep {
             file,
             out,
@@ -248,12 +279,22 @@ fn main() -> ExitCode {
             out,
             set,
             seeds,
+            tunings,
+            quick,
+            no_corners,
+            variants,
             force,
         } => compare::compare(
             scenario.as_deref().unwrap_or("paper"),
             out,
             &set,
-            seeds,
+            compare::Settings {
+                seeds,
+                tunings,
+                quick,
+                corners: !no_corners,
+                variants,
+            },
             force,
         ),
         Command::Scenario {

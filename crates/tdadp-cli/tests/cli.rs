@@ -439,19 +439,22 @@ fn a_run_can_start_from_the_weights_of_an_earlier_run() {
 #[test]
 fn compare_writes_a_table_with_every_variant() {
     let dir = tempfile::tempdir().unwrap();
-    let o = tdadp(
-        &[
+    let args = |out: &'static str| -> Vec<&'static str> {
+        vec![
             "compare",
             "paper",
             "--out",
-            "cmp",
+            out,
             "--set",
             "steps=2000",
             "--seeds",
             "2",
-        ],
-        dir.path(),
-    );
+            "--quick",
+            "--tunings",
+            "tuned",
+        ]
+    };
+    let o = tdadp(&args("cmp"), dir.path());
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let table = stdout(&o);
     for v in [
@@ -466,16 +469,78 @@ fn compare_writes_a_table_with_every_variant() {
     ] {
         assert!(table.contains(&format!("| {v} |")), "no row {v} in {table}");
     }
+    for needle in [
+        "**Verdict.**",
+        "worst corner e_v",
+        "Ranking by mean tail RMS",
+        "tuned now",
+    ] {
+        assert!(table.contains(needle), "no {needle:?} in {table}");
+    }
     let doc: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("cmp/compare.json")).unwrap(),
     )
     .unwrap();
     assert_eq!(doc["comparison"]["seeds"].as_array().unwrap().len(), 2);
     assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 12);
+    assert_eq!(doc["comparison"]["corners"].as_array().unwrap().len(), 4);
     assert!(doc["schema_version"].is_number());
-    for f in ["compare.md", "compare_errors.png", "compare_torques.png"] {
+    for f in [
+        "compare.md",
+        "compare.csv",
+        "compare_adp.png",
+        "compare_baseline.png",
+        "compare_rms.png",
+        "compare_torques.png",
+    ] {
         assert!(dir.path().join("cmp").join(f).is_file(), "missing {f}");
     }
+    // One CSV row per variant, delay condition (the scenario and 4 corners) and seed.
+    let csv = std::fs::read_to_string(dir.path().join("cmp/compare.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 12 * 5 * 2);
+    // The four tunings were stored; a second comparison reuses them and gives the same table.
+    let stored = std::fs::read_dir(dir.path().join("tuned")).unwrap().count();
+    assert_eq!(stored, 2);
+    let again = tdadp(&args("cmp2"), dir.path());
+    assert_eq!(again.status.code(), Some(0), "{}", stderr(&again));
+    let second = stdout(&again);
+    assert!(second.contains("a stored tuning") && !second.contains("tuned now"));
+    let body = |t: &str| {
+        t.replace("a stored tuning", "tuned now")
+            .replace("cmp2", "cmp")
+    };
+    assert_eq!(body(&second), body(&table));
+}
+
+#[test]
+fn compare_refuses_evaluation_seeds_among_the_tuning_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tdadp(
+        &[
+            "compare",
+            "paper",
+            "--out",
+            "cmp",
+            "--set",
+            "seed=1000",
+            "--seeds",
+            "3",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("tuning.seeds"), "{}", stderr(&o));
+    assert!(!dir.path().join("cmp").exists());
+    let o = tdadp(
+        &["compare", "paper", "--out", "cmp", "--variants", "adp,nope"],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("nope") && stderr(&o).contains("pid-preview"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! A comparison's folder: `compare.md` (the table), `compare.json` (everything, typed),
-//! `compare.csv` (one row per variant and seed), `scenario.toml` and the overlay figures.
+//! `compare.csv` (one row per variant, delay condition and seed), `scenario.toml`, the
+//! baselines' tunings (`tunings/`) and the overlay figures.
 
 use crate::folder::Staging;
 use crate::run::json_text;
@@ -7,16 +8,18 @@ use crate::{OutputError, SCHEMA_VERSION, tool};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use tdadp::experiment::compare::Comparison;
+use tdadp::experiment::compare::{Comparison, VariantResult};
 use tdadp::experiment::sweep::csv_quote;
 use tdadp::scenario::CheckedScenario;
-use tdadp_plot::{Figure, Format, Panel, Series};
+use tdadp_plot::{Dash, Figure, Format, PALETTE_LEN, Panel, Series};
 
-/// The per-variant, per-seed metrics as CSV.
+/// The per-variant, per-seed metrics as CSV: one row per variant, delay condition (`scenario`,
+/// or a declared corner) and seed.
 pub fn csv(c: &Comparison) -> String {
     let mut cols = vec![
         "variant".to_string(),
         "model".into(),
+        "delays".into(),
         "seed".into(),
         "termination".into(),
     ];
@@ -29,26 +32,35 @@ pub fn csv(c: &Comparison) -> String {
     let mut out = cols.join(",") + "\n";
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
     for v in &c.variants {
-        for (run, seed) in v.runs.iter().zip(&c.seeds) {
-            let status = match &run.termination {
-                tdadp::sim::Termination::Completed { .. } => "completed".to_string(),
-                tdadp::sim::Termination::Diverged { step, signal, .. } => {
-                    format!("diverged at {step}: {signal}")
-                }
-            };
-            let mut fields = vec![
-                csv_quote(&v.name),
-                csv_quote(v.knowledge.label()),
-                seed.to_string(),
-                csv_quote(&status),
-            ];
-            fields.extend(run.tail_rms.iter().map(|x| opt(*x)));
-            fields.extend(run.tail_max.iter().map(|x| opt(*x)));
-            fields.extend(run.rms.iter().map(|x| opt(Some(*x))));
-            fields.push(format!("{}", run.peak_input));
-            fields.push(format!("{}", run.rms_input));
-            fields.push(SCHEMA_VERSION.to_string());
-            let _ = writeln!(out, "{}", fields.join(","));
+        let conditions = std::iter::once(("scenario", &v.runs)).chain(
+            c.corners
+                .iter()
+                .map(String::as_str)
+                .zip(v.corner_runs.iter()),
+        );
+        for (condition, runs) in conditions {
+            for (run, seed) in runs.iter().zip(&c.seeds) {
+                let status = match &run.termination {
+                    tdadp::sim::Termination::Completed { .. } => "completed".to_string(),
+                    tdadp::sim::Termination::Diverged { step, signal, .. } => {
+                        format!("diverged at {step}: {signal}")
+                    }
+                };
+                let mut fields = vec![
+                    csv_quote(&v.name),
+                    csv_quote(v.knowledge.label()),
+                    csv_quote(condition),
+                    seed.to_string(),
+                    csv_quote(&status),
+                ];
+                fields.extend(run.tail_rms.iter().map(|x| opt(*x)));
+                fields.extend(run.tail_max.iter().map(|x| opt(*x)));
+                fields.extend(run.rms.iter().map(|x| opt(Some(*x))));
+                fields.push(format!("{}", run.peak_input));
+                fields.push(format!("{}", run.rms_input));
+                fields.push(SCHEMA_VERSION.to_string());
+                let _ = writeln!(out, "{}", fields.join(","));
+            }
         }
     }
     out
@@ -63,24 +75,181 @@ pub fn document(c: &Comparison) -> serde_json::Value {
     })
 }
 
-/// Overlays of the first seed of every variant: the tracking errors and the applied inputs.
-pub fn overlays(c: &Comparison) -> Vec<(&'static str, Figure)> {
-    let series = |col: &str| -> Vec<Series> {
+/// Seconds of the moving window of the RMS panels.
+const RMS_WINDOW_S: f64 = 0.25;
+
+/// Per recorded step: the mean, lowest and highest over the seeds of `col` (a run that
+/// diverged early contributes while it lasts).
+fn over_seeds(
+    v: &VariantResult,
+    col: &str,
+    f: impl Fn(&[f64]) -> Vec<f64>,
+) -> Vec<(f64, f64, f64, f64)> {
+    let runs: Vec<(Vec<f64>, Vec<f64>)> = v
+        .recorded
+        .iter()
+        .filter_map(|r| {
+            let t = r.trajectory.as_ref()?;
+            Some((t.column("t_s")?, f(&t.column(col)?)))
+        })
+        .collect();
+    let longest = runs.iter().map(|r| r.0.len()).max().unwrap_or(0);
+    (0..longest)
+        .map(|i| {
+            let here: Vec<(f64, f64)> = runs
+                .iter()
+                .filter_map(|(t, y)| Some((*t.get(i)?, *y.get(i)?)))
+                .collect();
+            let n = here.len() as f64;
+            let mean = here.iter().map(|p| p.1).sum::<f64>() / n;
+            let lo = here.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+            let hi = here.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            (here[0].0, mean, lo, hi)
+        })
+        .collect()
+}
+
+/// The centred moving RMS over `window` samples.
+fn moving_rms(y: &[f64], window: usize) -> Vec<f64> {
+    let half = window / 2;
+    let mut prefix = vec![0.0; y.len() + 1];
+    for (i, v) in y.iter().enumerate() {
+        prefix[i + 1] = prefix[i] + v * v;
+    }
+    (0..y.len())
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(half), (i + half + 1).min(y.len()));
+            ((prefix[b] - prefix[a]) / (b - a) as f64).sqrt()
+        })
+        .collect()
+}
+
+/// A line (the mean over the seeds) with its band (lowest to highest seed).
+fn banded(
+    label: &str,
+    stats: Vec<(f64, f64, f64, f64)>,
+    color: usize,
+    dash: Dash,
+    band: bool,
+) -> Series {
+    let line = stats.iter().map(|s| (s.0, s.1)).collect();
+    let s = Series::styled(label, line, color, dash);
+    if band {
+        s.with_band(stats.iter().map(|s| (s.0, s.2, s.3)).collect())
+    } else {
+        s
+    }
+}
+
+/// The families of the comparison's variants, in order of first appearance.
+fn families(c: &Comparison) -> Vec<&str> {
+    let mut out: Vec<&str> = Vec::new();
+    for v in &c.variants {
+        if !out.contains(&v.family.as_str()) {
+            out.push(&v.family);
+        }
+    }
+    out
+}
+
+/// Colour and line style of variant `i` within its group: 8 colours, then the next style.
+fn style(i: usize) -> (usize, Dash) {
+    (
+        i % PALETTE_LEN,
+        Dash::ALL[(i / PALETTE_LEN) % Dash::ALL.len()],
+    )
+}
+
+/// The seconds of one recorded step of the comparison (for the RMS window).
+fn recorded_dt(c: &Comparison) -> f64 {
+    c.variants
+        .iter()
+        .find_map(|v| {
+            let t = v.recorded.first()?.trajectory.as_ref()?.column("t_s")?;
+            Some(t.get(1)? - t.first()?)
+        })
+        .filter(|d| *d > 0.0)
+        .unwrap_or(0.01)
+}
+
+/// The figures of a comparison, every line the mean over the seeds with a band from the
+/// lowest to the highest seed:
+/// - `compare_FAMILY` per family of variants (the ADP tracker's, the baselines, …): each
+///   channel's error, and its moving RMS over 0.25 s on a log axis;
+/// - `compare_rms`: the moving RMS of every variant on log axes, one style per family;
+/// - `compare_torques`: the applied inputs of every variant.
+pub fn overlays(c: &Comparison) -> Vec<(String, Figure)> {
+    let seeds = c.seeds.len();
+    let band = seeds > 1;
+    let window = ((RMS_WINDOW_S / recorded_dt(c)).round() as usize).max(1);
+    let rms = |y: &[f64]| moving_rms(y, window);
+    let raw = |y: &[f64]| y.to_vec();
+    let seeds_text = if seeds > 1 {
+        format!("mean over {seeds} seeds, band: lowest to highest seed")
+    } else {
+        "one seed".to_string()
+    };
+    let mut out = Vec::new();
+    for family in families(c) {
+        let members: Vec<&VariantResult> =
+            c.variants.iter().filter(|v| v.family == family).collect();
+        let mut panels = Vec::new();
+        for (ch, u) in c.channels.iter().zip(&c.units) {
+            let (pretty, _) = crate::figures::label(ch);
+            let col = format!("e_{ch}");
+            let lines = |f: &dyn Fn(&[f64]) -> Vec<f64>| -> Vec<Series> {
+                members
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| {
+                        let (color, dash) = style(i);
+                        banded(&v.name, over_seeds(v, &col, f), color, dash, band)
+                    })
+                    .collect()
+            };
+            panels.push(Panel::new(
+                "",
+                "time (s)",
+                format!("e_{pretty} ({u})"),
+                lines(&raw),
+            ));
+            panels.push(
+                Panel::new(
+                    "",
+                    "time (s)",
+                    format!("RMS e_{pretty} over {RMS_WINDOW_S} s ({u}, log)"),
+                    lines(&rms),
+                )
+                .log_y(),
+            );
+        }
+        out.push((
+            format!("compare_{family}"),
+            Figure::new(
+                format!("{}: the {family} variants ({seeds_text})", c.scenario),
+                panels,
+            ),
+        ));
+    }
+    // Every variant: colour by place, style by family.
+    let fams = families(c);
+    let all = |col: &str, f: &dyn Fn(&[f64]) -> Vec<f64>| -> Vec<Series> {
         c.variants
             .iter()
             .enumerate()
-            .filter_map(|(i, v)| {
-                let t = v.first.as_ref()?.trajectory.as_ref()?;
-                let (ts, ys) = (t.column("t_s")?, t.column(col)?);
-                Some(Series::solid(
-                    v.name.clone(),
-                    ts.into_iter().zip(ys).collect(),
-                    i,
-                ))
+            .map(|(i, v)| {
+                let k = fams.iter().position(|x| *x == v.family).unwrap_or(0);
+                banded(
+                    &v.name,
+                    over_seeds(v, col, f),
+                    i % PALETTE_LEN,
+                    Dash::ALL[k % Dash::ALL.len()],
+                    false,
+                )
             })
             .collect()
     };
-    let errors = c
+    let rms_panels = c
         .channels
         .iter()
         .zip(&c.units)
@@ -89,15 +258,23 @@ pub fn overlays(c: &Comparison) -> Vec<(&'static str, Figure)> {
             Panel::new(
                 "",
                 "time (s)",
-                format!("e_{pretty} ({u})"),
-                series(&format!("e_{ch}")),
+                format!("RMS e_{pretty} over {RMS_WINDOW_S} s ({u}, log)"),
+                all(&format!("e_{ch}"), &rms),
             )
+            .log_y()
         })
         .collect();
+    out.push((
+        "compare_rms".into(),
+        Figure::new(
+            format!("{}: moving RMS error of every variant (mean over {seeds} seed(s); line style = family)", c.scenario),
+            rms_panels,
+        ),
+    ));
     let inputs: Vec<String> = c
         .variants
         .iter()
-        .find_map(|v| v.first.as_ref()?.trajectory.as_ref())
+        .find_map(|v| v.recorded.first()?.trajectory.as_ref())
         .map(|t| {
             t.columns
                 .iter()
@@ -112,26 +289,21 @@ pub fn overlays(c: &Comparison) -> Vec<(&'static str, Figure)> {
                 "",
                 "time (s)",
                 format!("{} applied ({})", u.replace("tau", "τ"), c.input_unit),
-                series(&format!("{u}_applied")),
+                all(&format!("{u}_applied"), &raw),
             )
         })
         .collect();
-    vec![
-        (
-            "compare_errors",
-            Figure::new(
-                format!("{}: tracking errors of every variant", c.scenario),
-                errors,
+    out.push((
+        "compare_torques".into(),
+        Figure::new(
+            format!(
+                "{}: applied inputs of every variant (mean over {seeds} seed(s))",
+                c.scenario
             ),
+            torques,
         ),
-        (
-            "compare_torques",
-            Figure::new(
-                format!("{}: applied inputs of every variant", c.scenario),
-                torques,
-            ),
-        ),
-    ]
+    ));
+    out
 }
 
 /// Writes the comparison's folder at `target` atomically (replacing a folder tdadp wrote if
@@ -158,6 +330,9 @@ pub fn write_comparison(
     write("compare.md", c.markdown())?;
     write("compare.csv", csv(c))?;
     write("scenario.toml", checked.scenario().to_toml())?;
+    for r in &c.tuning {
+        crate::tunings::write_tuning(&staging.path().join("tunings"), &r.tuned)?;
+    }
     for (stem, fig) in overlays(c) {
         fig.draw(&staging.path().join(format!("{stem}.png")), Format::Png)?;
     }

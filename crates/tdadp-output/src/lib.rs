@@ -8,7 +8,9 @@
 //! - [`figures`]: the seed paper's Figs. 2–5 from a trajectory;
 //! - [`compare`]: a comparison's folder (`compare.md`, `compare.json`, `compare.csv`,
 //!   overlays);
-//! - [`sweep`]: a sweep's folder (progress files appended and resumed, shards, merge).
+//! - [`sweep`]: a sweep's folder (progress files appended and resumed, shards, merge);
+//! - [`tunings`]: stored tunings of the baselines, reused by later comparisons;
+//! - [`results`]: docs/results.md, every comparison of the built-in scenarios.
 //!
 //! Every JSON and CSV file carries [`SCHEMA_VERSION`] (the CSV files in `manifest.json`).
 //!
@@ -25,9 +27,11 @@
 pub mod compare;
 pub mod figures;
 pub mod folder;
+pub mod results;
 pub mod run;
 pub mod sweep;
 pub mod trajectory;
+pub mod tunings;
 
 pub use tdadp_plot::{Figure, Format};
 

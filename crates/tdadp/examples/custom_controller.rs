@@ -171,6 +171,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ModelKnowledge::Nominal,
             source,
         )],
+        // A quick look: the small search for the baselines' gains (the tables use the
+        // default search, docs/method.md §8) and no runs at the declared corners.
+        search: tdadp::experiment::tuning::SearchSpace::quick(),
+        corners: false,
         ..CompareOptions::default()
     };
     let table = compare(&paper, &options)?;

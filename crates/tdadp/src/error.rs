@@ -53,6 +53,24 @@ impl ConfigError {
         }
     }
 
+    /// The same error, said to come from the variant `name` of a comparison.
+    pub fn in_variant(self, name: &str) -> Self {
+        match self {
+            ConfigError::Invalid {
+                key,
+                value,
+                allowed,
+            } => ConfigError::Invalid {
+                key: format!("{name}: {key}"),
+                value,
+                allowed,
+            },
+            ConfigError::Parse { message } => ConfigError::Parse {
+                message: format!("{name}: {message}"),
+            },
+        }
+    }
+
     /// The dotted key this error is about, where it names one.
     pub fn key(&self) -> Option<&str> {
         match self {

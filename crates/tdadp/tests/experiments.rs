@@ -232,6 +232,7 @@ fn a_three_channel_plant_goes_through_compare_and_sweep() {
     });
     let own = Variant {
         name: "scenario".into(),
+        family: "custom".into(),
         learning: "–".into(),
         knowledge: ModelKnowledge::None,
         source: tdadp::experiment::compare::VariantSource::Overrides(vec![]),
@@ -242,7 +243,7 @@ fn a_three_channel_plant_goes_through_compare_and_sweep() {
             own,
             Variant::custom("zero", "–", ModelKnowledge::None, zero),
         ],
-        record_every: 10,
+        ..CompareOptions::default()
     };
     let c = compare(&checked, &options).unwrap();
     assert_eq!(c.channels.len(), 3);

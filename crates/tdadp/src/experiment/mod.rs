@@ -30,6 +30,7 @@ pub mod bench;
 pub mod compare;
 mod summary;
 pub mod sweep;
+pub mod tuning;
 
 pub use summary::RunSummary;
 
@@ -117,6 +118,13 @@ pub struct RunOutput {
     pub result: RunResult,
     /// Its metrics in the shape of a table row.
     pub summary: RunSummary,
+}
+
+/// FNV-1a, for stable fingerprints (of a sweep definition, of a tuning).
+pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 /// Steps between two progress reports of a run.

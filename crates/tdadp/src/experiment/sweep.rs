@@ -25,7 +25,7 @@
 //! before the first one starts ([`Sweep::validate`]); rows of progress files are read back
 //! only when they are exactly what this sweep's run would write ([`Sweep::parse_rows`]).
 
-use super::{ControllerSource, RunOptions, RunSummary};
+use super::{ControllerSource, RunOptions, RunSummary, fnv1a};
 use crate::config::{parse_table, truncated};
 use crate::error::ConfigError;
 use crate::scenario::{CheckedScenario, Scenario};
@@ -224,13 +224,6 @@ fn read_controllers(
         ));
     }
     Ok(controllers)
-}
-
-/// FNV-1a, for a stable fingerprint of a sweep definition.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
 }
 
 /// A CSV field, quoted if it needs to be (newlines become spaces).

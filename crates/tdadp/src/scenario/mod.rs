@@ -18,7 +18,10 @@
 //! Files of version 1 (tdadp 0.1) are named as such, and [`upgrade`] rewrites them.
 
 pub mod presets;
+mod tuning;
 mod upgrade;
+
+pub use tuning::{DeclaredDelay, MAX_TUNING_SEEDS, TuningConfig};
 
 pub use upgrade::upgrade;
 
@@ -131,11 +134,13 @@ impl Registry {
         self
     }
 
-    fn plant(&self, name: &str) -> Option<&PlantKind> {
+    /// The plant kind called `name`.
+    pub fn plant(&self, name: &str) -> Option<&PlantKind> {
         self.plants.iter().find(|k| k.name == name)
     }
 
-    fn controller(&self, name: &str) -> Option<&ControllerKind> {
+    /// The controller kind called `name`.
+    pub fn controller(&self, name: &str) -> Option<&ControllerKind> {
         self.controllers.iter().find(|k| k.name == name)
     }
 }
@@ -176,6 +181,8 @@ pub struct Scenario {
     pub model: Option<Box<dyn ModelSettings>>,
     /// Divergence bounds.
     pub limits: LimitsConfig,
+    /// How a comparison tunes its baselines here (`[tuning]`).
+    pub tuning: TuningConfig,
     /// What is recorded.
     pub output: OutputConfig,
     /// The kinds the scenario was read with (its variants are read with them too).
@@ -188,7 +195,7 @@ impl PartialEq for Scenario {
     }
 }
 
-const TOP_KEYS: [&str; 13] = [
+const TOP_KEYS: [&str; 14] = [
     "schema",
     "name",
     "description",
@@ -202,6 +209,7 @@ const TOP_KEYS: [&str; 13] = [
     "controller",
     "limits",
     "output",
+    "tuning",
 ];
 
 /// Removes `key` from a table section and deserializes it (None if absent).
@@ -345,6 +353,7 @@ impl Scenario {
             Self::read_controller(t.remove("controller"), plant.as_ref(), &registry)?;
         let limits = take(&mut t, "limits", "")?.unwrap_or_default();
         let output = take(&mut t, "output", "")?.unwrap_or_default();
+        let tuning = take(&mut t, "tuning", "")?.unwrap_or_default();
         Ok(Scenario {
             name,
             description,
@@ -360,6 +369,7 @@ impl Scenario {
             model,
             limits,
             output,
+            tuning,
             registry,
         })
     }
@@ -446,6 +456,9 @@ impl Scenario {
         t.insert("controller".into(), Value::Table(controller));
         t.insert("limits".into(), value(&self.limits));
         t.insert("output".into(), value(&self.output));
+        if self.tuning != TuningConfig::default() {
+            t.insert("tuning".into(), value(&self.tuning));
+        }
         tables_last(t)
     }
 
@@ -492,6 +505,7 @@ impl Scenario {
             return Err(ConfigError::invalid("output.record_every", 0, "≥ 1"));
         }
         self.reference.check(n)?;
+        self.tuning.check()?;
         if let Some(model) = &self.model {
             model.check("controller.model")?;
         }

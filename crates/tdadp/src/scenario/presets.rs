@@ -31,6 +31,9 @@ pub struct Preset {
     pub source: Source,
 }
 
+/// `paper`'s delay declaration, for the presets whose true delays leave it.
+const PAPER_DECLARED: &str = "{ state_min = 16, state_max = 20, input_min = 10, input_max = 14, profile = { kind = \"random-walk\", hold_steps = 500 } }";
+
 /// All built-in scenarios; the first is the default of `tdadp run`.
 pub const PRESETS: &[Preset] = &[
     Preset {
@@ -60,6 +63,9 @@ pub const PRESETS: &[Preset] = &[
                 ("plant.delay.state_max", "20"),
                 ("plant.delay.input_min", "13"),
                 ("plant.delay.input_max", "13"),
+                // The designer was told paper's bounds: the baselines are tuned for those,
+                // not for the true constant delays.
+                ("tuning.declared_delay", PAPER_DECLARED),
             ],
         },
     },

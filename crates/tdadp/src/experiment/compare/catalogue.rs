@@ -1,0 +1,203 @@
+//! The variants a comparison runs: the ADP tracker's ablations (for a scenario whose
+//! controller is the tracker), the tuned baselines and the feedforward alone (for a `wmr`
+//! plant), and the variants that do not apply, with the reason.
+
+use super::{Skipped, Variant, VariantSource};
+use crate::Real;
+use crate::config::parse_override_value;
+use crate::control::ModelKnowledge;
+use crate::control::adp_tracker::TrackerConfig;
+use crate::experiment::tuning::Family;
+use crate::scenario::Scenario;
+use toml::Value;
+
+/// The catalogue of a scenario: variants run as they are, baselines to tune, and the skipped.
+pub(super) struct Catalogue {
+    /// The ADP variants, run as they are.
+    pub adp: Vec<Variant>,
+    /// The baselines tuned by the protocol, by name.
+    pub tuned: Vec<(String, Family)>,
+    /// Untuned baselines (the feedforward alone), run after the tuned ones.
+    pub fixed: Vec<Variant>,
+    /// What does not apply.
+    pub skipped: Vec<Skipped>,
+}
+
+fn v(text: &str) -> Value {
+    parse_override_value(text)
+}
+
+/// `[c, c, …]` for n channels, as TOML.
+fn per_channel(c: Real, n: usize) -> Value {
+    Value::Array(vec![Value::Float(c); n])
+}
+
+fn overrides(name: &str, learning: &str, overrides: Vec<(String, Value)>) -> Variant {
+    Variant {
+        name: name.into(),
+        family: "adp".into(),
+        learning: learning.into(),
+        knowledge: ModelKnowledge::Nominal,
+        source: VariantSource::Overrides(overrides),
+    }
+}
+
+/// The ADP tracker's variants (for a scenario whose controller is the tracker).
+fn tracker_variants(n: usize) -> Vec<Variant> {
+    let off = |k: &str| (format!("controller.learn_{k}"), v("false"));
+    let mut out = vec![
+        overrides("adp", "all", vec![]),
+        overrides(
+            "adp-ls",
+            "all (least-squares critic)",
+            vec![
+                (
+                    "controller.critic_law".into(),
+                    v("{ kind = \"least-squares\", initial_covariance = 1e4 }"),
+                ),
+                ("controller.learning_period".into(), v("100")),
+                (
+                    "controller.initial_policy.critic".into(),
+                    per_channel(0.0, n),
+                ),
+                ("controller.actor_start_step".into(), v("5000")),
+            ],
+        ),
+        overrides(
+            "adp-frozen",
+            "none",
+            vec![
+                off("critic"),
+                off("action"),
+                off("resistance"),
+                off("identifier"),
+            ],
+        ),
+        overrides(
+            "adp-identifier-only",
+            "identifier",
+            vec![off("critic"), off("action"), off("resistance")],
+        ),
+    ];
+    for net in ["critic", "action", "resistance", "identifier"] {
+        out.push(overrides(
+            &format!("adp-no-{net}-learning"),
+            "all but one",
+            vec![off(net)],
+        ));
+    }
+    out.push(overrides(
+        "adp-no-delay-comp",
+        "all",
+        vec![
+            ("controller.state_delay_estimate".into(), v("0")),
+            ("controller.input_delay_estimate".into(), v("0")),
+            ("controller.preview".into(), v("false")),
+        ],
+    ));
+    out
+}
+
+/// The feedforward alone: the PID with zero gains and the preview `preview`.
+fn feedforward_only(preview: usize, model: Option<&toml::Table>) -> Variant {
+    let mut t = toml::Table::new();
+    t.insert("kind".into(), Value::String("pid".into()));
+    t.insert("kp".into(), per_channel(0.0, 2));
+    t.insert("ki".into(), per_channel(0.0, 2));
+    t.insert("preview_steps".into(), Value::Integer(preview as i64));
+    if let Some(m) = model {
+        t.insert("model".into(), Value::Table(m.clone()));
+    }
+    Variant {
+        name: "feedforward-only".into(),
+        family: "baseline".into(),
+        learning: "–".into(),
+        knowledge: ModelKnowledge::Nominal,
+        source: VariantSource::Overrides(vec![("controller".into(), Value::Table(t))]),
+    }
+}
+
+/// The names of the baselines of a `wmr` plant, in catalogue order.
+pub(super) const BASELINES: [&str; 5] =
+    ["pid", "pid-preview", "smith-pi", "lqi", "feedforward-only"];
+
+/// The catalogue for `scenario`.
+pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
+    let (n, _) = scenario.plant.dims();
+    let mut c = Catalogue {
+        adp: Vec::new(),
+        tuned: Vec::new(),
+        fixed: Vec::new(),
+        skipped: Vec::new(),
+    };
+    if scenario
+        .controller
+        .as_any()
+        .downcast_ref::<TrackerConfig>()
+        .is_some()
+    {
+        c.adp.extend(tracker_variants(n));
+    } else {
+        c.skipped.push(Skipped {
+            name: "adp-*".into(),
+            reason: format!(
+                "the ADP variants vary the scenario's tracker, and its controller is `{}`",
+                scenario.controller.kind()
+            ),
+        });
+    }
+    if scenario.plant.kind() != "wmr" {
+        for name in BASELINES {
+            c.skipped.push(Skipped {
+                name: name.into(),
+                reason: format!(
+                    "needs a wmr plant (its feedback acts in [v, ω] coordinates), and this one is `{}`",
+                    scenario.plant.kind()
+                ),
+            });
+        }
+        return c;
+    }
+    // The baselines' delay estimate: the middle of the declared input-delay bounds (what the
+    // designer was told), rounded down.
+    let declared = scenario.tuning.declared(&scenario.delay);
+    let estimate = (declared.input_min + declared.input_max) / 2;
+    let tuned = vec![
+        ("pid".into(), Family::Pid { preview_steps: 0 }),
+        (
+            "pid-preview".into(),
+            Family::Pid {
+                preview_steps: estimate,
+            },
+        ),
+        (
+            "smith-pi".into(),
+            Family::SmithPi {
+                input_delay_estimate: estimate,
+            },
+        ),
+        (
+            "lqi".into(),
+            Family::Lqi {
+                input_delay_estimate: estimate,
+            },
+        ),
+    ];
+    // A registry without a baseline's kind (a custom registry) skips that baseline.
+    for (name, family) in tuned {
+        if scenario.registry.controller(family.kind()).is_some() {
+            c.tuned.push((name, family));
+        } else {
+            c.skipped.push(Skipped {
+                reason: format!(
+                    "its controller kind `{}` is not in the scenario's registry",
+                    family.kind()
+                ),
+                name,
+            });
+        }
+    }
+    let model = scenario.model.as_ref().map(|m| m.to_table());
+    c.fixed.push(feedforward_only(estimate, model.as_ref()));
+    c
+}
