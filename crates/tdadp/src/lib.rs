@@ -19,7 +19,7 @@
 //! | experiments | [`experiment`] | run, compare (variant catalogue, tuned baselines), sweep (numbering, validation, resume rows, aggregation) |
 //! | file format | [`scenario`] | TOML scenarios: parse through a [`scenario::Registry`] of kinds, check, build; presets; version upgrade |
 //! | closed loop | [`sim`] | the executor, [`sim::DelayedPlant`] (eq. (1) with the true delays), observers (metrics, recorder, learning log) |
-//! | controllers | [`control`] | the [`control::Controller`] trait; one module per kind with its settings, checks and builder: ADP tracker and regulator, PID, open loop; design helpers |
+//! | controllers | [`control`] | the [`control::Controller`] trait; one module per kind with its settings, checks and builder: ADP tracker and regulator, PID, Smith-predictor PI, LQ servo, open loop; design helpers |
 //! | systems and learning | [`plant`] | the [`plant::Plant`] trait and nominal [`plant::Model`]s; the WMR (eq. (70)–(73)), soil and slope; linear plants |
 //! | | [`delay`] | ring-buffer delay lines, bounded time-varying delay profiles |
 //! | | [`mod@reference`] | desired trajectories (the paper's v_d = 1.2, ω_d = 1.2 cos(kT), …) |

@@ -35,27 +35,43 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn whole_runs_allocate_nothing_after_set_up() {
     // Every controller kind, with recording on (the trajectory is sized at set-up) and off.
-    for (preset, steps) in [
-        ("paper", "20000"),
-        ("paper-literal", "3000"),
-        ("paper-pid", "20000"),
-        ("lq-check", "20000"),
-        ("open-loop", "15000"),
-        ("paper-fast-delays", "20000"),
-    ] {
+    let smith = "{ kind = \"smith-pi\", correction_filter_s = 0.01, feedforward = \"reference\" }";
+    let lqi = "{ kind = \"lqi\", input_delay_estimate = 24, feedforward = \"none\" }";
+    let cases: &[(&str, &[(&str, &str)])] = &[
+        ("paper", &[("steps", "20000")]),
+        ("paper-literal", &[("steps", "3000")]),
+        ("paper-pid", &[("steps", "20000")]),
+        ("lq-check", &[("steps", "20000")]),
+        ("open-loop", &[("steps", "15000")]),
+        ("paper-fast-delays", &[("steps", "20000")]),
+        ("paper-pid", &[("controller", "{ kind = \"smith-pi\" }")]),
+        (
+            "paper-pid",
+            &[("controller", smith), ("sensor.noise_std", "[1e-3, 1e-3]")],
+        ),
+        ("paper-pid", &[("controller", "{ kind = \"lqi\" }")]),
+        (
+            "paper-pid",
+            &[("controller", lqi), ("sensor.noise_std", "[1e-3, 1e-3]")],
+        ),
+    ];
+    for (preset, overrides) in cases {
         for record in [false, true] {
             let checked = presets::find(preset)
                 .unwrap()
-                .checked_with(&[("steps", steps)])
+                .checked_with(overrides)
                 .unwrap();
             let mut sim = checked.build(record).unwrap();
             let before = ALLOCATIONS.load(Ordering::SeqCst);
             sim.run();
             let during = ALLOCATIONS.load(Ordering::SeqCst) - before;
-            assert!(!sim.finish().termination.diverged(), "{preset}");
+            assert!(
+                !sim.finish().termination.diverged(),
+                "{preset} {overrides:?}"
+            );
             assert_eq!(
                 during, 0,
-                "{preset} (record = {record}) allocated {during} times while running"
+                "{preset} {overrides:?} (record = {record}) allocated {during} times while running"
             );
         }
     }

@@ -4,6 +4,8 @@
 //! - [`adp_regulator::AdpRegulator`]: the Section III learners on a linear plant;
 //! - [`pid::Pid`]: PID with nominal-model feedforward and anti-windup, the baseline a control
 //!   engineer would use on the WMR;
+//! - [`smith_pi::SmithPi`]: a discrete Smith-predictor PI on the nominal WMR model;
+//! - [`lqi::Lqi`]: an LQ servo with integral action on the delay-augmented nominal model;
 //! - [`open_loop::OpenLoop`]: a torque schedule, for model validation.
 //!
 //! # Writing a controller
@@ -54,8 +56,11 @@ pub mod adp_regulator;
 pub mod adp_tracker;
 pub mod design;
 pub mod diagnostics;
+pub mod lqi;
+pub mod nominal;
 pub mod open_loop;
 pub mod pid;
+pub mod smith_pi;
 
 use crate::Real;
 use crate::error::{ConfigError, Warning};
@@ -208,6 +213,8 @@ impl Built {
 /// Every built-in kind of controller a scenario can name (`[controller] kind = …`).
 pub const CONTROLLERS: &[ControllerKind] = &[
     pid::KIND,
+    smith_pi::KIND,
+    lqi::KIND,
     open_loop::KIND,
     adp_regulator::KIND,
     adp_tracker::KIND,

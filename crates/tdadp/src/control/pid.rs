@@ -13,6 +13,7 @@
 //! The feedforward knows only the nominal model (flat ground, nominal soil, no lug ripple, no
 //! delay); `p` is the preview in samples (0: none; T̂2 compensates the nominal input delay).
 
+use super::nominal::wmr_model;
 use super::{
     Built, Controller, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge,
     Observation, Weights, read_settings, table_of,
@@ -20,7 +21,7 @@ use super::{
 use crate::Real;
 use crate::config::{NoSettings, count, non_negative, positive};
 use crate::error::{ConfigError, Warning};
-use crate::plant::wmr::{WmrModel, WmrParams};
+use crate::plant::wmr::WmrParams;
 use serde::{Deserialize, Serialize};
 
 /// The `pid` controller kind.
@@ -118,7 +119,7 @@ impl ControllerSettings for PidConfig {
         }
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
-        wmr_model(ctx)?;
+        wmr_model(ctx, "pid")?;
         for (key, v) in [("kp", self.kp), ("ki", self.ki), ("kd", self.kd)] {
             for (i, x) in v.iter().enumerate() {
                 non_negative(&format!("controller.{key}[{i}]"), *x)?;
@@ -142,7 +143,7 @@ impl ControllerSettings for PidConfig {
         ctx: &ControllerContext<'_>,
         _weights: Option<&Weights>,
     ) -> Result<Built, ConfigError> {
-        let model = wmr_model(ctx)?;
+        let model = wmr_model(ctx, "pid")?;
         Ok(Built::new(Box::new(Pid::new(
             self.clone(),
             model.params.clone(),
@@ -150,22 +151,6 @@ impl ControllerSettings for PidConfig {
             ctx.input_limit,
         ))))
     }
-}
-
-/// The WMR model a PID needs (its feedback acts in the coordinates of ξ = [v, ω]).
-fn wmr_model<'a>(ctx: &ControllerContext<'a>) -> Result<&'a WmrModel, ConfigError> {
-    ctx.model
-        .and_then(|m| m.as_any().downcast_ref::<WmrModel>())
-        .ok_or_else(|| {
-            ConfigError::invalid(
-                "controller.kind",
-                "\"pid\"",
-                format!(
-                    "\"pid\" needs plant.kind = \"wmr\" (its nominal model), not \"{}\"",
-                    ctx.plant_kind
-                ),
-            )
-        })
 }
 
 /// The PID baseline. See the module docs for the law.

@@ -143,6 +143,64 @@ pub const PRESETS: &[Preset] = &[
         },
     },
     Preset {
+        name: "paper-model-error",
+        summary: "paper with a wrong model: true mass and inertia +30 %, k_RC ×3, viscous losses ×2 (the controller's model unchanged)",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-model-error\""),
+                ("plant.mass_kg", "34.32"),
+                ("plant.inertia_kg_m2", "1.3"),
+                ("plant.soil.k_rc", "0.192"),
+                ("plant.viscous_v_n_s_m", "1.0"),
+                ("plant.viscous_omega_n_m_s", "0.1"),
+            ],
+        },
+    },
+    Preset {
+        name: "paper-delay-over",
+        summary: "paper, true delays 4 samples above the estimates, outside the bounds the estimates were made for: T1 = 22, T2 = 16 (estimates 18, 12)",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-delay-over\""),
+                ("plant.delay.profile", "\"constant\""),
+                ("plant.delay.state_min", "22"),
+                ("plant.delay.state_max", "22"),
+                ("plant.delay.input_min", "16"),
+                ("plant.delay.input_max", "16"),
+            ],
+        },
+    },
+    Preset {
+        name: "paper-delay-under",
+        summary: "paper, true delays 4 samples below the estimates, outside the bounds the estimates were made for: T1 = 14, T2 = 8 (estimates 18, 12)",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-delay-under\""),
+                ("plant.delay.profile", "\"constant\""),
+                ("plant.delay.state_nominal", "14"),
+                ("plant.delay.state_min", "14"),
+                ("plant.delay.state_max", "14"),
+                ("plant.delay.input_nominal", "8"),
+                ("plant.delay.input_min", "8"),
+                ("plant.delay.input_max", "8"),
+            ],
+        },
+    },
+    Preset {
+        name: "paper-noise",
+        summary: "paper with white measurement noise on v and ω (σ = 1e-3 m/s, 1e-3 rad/s, seeded) in what the controller sees",
+        source: Source::Derived {
+            base: "paper",
+            overrides: &[
+                ("name", "\"paper-noise\""),
+                ("sensor.noise_std", "[1e-3, 1e-3]"),
+            ],
+        },
+    },
+    Preset {
         name: "open-loop",
         summary: "Model validation: the WMR under a torque schedule, no feedback",
         source: Source::File(include_str!("../../presets/open-loop.toml")),
@@ -167,6 +225,10 @@ pub const ROBUSTNESS: &[&str] = &[
     "paper-soil-change",
     "paper-2x-delays",
     "paper-3x-delays",
+    "paper-model-error",
+    "paper-delay-over",
+    "paper-delay-under",
+    "paper-noise",
 ];
 
 /// The preset called `name`.
