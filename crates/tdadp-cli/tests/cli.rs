@@ -465,6 +465,8 @@ fn compare_writes_a_table_with_every_variant() {
         "adp-no-delay-comp",
         "pid",
         "pid-preview",
+        "smith-pi",
+        "lqi",
         "feedforward-only",
     ] {
         assert!(table.contains(&format!("| {v} |")), "no row {v} in {table}");
@@ -482,7 +484,7 @@ fn compare_writes_a_table_with_every_variant() {
     )
     .unwrap();
     assert_eq!(doc["comparison"]["seeds"].as_array().unwrap().len(), 2);
-    assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 12);
+    assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 14);
     assert_eq!(doc["comparison"]["corners"].as_array().unwrap().len(), 4);
     assert!(doc["schema_version"].is_number());
     for f in [
@@ -497,10 +499,10 @@ fn compare_writes_a_table_with_every_variant() {
     }
     // One CSV row per variant, delay condition (the scenario and 4 corners) and seed.
     let csv = std::fs::read_to_string(dir.path().join("cmp/compare.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 12 * 5 * 2);
+    assert_eq!(csv.lines().count(), 1 + 14 * 5 * 2);
     // The four tunings were stored; a second comparison reuses them and gives the same table.
     let stored = std::fs::read_dir(dir.path().join("tuned")).unwrap().count();
-    assert_eq!(stored, 2);
+    assert_eq!(stored, 4);
     let again = tdadp(&args("cmp2"), dir.path());
     assert_eq!(again.status.code(), Some(0), "{}", stderr(&again));
     let second = stdout(&again);
@@ -537,7 +539,7 @@ fn compare_refuses_evaluation_seeds_among_the_tuning_seeds() {
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("nope") && stderr(&o).contains("pid-preview"),
+        stderr(&o).contains("nope") && stderr(&o).contains("smith-pi"),
         "{}",
         stderr(&o)
     );

@@ -31,3 +31,46 @@ fn every_resolved_key_is_documented() {
         }
     }
 }
+
+#[test]
+fn every_key_of_the_wmr_baselines_is_documented() {
+    // The baselines are not presets of their own: resolve each on `paper-pid`'s plant with its
+    // optional keys given, and look for every key in its own section of docs/scenario.md.
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/scenario.md"
+    ))
+    .unwrap();
+    for (kind, controller) in [
+        ("pid", "{ kind = \"pid\" }"),
+        ("smith-pi", "{ kind = \"smith-pi\" }"),
+        ("lqi", "{ kind = \"lqi\", operating_point = [1.2, 0.0] }"),
+    ] {
+        let heading = format!("## `[controller]`, `kind = \"{kind}\"`");
+        let start = doc
+            .find(&heading)
+            .unwrap_or_else(|| panic!("no section {heading} in docs/scenario.md"));
+        let section = &doc[start..];
+        let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
+        let s = presets::find("paper-pid")
+            .unwrap()
+            .load_with(&[(
+                "controller".to_string(),
+                tdadp::scenario::parse_override_value(controller),
+            )])
+            .unwrap();
+        let table: toml::Table = s.to_toml().parse().unwrap();
+        let mut resolved = table["controller"].as_table().unwrap().clone();
+        resolved.remove("kind");
+        resolved.remove("model");
+        let mut keys = Vec::new();
+        leaf_keys(&resolved, &mut keys);
+        assert!(keys.len() > 4, "{kind}: {keys:?}");
+        for k in keys.iter().filter(|k| k.as_str() != "kind") {
+            assert!(
+                section.contains(&format!("| `{k}` |")),
+                "{kind}: key `{k}` is not in its section of docs/scenario.md"
+            );
+        }
+    }
+}
