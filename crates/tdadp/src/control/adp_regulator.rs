@@ -6,9 +6,13 @@
 //! 1. the stage cost r(k−1) of eq. (20) is formed from ξ(k−1), ξ(k−1−T̂1), τ(k−1),
 //!    τ(k−1−T̂2) and Δ̂(k−1), and the critic window gets the column
 //!    `(φ_c(ξ(k)) − φ_c(ξ(k−1)), r(k−1))`;
-//! 2. critic update, eq. (22);
+//! 2. critic update, eq. (22), by default with its step normalized by `(G + I)⁻¹` instead of
+//!    `‖G + I‖_F` (`critic_law`, [`crate::learning::curvature::NewtonCritic`]);
 //! 3. `∇Ĵ(ξ(k)) = J_φc(ξ(k))ᵀ ŵ_c`;
-//! 4. action update, eq. (28), on the sample k−1 toward `−½ Ĥ1⁻¹ ĝ0ᵀ ∇Ĵ(ξ(k))`;
+//! 4. action update, eq. (28), on the sample k−1 toward `−½ Ĥ1⁻¹ ĝ0ᵀ ∇Ĵ(ξ(k))`, its step
+//!    normalized by the critic's curvature `∇²Ĵ(ξ(k))` along ĝ0 (`actor_normalization`,
+//!    [`crate::learning::curvature::ActorCurvature`]), and only while the critic evaluates the
+//!    current policy and certifies it (`actor_residual_gate`, `actor_certificate`);
 //! 5. resistance update, eq. (37), on the sample k−1 toward `+½ Q0⁻¹ Eᵀ ∇Ĵ(ξ(k))`;
 //! 6. `τ(k) = Ŵ_τᵀ φ_τ(ξ(k)) + n(k)` and `Δ̂(k) = Ŵ_Δᵀ φ_Δ(ξ(k))`.
 //!
@@ -31,6 +35,9 @@ use crate::config::{
 use crate::delay::DelayLine;
 use crate::error::{ConfigError, Warning};
 use crate::learning::critic::Critic;
+use crate::learning::curvature::{
+    ActorCurvature, ActorNormalization, CriticHessian, NewtonCritic, is_positive_definite,
+};
 use crate::learning::regression::TargetRegression;
 use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
@@ -88,6 +95,34 @@ pub struct AdpRegulator {
     resistance: Option<TargetRegression>,
     /// −½ Ĥ1⁻¹ ĝ0ᵀ (m_u × n): action target = this · ∇Ĵ.
     action_map: DMatrix<Real>,
+    /// The critic's window for the step normalized by (G + I)⁻¹ and the gate's residual, and
+    /// a copy of ŵ_c for that step.
+    newton: NewtonCritic,
+    critic_w: Vec<Real>,
+    /// ∇²Ĵ(ξ(k)) (n × n), how it is formed, a copy for the certificate's factorization, and
+    /// the curvature of the action target `I + Ĥ1⁻¹ ½ ĝ0ᵀ ∇²Ĵ ĝ0`.
+    hessian_of: CriticHessian,
+    hessian: Vec<Real>,
+    pd_scratch: Vec<Real>,
+    curvature: ActorCurvature,
+    /// The action's prediction on the regressor and the normalized target.
+    predicted: Vec<Real>,
+    normalized: Vec<Real>,
+    /// λ⁺_max of the curvature at the last actor update and the last relative residual.
+    curvature_last: Real,
+    relative_residual: Real,
+    /// Actor updates refused by the gate, in all and for want of a certificate; rollbacks to
+    /// the last certified policy.
+    gated: usize,
+    uncertified: usize,
+    rollbacks: usize,
+    /// Whether the gate was open at the last update, the action weights when it last opened
+    /// (a certified policy), the step at which the policy was last frozen, and the step until
+    /// which it stays frozen at least.
+    gate_open: bool,
+    certified: Vec<Real>,
+    frozen_since: usize,
+    hold_until: usize,
     /// +½ Q0⁻¹ Eᵀ (q × n): resistance target = this · ∇Ĵ.
     resistance_map: Option<DMatrix<Real>>,
     /// Whether the resistance output drives trailing plant inputs (a simulated adversary).
@@ -153,6 +188,13 @@ impl AdpRegulator {
         let m_u = parts.g.ncols();
         let h1 =
             &parts.cost.r[0] + &parts.cost.r[1] + parts.cost.r[1].transpose() + &parts.cost.r[2];
+        let curvature = ActorCurvature::new(&h1, &parts.g, 1.0).ok_or_else(|| {
+            ConfigError::invalid(
+                "controller.r",
+                "H1 not positive definite",
+                "R1 + R2 + R2ᵀ + R3 > 0",
+            )
+        })?;
         let h1_inv = h1.try_inverse().ok_or_else(|| {
             ConfigError::invalid("controller.r", "H1 singular", "R1 + R2 + R2ᵀ + R3 > 0")
         })?;
@@ -174,7 +216,26 @@ impl AdpRegulator {
             .transpose()?;
         let (t1, t2) = (settings.state_delay_estimate, settings.input_delay_estimate);
         let l_c = parts.critic_basis.len();
+        let quadratic_critic = settings.critic_basis == BasisChoice::Quadratic;
+        let certified = parts.action_initial.clone();
         Ok(AdpRegulator {
+            newton: NewtonCritic::new(l_c, settings.window),
+            critic_w: vec![0.0; l_c],
+            hessian_of: CriticHessian::new(n, l_c, quadratic_critic),
+            hessian: vec![0.0; n * n],
+            pd_scratch: vec![0.0; n * n],
+            curvature,
+            predicted: vec![0.0; m_u],
+            normalized: vec![0.0; m_u],
+            curvature_last: 0.0,
+            relative_residual: 0.0,
+            gated: 0,
+            uncertified: 0,
+            rollbacks: 0,
+            gate_open: false,
+            certified,
+            frozen_since: settings.actor_start_step,
+            hold_until: 0,
             critic: Critic::new(parts.critic_initial, settings.critic_rate, settings.window)
                 .map_err(|e| e.for_key("controller.window"))?,
             action: TargetRegression::new(parts.action_initial, m_u, settings.action_rate)
@@ -266,10 +327,19 @@ impl AdpRegulator {
             *a = p - *a; // Δφ = φ(ξ(k)) − φ(ξ(k − n_L))
         }
         self.critic.push(&self.anchor_phi, self.column_cost);
+        self.newton.push(&self.anchor_phi, self.column_cost);
         self.anchor_phi.copy_from_slice(&self.phi_c);
         self.column_cost = 0.0;
         self.column_steps = 0;
-        self.critic.update();
+        match self.settings.critic_law {
+            RegulatorCriticLaw::Gradient => self.critic.update(),
+            RegulatorCriticLaw::Newton => {
+                self.critic_w.copy_from_slice(self.critic.weights());
+                self.newton
+                    .step(&mut self.critic_w, self.settings.critic_rate);
+                self.critic.set_weights(&self.critic_w);
+            }
+        }
         self.updates += 1;
         // Diagnostics on a schedule (sample and hold): the exact residual is O(L·window),
         // the excitation measure O(L³).
@@ -285,12 +355,26 @@ impl AdpRegulator {
         if k < self.settings.actor_start_step {
             return;
         }
+        let normalization = self.settings.actor_normalization;
+        let gate = self.settings.actor_residual_gate > 0.0;
+        if normalization != ActorNormalization::None || (gate && self.settings.actor_certificate) {
+            self.hessian_of.eval(
+                self.critic_basis.as_ref(),
+                self.critic.weights(),
+                x,
+                &mut self.hessian,
+            );
+        }
+        if gate && !self.actor_may_learn(k) {
+            self.gated += 1;
+            return;
+        }
         self.critic_basis.jacobian(x, &mut self.jac_c);
         self.critic.gradient(&self.jac_c, &mut self.grad);
         mat_vec(&self.action_map, &self.grad, &mut self.target_a);
         self.action_basis
             .eval(self.states.delayed(0), &mut self.phi_a);
-        self.action.update(&self.phi_a, &self.target_a);
+        self.update_action(normalization);
         if let (Some(net), Some(basis), Some(map)) = (
             &mut self.resistance,
             &self.resistance_basis,
@@ -300,6 +384,82 @@ impl AdpRegulator {
             basis.eval(self.states.delayed(0), &mut self.phi_d);
             net.update(&self.phi_d, &self.target_d);
         }
+    }
+
+    /// Eq. (28) toward `target_a`, normalized by the critic's curvature along ĝ0 (docs/method.md
+    /// §3, "the actor's step"): `Curvature` regresses toward `ŷ + (y* − ŷ)/(1 + λ⁺_max)`, which
+    /// is the plain step with the rate divided by `1 + λ⁺_max`; `Newton` toward
+    /// `ŷ + M̂₊⁻¹ (y* − ŷ)`.
+    fn update_action(&mut self, normalization: ActorNormalization) {
+        if normalization == ActorNormalization::None {
+            self.action.update(&self.phi_a, &self.target_a);
+            return;
+        }
+        self.curvature.set_hessian(&self.hessian);
+        self.curvature_last = self.curvature.lambda_max();
+        self.action.predict(&self.phi_a, &mut self.predicted);
+        if normalization == ActorNormalization::Newton {
+            self.curvature
+                .newton_target(&self.predicted, &self.target_a, &mut self.normalized);
+        } else {
+            let scale = self.curvature.step_scale();
+            for ((o, &p), &t) in self
+                .normalized
+                .iter_mut()
+                .zip(&self.predicted)
+                .zip(&self.target_a)
+            {
+                *o = p + scale * (t - p);
+            }
+        }
+        self.action.update(&self.phi_a, &self.normalized);
+    }
+
+    /// The critic-before-actor gate (`actor_residual_gate`) and the Lyapunov certificate
+    /// (`actor_certificate`), docs/method.md §3; `self.hessian` holds ∇²Ĵ(ξ(k)).
+    ///
+    /// The actor learns only while the critic's relative Bellman residual over the window is at
+    /// most the gate, i.e. while ŵ_c evaluates the policy that produced the window. When the
+    /// residual leaves the gate the policy is frozen for a whole window, so that the critic
+    /// evaluates it from its own transitions alone. With the certificate the actor also needs
+    /// ∇²Ĵ ≻ 0 (for a quadratic critic P̂ ≻ 0: a positive-definite solution of the Bellman
+    /// equation `xᵀP̂x = r + x⁺ᵀP̂x⁺`, r > 0, is a Lyapunov function, so the evaluated policy
+    /// stabilizes). Each policy certified when the gate opens is remembered; a frozen policy
+    /// that the critic has not certified within three windows (it is not stabilizing: its value
+    /// is indefinite, or infinite and the residual cannot settle) is replaced by the last
+    /// certified one, frozen for a window in its turn.
+    fn actor_may_learn(&mut self, k: usize) -> bool {
+        let hold = (self.settings.window + 1) * self.settings.learning_period;
+        if k < self.hold_until {
+            return false;
+        }
+        self.relative_residual = self.newton.relative_residual(self.critic.weights());
+        let mut certified = self.relative_residual <= self.settings.actor_residual_gate;
+        if certified && self.settings.actor_certificate {
+            self.pd_scratch.copy_from_slice(&self.hessian);
+            certified = is_positive_definite(&mut self.pd_scratch, self.n);
+            if !certified {
+                self.uncertified += 1;
+            }
+        }
+        if !certified {
+            if self.gate_open {
+                self.gate_open = false;
+                self.frozen_since = k;
+                self.hold_until = k + hold;
+            } else if self.settings.actor_certificate && k >= self.frozen_since + 3 * hold {
+                self.action.set_weights(&self.certified);
+                self.rollbacks += 1;
+                self.frozen_since = k;
+                self.hold_until = k + hold;
+            }
+            return false;
+        }
+        if !self.gate_open {
+            self.certified.copy_from_slice(self.action.weights());
+            self.gate_open = true;
+        }
+        true
     }
 
     fn start_episode(&mut self, x: &[Real]) {
@@ -400,7 +560,14 @@ impl Controller for AdpRegulator {
             let p = crate::approx::Quadratic::new(self.n).to_matrix(self.critic.weights());
             critic["value_matrix"] = json!(rows(&p, self.n, self.n));
         }
-        let mut action = json!({ "weights": self.action.weights() });
+        let mut action = json!({
+            "weights": self.action.weights(),
+            "curvature_end": self.curvature_last,
+            "relative_residual_end": self.relative_residual,
+            "gated_updates": self.gated,
+            "uncertified_updates": self.uncertified,
+            "rollbacks": self.rollbacks,
+        });
         if self.action_basis.len() == self.n {
             // u = Wᵀ x  ⇒  K = −Wᵀ (m × n).
             let w = self.action.weights();
@@ -455,6 +622,17 @@ pub enum BasisChoice {
     /// Linear terms and zero-shifted RBFs.
     #[serde(rename = "linear+rbf")]
     LinearRbf,
+}
+
+/// The regulator's critic law (`controller.critic_law`, docs/method.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum RegulatorCriticLaw {
+    /// Eq. (22) as printed: the step normalized by ‖G + I‖_F.
+    #[serde(rename = "gradient")]
+    Gradient,
+    /// Eq. (22) normalized by (G + I)⁻¹ ([`NewtonCritic`]).
+    #[serde(rename = "newton")]
+    Newton,
 }
 
 /// The resistance network of the regulator and its weight in the zero-sum cost
@@ -521,15 +699,28 @@ pub struct AdpRegulatorConfig {
     pub initial_critic: Option<Vec<Real>>,
     /// α_J in (0, 1) (default 0.9).
     pub critic_rate: Real,
+    /// The critic's law: `newton` (default, eq. (22) normalized by (G + I)⁻¹) or `gradient`
+    /// (eq. (22) as printed).
+    pub critic_law: RegulatorCriticLaw,
     /// α_τ in (0, 1) (default 0.05: an actor slower than the critic).
     pub action_rate: Real,
+    /// Normalization of the actor's step by the critic's curvature along ĝ0 (docs/method.md
+    /// §3): `newton` (default), `curvature` (α_τ / (1 + λ⁺_max)) or `none` (eq. (28) as printed).
+    pub actor_normalization: ActorNormalization,
+    /// The actor (and resistance) learn only while the critic's Bellman residual over the
+    /// window, relative to the costs, is at most this (default 0.01; 0 = no gate).
+    pub actor_residual_gate: Real,
+    /// With the gate: the actor also needs ∇²Ĵ ≻ 0 (the Lyapunov certificate of the evaluated
+    /// policy); a frozen policy not certified within three windows is replaced by the last
+    /// certified one (default true).
+    pub actor_certificate: bool,
     /// Critic window j + 1, columns (default 100).
     pub window: usize,
     /// Learning period n_L, samples (default 1 = the literal paper).
     pub learning_period: usize,
     /// Step from which the action network learns (default 1000: the critic first).
     pub actor_start_step: usize,
-    /// Reset the state every this many steps, 0 = never (default 100).
+    /// Reset the state every this many steps, 0 = never (default 25: four episodes per window).
     pub reset_every: usize,
     /// Resets draw each state component from U(−a, a) (default 3).
     pub reset_amplitude: Real,
@@ -565,11 +756,15 @@ impl Default for AdpRegulatorConfig {
             initial_gain: Vec::new(),
             initial_critic: None,
             critic_rate: 0.9,
+            critic_law: RegulatorCriticLaw::Newton,
             action_rate: 0.05,
+            actor_normalization: ActorNormalization::Newton,
+            actor_residual_gate: 1e-2,
+            actor_certificate: true,
             window: 100,
             learning_period: 1,
             actor_start_step: 1000,
-            reset_every: 100,
+            reset_every: 25,
             reset_amplitude: 3.0,
             noise_amplitude: 0.0,
             noise_decay_s: None,
@@ -713,6 +908,7 @@ impl AdpRegulatorConfig {
         use BasisChoice as B;
         rate("controller.critic_rate", self.critic_rate)?;
         rate("controller.action_rate", self.action_rate)?;
+        non_negative("controller.actor_residual_gate", self.actor_residual_gate)?;
         // Upper bounds keep set-up memory sane (a window is stored, a delay is a buffer).
         count("controller.window", self.window, 100_000)?;
         count("controller.learning_period", self.learning_period, 100_000)?;

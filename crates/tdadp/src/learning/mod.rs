@@ -5,6 +5,10 @@
 //! - [`regression::TargetRegression`]: the normalized regression of a network's output toward
 //!   a target built from the critic's gradient: the action network, eq. (26)–(28) and eq. (55)–(56),
 //!   and the resistance network, eq. (34)–(37) and eq. (58)–(59);
+//! - [`curvature`]: the regulator's steps normalized by their curvature: the actor's by the
+//!   critic's Hessian along ĝ ([`curvature::ActorCurvature`]), which keeps the lagged actor
+//!   iteration contracting, and the critic's eq. (22) by `(G + I)⁻¹`
+//!   ([`curvature::NewtonCritic`]);
 //! - [`identifier::IdentifierChannel`]: the online identifier of the internal dynamics,
 //!   eq. (61)–(65), behind the feedforward eq. (66).
 //!
@@ -12,5 +16,6 @@
 //! uses the sample k − 1 and the measured ξ(k) (see `docs/method.md`).
 
 pub mod critic;
+pub mod curvature;
 pub mod identifier;
 pub mod regression;
