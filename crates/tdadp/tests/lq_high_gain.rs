@@ -238,45 +238,60 @@ fn without_the_curvature_normalization_the_high_curvature_starts_of_the_set_dive
     );
 }
 
-/// The 4×2 open-loop unstable system of the LQ table from its highest-curvature admissible
-/// start K0 = c·K_LQR, c on a grid of 0.25 in [1, 10] with ρ(A − BK0) ≤ 0.99.
+/// The 4×2 open-loop unstable system of the LQ table from a high-gain admissible start: among
+/// K0 = K_LQR + s ‖K_LQR‖_F Z, with 200 seeded random directions Z (entries U(−1, 1), unit
+/// Frobenius norm, seed 11) and s on a grid of 0.25 in (0, 10], kept with ρ(A − BK0) ≤ 0.99, the
+/// one of largest `1 + λ_max` of its value. Returns the case, s and `1 + λ_max`.
 fn high_gain_4x2() -> (Case, f64, f64) {
     let base = cases()
         .into_iter()
         .find(|c| c.name == "4x2 unstable")
         .unwrap();
     let (n, m) = (base.a.nrows(), base.b.ncols());
-    let lqr = dare(
+    let k = dare(
         &base.a,
         &base.b,
         &DMatrix::identity(n, n),
         &DMatrix::identity(m, m),
     )
-    .unwrap();
-    let (c, curv) = (4..=40)
-        .map(|i| i as f64 * 0.25)
-        .filter(|c| spectral_radius(&(&base.a - &base.b * (&lqr.k * *c))) <= 0.99)
-        .map(|c| (c, curvature(&base.a, &base.b, &(&lqr.k * c))))
-        .max_by(|x, y| x.1.total_cmp(&y.1))
-        .unwrap();
+    .unwrap()
+    .k;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut best = (0.0, 0.0, k.clone());
+    for _ in 0..200 {
+        let z = DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0));
+        let z = z.normalize() * k.norm();
+        for i in 1..=40 {
+            let s = i as f64 * 0.25;
+            let k0 = &k + &z * s;
+            if spectral_radius(&(&base.a - &base.b * &k0)) <= 0.99 {
+                let curv = curvature(&base.a, &base.b, &k0);
+                if curv > best.1 {
+                    best = (s, curv, k0);
+                }
+            }
+        }
+    }
+    let (s, curv, k0) = best;
     (
         Case {
             name: "4x2 unstable, high gain",
-            k0: &lqr.k * c,
+            k0,
             ..base
         },
-        c,
+        s,
         curv,
     )
 }
 
 #[test]
 fn a_high_gain_start_on_the_4x2_unstable_system_converges_where_the_plain_law_diverges() {
-    let (case, c, curv) = high_gain_4x2();
+    let (case, s, curv) = high_gain_4x2();
+    println!("s = {s}, 1 + λ_max = {curv:.1}, K0 = {}", case.k0);
     // Far outside the plain law's range α_τ (1 + λ_max) < 2.
-    assert!(ACTION_RATE * curv > 4.0, "c = {c}: 1 + λ_max = {curv}");
+    assert!(ACTION_RATE * curv > 4.0, "1 + λ_max = {curv}");
     let plain = learn_to(&case, STEPS, "actor_normalization = \"none\"");
-    println!("c = {c}, 1 + λ_max = {curv:.1}; plain law: {plain:?}");
+    println!("plain law: {plain:?}");
     assert!(plain.diverged.is_some(), "{plain:?}");
     let r = learn_to(&case, STEPS, "");
     println!("defaults: {r:?}");
