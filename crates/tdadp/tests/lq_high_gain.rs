@@ -297,3 +297,24 @@ fn a_high_gain_start_on_the_4x2_unstable_system_converges_where_the_plain_law_di
     println!("defaults: {r:?}");
     assert!(r.diverged.is_none() && r.p_error < TOL && r.k_error < TOL && r.reached.is_some());
 }
+
+#[test]
+fn without_the_critic_gate_starts_diverge_that_the_defaults_learn() {
+    // The gate (`actor_residual_gate`) keeps the actor from acting on a critic that has not yet
+    // evaluated the current policy. Of 240 systems of this generator (seeds 1–12, 20 each) the
+    // 20 of seed 2025 happen not to need it; these 5 do (measured: each diverges 20–370 steps
+    // after the actor starts without the gate, and all reach 1 % by step 16,250 with it).
+    for (seed, system) in [(1u64, 14usize), (4, 6), (7, 2), (9, 10), (11, 13)] {
+        let rc = &random_cases(seed, system)[system - 1];
+        let off = learn_to(&rc.case, STEPS, "actor_residual_gate = 0.0");
+        assert!(
+            off.diverged.is_some(),
+            "seed {seed} system {system}: {off:?}"
+        );
+        let on = learn_to(&rc.case, STEPS, "");
+        assert!(
+            on.diverged.is_none() && on.p_error < TOL && on.k_error < TOL && on.reached.is_some(),
+            "seed {seed} system {system}: {on:?}"
+        );
+    }
+}
