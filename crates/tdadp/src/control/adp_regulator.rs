@@ -146,7 +146,11 @@ pub struct AdpRegulator {
     target_d: Vec<Real>,
     u: Vec<Real>,
     d: Vec<Real>,
+    /// The Bellman residual RMS of the initial critic weights on the first full window (what
+    /// learning started from: the Newton critic evaluates K0 within the first window, so the
+    /// current weights' residual there is already at rounding).
     residual_first: Option<Real>,
+    critic_start: Vec<Real>,
     residual_last: Real,
     excitation: Real,
     updates: usize,
@@ -236,6 +240,7 @@ impl AdpRegulator {
             certified,
             frozen_since: settings.actor_start_step,
             hold_until: 0,
+            critic_start: parts.critic_initial.clone(),
             critic: Critic::new(parts.critic_initial, settings.critic_rate, settings.window)
                 .map_err(|e| e.for_key("controller.window"))?,
             action: TargetRegression::new(parts.action_initial, m_u, settings.action_rate)
@@ -346,7 +351,7 @@ impl AdpRegulator {
         if self.updates % 10 == 1 {
             self.residual_last = self.critic.residual_rms();
             if self.residual_first.is_none() && self.critic.window_len() == self.settings.window {
-                self.residual_first = Some(self.residual_last);
+                self.residual_first = Some(self.critic.residual_rms_with(&self.critic_start));
             }
         }
         if self.updates % 100 == 1 {
