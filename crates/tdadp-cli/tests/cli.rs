@@ -463,6 +463,8 @@ fn compare_writes_a_table_with_every_variant() {
         "adp-frozen",
         "adp-identifier-only",
         "adp-no-delay-comp",
+        "adp-servo",
+        "adp-servo-frozen",
         "pid",
         "pid-preview",
         "smith-pi",

@@ -9,6 +9,7 @@
 //! | 3 | the ADP regulator (resets, probing noise) |
 //! | 4 | the ADP tracker (noise phases, resets) |
 //! | 5 | measurement noise |
+//! | 6 | the ADP servo (critic start perturbation, probing) |
 
 /// The stream of the true state delay's profile.
 pub const STATE_DELAY: u64 = 1;
@@ -20,6 +21,8 @@ pub const REGULATOR: u64 = 3;
 pub const TRACKER: u64 = 4;
 /// The stream of the measurement noise.
 pub const MEASUREMENT_NOISE: u64 = 5;
+/// The stream of the ADP servo.
+pub const SERVO: u64 = 6;
 
 /// Derives an independent seed for one random stream of a run (SplitMix64 of seed and stream).
 ///

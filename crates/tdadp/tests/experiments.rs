@@ -249,7 +249,14 @@ fn a_three_channel_plant_goes_through_compare_and_sweep() {
     assert_eq!(c.channels.len(), 3);
     let names: Vec<&str> = c.variants.iter().map(|v| v.name.as_str()).collect();
     assert_eq!(names, ["scenario", "zero"]);
-    for skipped in ["adp-*", "pid", "pid-preview", "feedforward-only"] {
+    for skipped in [
+        "adp-*",
+        "adp-servo",
+        "adp-servo-frozen",
+        "pid",
+        "pid-preview",
+        "feedforward-only",
+    ] {
         let s = c.skipped.iter().find(|s| s.name == skipped).unwrap();
         assert!(!s.reason.is_empty());
     }

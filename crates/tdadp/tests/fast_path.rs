@@ -2,7 +2,8 @@
 //! window sums, the window sums updated incrementally) gives the results of the straightforward
 //! loops to rounding: on whole paper-preset runs every recorded signal agrees within 1e-12
 //! (relative to the signal's scale). And the project's `exp_poly` in place of the C library's
-//! `exp` moves a whole run less than a one-ulp change of a network parameter does.
+//! `exp` moves a whole run less than a one-ulp change of a network parameter does. The ADP
+//! servo's closed-form checks give the decisions of the library's eigenvalue routines.
 
 mod common;
 
@@ -38,6 +39,22 @@ fn worst_relative_difference(a: &Trajectory, b: &Trajectory) -> (f64, String) {
 #[test]
 fn fast_and_straightforward_arithmetic_agree_on_whole_runs() {
     for preset in ["paper", "paper-hill"] {
+        let fast = run(preset, &[]);
+        let slow = run(preset, &[("controller.reference_arithmetic", "true")]);
+        let (worst, signal) = worst_relative_difference(&fast, &slow);
+        assert!(
+            worst <= 1e-12,
+            "{preset}: {signal} differs by {worst:e} of its scale"
+        );
+    }
+}
+
+#[test]
+fn the_servos_closed_forms_agree_with_the_library_on_whole_runs() {
+    // The ADP servo's actor checks (Cholesky, the 2 × 2 curvature in closed form, the
+    // Schur–Cohn stability test) against nalgebra's eigenvalue routines; the decisions are the
+    // same and the curvature differs by rounding only.
+    for preset in ["paper-servo", "paper-3x-delays-servo"] {
         let fast = run(preset, &[]);
         let slow = run(preset, &[("controller.reference_arithmetic", "true")]);
         let (worst, signal) = worst_relative_difference(&fast, &slow);

@@ -75,4 +75,43 @@ fn whole_runs_allocate_nothing_after_set_up() {
             );
         }
     }
+    // The ADP servo: learning; with sensor noise and the wheel's lug phase; with the LSTD
+    // critic, probing, linear and gain terms and two ripple harmonics; frozen.
+    for overrides in [
+        vec![],
+        vec![
+            ("sensor.noise_std", "[1e-3, 1e-3]"),
+            ("plant.soil.lug_phase", "\"wheel\""),
+        ],
+        vec![
+            (
+                "controller.critic_law",
+                "{ kind = \"lstd\", only_while_probing = true }",
+            ),
+            (
+                "controller.probing",
+                "{ kind = \"gaussian\", std_nm = 0.5 }",
+            ),
+            ("controller.identifier_linear_terms", "true"),
+            ("controller.identifier_gain_terms", "true"),
+            ("controller.ripple_harmonics", "2"),
+        ],
+        vec![("controller.learning", "false")],
+    ] {
+        for record in [false, true] {
+            let checked = presets::find("paper-servo")
+                .unwrap()
+                .checked_with(&overrides)
+                .unwrap();
+            let mut sim = checked.build(record).unwrap();
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            sim.run();
+            let during = ALLOCATIONS.load(Ordering::SeqCst) - before;
+            assert!(!sim.finish().termination.diverged(), "{overrides:?}");
+            assert_eq!(
+                during, 0,
+                "paper-servo {overrides:?} (record = {record}) allocated {during} times"
+            );
+        }
+    }
 }

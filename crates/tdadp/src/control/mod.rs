@@ -1,6 +1,8 @@
 //! Controllers behind the small [`Controller`] trait.
 //!
 //! - [`adp_tracker::AdpTracker`]: the near-optimal tracker of Section IV (eq. (67));
+//! - [`servo::AdpServo`]: the ADP servo tracker on the delay-compensated, integral-augmented
+//!   error (docs/servo.md);
 //! - [`adp_regulator::AdpRegulator`]: the Section III learners on a linear plant;
 //! - [`pid::Pid`]: PID with nominal-model feedforward and anti-windup, the baseline a control
 //!   engineer would use on the WMR;
@@ -60,6 +62,7 @@ pub mod lqi;
 pub mod nominal;
 pub mod open_loop;
 pub mod pid;
+pub mod servo;
 pub mod smith_pi;
 
 use crate::Real;
@@ -218,6 +221,7 @@ pub const CONTROLLERS: &[ControllerKind] = &[
     open_loop::KIND,
     adp_regulator::KIND,
     adp_tracker::KIND,
+    servo::KIND,
 ];
 
 pub use crate::config::ReadSettings;

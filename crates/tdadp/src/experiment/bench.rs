@@ -69,6 +69,16 @@ pub const CASES: &[BenchCase] = &[
         ],
     },
     BenchCase {
+        label: "adp-servo (paper-servo), learning",
+        preset: "paper-servo",
+        overrides: &[],
+    },
+    BenchCase {
+        label: "adp-servo, frozen",
+        preset: "paper-servo",
+        overrides: &[("controller.learning", "false")],
+    },
+    BenchCase {
         label: "pid (paper-pid)",
         preset: "paper-pid",
         overrides: &[],

@@ -1,6 +1,7 @@
 //! Built-in scenarios. The base presets are TOML files shipped in the crate's `presets/` folder
 //! and compiled into the binary; the robustness presets derive from `paper` by a few
-//! documented overrides.
+//! documented overrides, and each has a `-servo` variant: the same overrides on `paper-servo`
+//! (the ADP servo tracker, docs/servo.md).
 
 use super::{CheckedScenario, Scenario};
 use crate::config::parse_override_value;
@@ -17,6 +18,12 @@ pub enum Source {
         base: &'static str,
         /// The keys it changes.
         overrides: &'static [(&'static str, &'static str)],
+    },
+    /// The overrides of the robustness preset `of` (its name replaced by this preset's) on
+    /// `paper-servo`: the same plant, delays, sensor and reference under the ADP servo.
+    Servo {
+        /// The robustness preset whose overrides it takes.
+        of: &'static str,
     },
 }
 
@@ -203,6 +210,61 @@ pub const PRESETS: &[Preset] = &[
         },
     },
     Preset {
+        name: "paper-servo",
+        summary: "paper under the ADP servo tracker (docs/servo.md): the four networks on the delay-compensated, integral-augmented error, the lug ripple learned on the measured wheel angle",
+        source: Source::File(include_str!("../../presets/paper-servo.toml")),
+    },
+    Preset {
+        name: "paper-mismatch-servo",
+        summary: "paper-mismatch under the ADP servo: true T1 = 20, T2 = 13 samples (estimates 18, 12)",
+        source: Source::Servo { of: "paper-mismatch" },
+    },
+    Preset {
+        name: "paper-fast-delays-servo",
+        summary: "paper-fast-delays under the ADP servo: the uncertain delay parts jumping every 5 samples",
+        source: Source::Servo { of: "paper-fast-delays" },
+    },
+    Preset {
+        name: "paper-hill-servo",
+        summary: "paper-hill under the ADP servo: slope 10° · sin(2π t / 10 s)",
+        source: Source::Servo { of: "paper-hill" },
+    },
+    Preset {
+        name: "paper-soil-change-servo",
+        summary: "paper-soil-change under the ADP servo: k_RC 0.064 → 0.2 at t = 10 s",
+        source: Source::Servo { of: "paper-soil-change" },
+    },
+    Preset {
+        name: "paper-2x-delays-servo",
+        summary: "paper-2x-delays under the ADP servo: true T1 ∈ [32, 40], T2 ∈ [20, 28], estimates 36, 24",
+        source: Source::Servo { of: "paper-2x-delays" },
+    },
+    Preset {
+        name: "paper-3x-delays-servo",
+        summary: "paper-3x-delays under the ADP servo: true T1 ∈ [48, 60], T2 ∈ [30, 42], estimates 54, 36",
+        source: Source::Servo { of: "paper-3x-delays" },
+    },
+    Preset {
+        name: "paper-model-error-servo",
+        summary: "paper-model-error under the ADP servo: true m, I +30 %, k_RC ×3, viscous ×2, the servo's model unchanged",
+        source: Source::Servo { of: "paper-model-error" },
+    },
+    Preset {
+        name: "paper-delay-over-servo",
+        summary: "paper-delay-over under the ADP servo: true T1 = 22, T2 = 16 (estimates 18, 12)",
+        source: Source::Servo { of: "paper-delay-over" },
+    },
+    Preset {
+        name: "paper-delay-under-servo",
+        summary: "paper-delay-under under the ADP servo: true T1 = 14, T2 = 8 (estimates 18, 12)",
+        source: Source::Servo { of: "paper-delay-under" },
+    },
+    Preset {
+        name: "paper-noise-servo",
+        summary: "paper-noise under the ADP servo: white measurement noise σ = 1e-3 on v and ω",
+        source: Source::Servo { of: "paper-noise" },
+    },
+    Preset {
         name: "open-loop",
         summary: "Model validation: the WMR under a torque schedule, no feedback",
         source: Source::File(include_str!("../../presets/open-loop.toml")),
@@ -233,6 +295,19 @@ pub const ROBUSTNESS: &[&str] = &[
     "paper-noise",
 ];
 
+/// The base of the `-servo` variants.
+pub const SERVO_BASE: &str = "paper-servo";
+
+/// The `-servo` variant of the robustness preset (or `paper`) called `name`.
+pub fn servo_variant(name: &str) -> Option<&'static Preset> {
+    if name == "paper" {
+        return find(SERVO_BASE);
+    }
+    PRESETS
+        .iter()
+        .find(|p| matches!(p.source, Source::Servo { of } if of == name))
+}
+
 /// The preset called `name`.
 pub fn find(name: &str) -> Option<&'static Preset> {
     PRESETS.iter().find(|p| p.name == name)
@@ -241,9 +316,34 @@ pub fn find(name: &str) -> Option<&'static Preset> {
 impl Preset {
     /// The overrides of a derived preset, parsed.
     fn overrides(&self) -> Vec<(String, toml::Value)> {
+        let mut out = parse_overrides(self.override_text());
+        if let Source::Servo { .. } = self.source {
+            for (k, v) in &mut out {
+                if k == "name" {
+                    *v = toml::Value::String(self.name.to_string());
+                }
+            }
+        }
+        out
+    }
+
+    /// The overrides as written (a servo variant's: those of the preset it follows).
+    fn override_text(&self) -> &'static [(&'static str, &'static str)] {
         match self.source {
-            Source::File(_) => Vec::new(),
-            Source::Derived { overrides, .. } => parse_overrides(overrides),
+            Source::File(_) => &[],
+            Source::Derived { overrides, .. } => overrides,
+            Source::Servo { of } => find(of)
+                .expect("a servo variant follows a built-in preset")
+                .override_text(),
+        }
+    }
+
+    /// The preset a derived preset starts from.
+    fn base(&self) -> Option<&'static str> {
+        match self.source {
+            Source::File(_) => None,
+            Source::Derived { base, .. } => Some(base),
+            Source::Servo { .. } => Some(SERVO_BASE),
         }
     }
 
@@ -253,9 +353,16 @@ impl Preset {
     pub fn text(&self) -> String {
         match self.source {
             Source::File(t) => t.to_string(),
-            Source::Derived { base, overrides } => {
-                let mut head = format!("# {}: the `{base}` preset with\n", self.name);
-                for (k, v) in overrides {
+            Source::Derived { .. } | Source::Servo { .. } => {
+                let base = self.base().unwrap_or_default();
+                let mut head = match self.source {
+                    Source::Servo { of } => format!(
+                        "# {}: the `{base}` preset with the overrides of `{of}`\n",
+                        self.name
+                    ),
+                    _ => format!("# {}: the `{base}` preset with\n", self.name),
+                };
+                for (k, v) in self.override_text() {
                     head.push_str(&format!("#   {k} = {v}\n"));
                 }
                 let s = self.load().expect("built-in presets parse");
@@ -266,13 +373,13 @@ impl Preset {
 
     /// Parses the preset, applying `extra` overrides after its own.
     pub fn load_with(&self, extra: &[(String, toml::Value)]) -> Result<Scenario, ConfigError> {
-        let (text, mut overrides) = match self.source {
-            Source::File(t) => (t, Vec::new()),
-            Source::Derived { base, .. } => (
-                find(base)
+        let (text, mut overrides) = match (self.source, self.base()) {
+            (Source::File(t), _) => (t, Vec::new()),
+            (_, base) => (
+                base.and_then(find)
                     .and_then(|b| match b.source {
                         Source::File(t) => Some(t),
-                        Source::Derived { .. } => None,
+                        _ => None,
                     })
                     .expect("a derived preset's base is a shipped file"),
                 self.overrides(),
@@ -346,6 +453,30 @@ mod tests {
                 p.name
             );
             s.check().unwrap_or_else(|e| panic!("{}: {e}", p.name));
+        }
+    }
+
+    #[test]
+    fn every_robustness_preset_has_a_servo_variant_with_the_same_plant_and_delays() {
+        let servo = load(SERVO_BASE).unwrap();
+        for name in ROBUSTNESS {
+            let p = servo_variant(name).unwrap_or_else(|| panic!("no servo variant of {name}"));
+            assert_eq!(p.name, format!("{name}-servo"));
+            let (of, with) = (load(name).unwrap(), p.load().unwrap());
+            assert_eq!(with.controller.kind(), "adp-servo", "{name}");
+            // Everything but the controller and the name is the robustness preset's.
+            assert_eq!(of.plant.to_table(), with.plant.to_table(), "{name}");
+            assert_eq!(of.delay, with.delay, "{name}");
+            assert_eq!(of.tuning, with.tuning, "{name}");
+            assert_eq!(of.sensor, with.sensor, "{name}");
+            assert_eq!((of.steps, of.seed), (with.steps, with.seed), "{name}");
+            // And the servo is paper-servo's, but for the delay estimates of 2× and 3×.
+            let t = with.controller.to_table();
+            for (k, v) in servo.controller.to_table() {
+                if !k.ends_with("delay_estimate") {
+                    assert_eq!(t.get(&k), Some(&v), "{name}: controller.{k}");
+                }
+            }
         }
     }
 }

@@ -1,12 +1,13 @@
 //! The variants a comparison runs: the ADP tracker's ablations (for a scenario whose
-//! controller is the tracker), the tuned baselines and the feedforward alone (for a `wmr`
-//! plant), and the variants that do not apply, with the reason.
+//! controller is the tracker), the ADP servo learning and frozen, the tuned baselines and the
+//! feedforward alone (for a `wmr` plant), and the variants that do not apply, with the reason.
 
 use super::{Skipped, Variant, VariantSource};
 use crate::Real;
 use crate::config::parse_override_value;
 use crate::control::ModelKnowledge;
 use crate::control::adp_tracker::TrackerConfig;
+use crate::control::servo::ServoConfig;
 use crate::experiment::tuning::Family;
 use crate::scenario::Scenario;
 use toml::Value;
@@ -98,6 +99,54 @@ fn tracker_variants(n: usize) -> Vec<Variant> {
     out
 }
 
+/// The family of the ADP servo's variants in the figures.
+pub(super) const SERVO_FAMILY: &str = "adp-servo";
+
+/// The ADP servo's variants (for a `wmr` plant): `adp-servo`, learning, and
+/// `adp-servo-frozen`, the same with `learning = false` (its LQI design and the feedforward).
+/// The scenario's own servo if its controller is one; otherwise the servo's defaults with the
+/// delay estimates T̂1, T̂2 = the middles of the declared bounds (what the designer was told,
+/// as for the baselines) and the scenario's `[controller.model]`.
+fn servo_variants(scenario: &Scenario, model: Option<&toml::Table>) -> Vec<Variant> {
+    let mut base = Vec::new();
+    if scenario
+        .controller
+        .as_any()
+        .downcast_ref::<ServoConfig>()
+        .is_none()
+    {
+        let declared = scenario.tuning.declared(&scenario.delay);
+        let mut t = toml::Table::new();
+        t.insert("kind".into(), Value::String("adp-servo".into()));
+        let mid = |lo: usize, hi: usize| Value::Integer(((lo + hi) / 2) as i64);
+        t.insert(
+            "state_delay_estimate".into(),
+            mid(declared.state_min, declared.state_max),
+        );
+        t.insert(
+            "input_delay_estimate".into(),
+            mid(declared.input_min, declared.input_max),
+        );
+        if let Some(m) = model {
+            t.insert("model".into(), Value::Table(m.clone()));
+        }
+        base.push(("controller".to_string(), Value::Table(t)));
+    }
+    let mut frozen = base.clone();
+    frozen.push(("controller.learning".into(), v("false")));
+    let variant = |name: &str, learning: &str, overrides| Variant {
+        name: name.into(),
+        family: SERVO_FAMILY.into(),
+        learning: learning.into(),
+        knowledge: ModelKnowledge::Nominal,
+        source: VariantSource::Overrides(overrides),
+    };
+    vec![
+        variant("adp-servo", "all", base),
+        variant("adp-servo-frozen", "none", frozen),
+    ]
+}
+
 /// The feedforward alone: the PID with zero gains and the preview `preview`.
 fn feedforward_only(preview: usize, model: Option<&toml::Table>) -> Variant {
     let mut t = toml::Table::new();
@@ -116,6 +165,9 @@ fn feedforward_only(preview: usize, model: Option<&toml::Table>) -> Variant {
         source: VariantSource::Overrides(vec![("controller".into(), Value::Table(t))]),
     }
 }
+
+/// The names of the ADP servo's variants (for a `wmr` plant), in catalogue order.
+pub(super) const SERVO: [&str; 2] = ["adp-servo", "adp-servo-frozen"];
 
 /// The names of the baselines of a `wmr` plant, in catalogue order.
 pub(super) const BASELINES: [&str; 5] =
@@ -147,6 +199,15 @@ pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
         });
     }
     if scenario.plant.kind() != "wmr" {
+        for name in SERVO {
+            c.skipped.push(Skipped {
+                name: name.into(),
+                reason: format!(
+                    "needs a wmr plant (its nominal model and lug phases), and this one is `{}`",
+                    scenario.plant.kind()
+                ),
+            });
+        }
         for name in BASELINES {
             c.skipped.push(Skipped {
                 name: name.into(),
@@ -157,6 +218,17 @@ pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
             });
         }
         return c;
+    }
+    let model = scenario.model.as_ref().map(|m| m.to_table());
+    if scenario.registry.controller(SERVO_FAMILY).is_some() {
+        c.adp.extend(servo_variants(scenario, model.as_ref()));
+    } else {
+        for name in SERVO {
+            c.skipped.push(Skipped {
+                name: name.into(),
+                reason: "its controller kind `adp-servo` is not in the scenario's registry".into(),
+            });
+        }
     }
     // The baselines' delay estimate: the middle of the declared input-delay bounds (what the
     // designer was told), rounded down.
@@ -197,7 +269,6 @@ pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
             });
         }
     }
-    let model = scenario.model.as_ref().map(|m| m.to_table());
     c.fixed.push(feedforward_only(estimate, model.as_ref()));
     c
 }

@@ -13,7 +13,13 @@
 //!   identifier): the ablation;
 //! - `adp-no-delay-comp` — T̂1 = T̂2 = 0 and no preview (delay-unaware);
 //!
-//! and for a `wmr` plant the baselines, each with the nominal model of the scenario's
+//! and for a `wmr` plant the ADP servo (docs/servo.md; figure family `adp-servo`: the
+//! scenario's own servo, or the servo's defaults with T̂1, T̂2 the middles of the declared
+//! bounds):
+//! - `adp-servo` — the servo, every network learning;
+//! - `adp-servo-frozen` — the same with `learning = false` (its LQI design and feedforward);
+//!
+//! and the baselines, each with the nominal model of the scenario's
 //! `[controller.model]` and the delay estimate T̂2 = the middle of the declared input-delay
 //! bounds, tuned by the protocol on the tuning seeds (never on the evaluation seeds):
 //! - `pid` — the PID with nominal feedforward;

@@ -1,0 +1,880 @@
+//! `[controller]` with `kind = "adp-servo"`: the settings of the ADP servo tracker, their
+//! checks, and its assembly (the LQI initial-policy recipe, the identifier's filters, the
+//! critic and actor in their scaled coordinates). docs/servo.md derives every element;
+//! docs/scenario.md lists the keys.
+
+use super::design::{self, Knowledge, NominalWmr, ServoDesign};
+use super::identifier::{self, WeightFilter};
+use super::learning::{self, Actor, CRITIC_LEN, LstdCritic, ModelCritic};
+use super::{AdpServo, CriticChoice, Layout, ServoLog, ServoSettings, State};
+use crate::Real;
+use crate::config::{NoSettings, count, non_negative, positive};
+use crate::control::{
+    Built, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge, Weights,
+    read_settings, table_of,
+};
+use crate::error::{ConfigError, Warning};
+use crate::plant::wmr::WmrModel;
+use crate::reference::RecentDesired;
+use serde::{Deserialize, Serialize};
+
+/// The `adp-servo` controller kind.
+pub const KIND: ControllerKind = ControllerKind {
+    name: "adp-servo",
+    summary: "the ADP servo tracker: critic, actor, resistance and identifier networks on the delay-compensated, integral-augmented error (wmr plants; docs/servo.md)",
+    read: read_settings::<ServoConfig>,
+};
+
+/// The names of the lug-phase measurements the resistance network reads (the WMR declares
+/// them).
+pub const LUG_PHASES: [&str; 2] = ["lug_phase_1_rad", "lug_phase_2_rad"];
+
+/// The LQI recipe of the initial policy (docs/servo.md §4): the bandwidth rule, the Riccati
+/// design of the reduced model, the critic and actor started from it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LqiStart {
+    /// κ of the rule ω_n = min(ω_max, κ / (T̂2 T)) (default 1.3).
+    pub bandwidth_delay_product: Real,
+    /// Whether ω_n follows the delay estimate by the rule (default true); false: ω_n = ω_max.
+    pub bandwidth_from_delay: bool,
+    /// ω_max per channel [v, ω], rad/s (default [150, 150]).
+    pub bandwidth_max_rad_s: [Real; 2],
+    /// ζ of the designed poles (default 1).
+    pub damping: Real,
+    /// The critic starts at the design's value times this (default 1).
+    pub critic_scale: Real,
+    /// … and each of its weights times (1 + p·u), u uniform in [−1, 1], seeded (default 0).
+    pub critic_perturbation: Real,
+    /// The actor starts at the design's gain times this (default 1).
+    pub actor_scale: Real,
+}
+
+impl Default for LqiStart {
+    fn default() -> Self {
+        LqiStart {
+            bandwidth_delay_product: 1.3,
+            bandwidth_from_delay: true,
+            bandwidth_max_rad_s: [150.0, 150.0],
+            damping: 1.0,
+            critic_scale: 1.0,
+            critic_perturbation: 0.0,
+            actor_scale: 1.0,
+        }
+    }
+}
+
+kinded! {
+    /// How the servo's initial policy is made (`initial_policy`).
+    pub enum InitialPolicy {
+        /// The LQI design of the nominal reduced model, its weights from the bandwidth rule.
+        "lqi" => Lqi(LqiStart),
+    }
+}
+
+impl Default for InitialPolicy {
+    fn default() -> Self {
+        InitialPolicy::Lqi(LqiStart::default())
+    }
+}
+
+/// The model critic's settings (HDP with the identifier as model network).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelCriticSettings {
+    /// RLS forgetting λ in (0, 1] (memory 1/(1 − λ) updates; default 0.999).
+    pub forgetting: Real,
+    /// Initial covariance p0 · I, in scaled value units whose design diagonal is 1 (default
+    /// 1e3: a weak prior); its trace is capped at 10 · p0 · 10.
+    pub initial_covariance: Real,
+    /// Virtual states per step beside the visited one, cycled from 64 Halton points of the
+    /// scaled box s̃ ∈ [−1, 1]⁴ (default 1).
+    pub virtual_states: usize,
+}
+
+impl Default for ModelCriticSettings {
+    fn default() -> Self {
+        ModelCriticSettings {
+            forgetting: 0.999,
+            initial_covariance: 1e3,
+            virtual_states: 1,
+        }
+    }
+}
+
+/// The LSTD critic's settings (measured transitions; docs/servo.md §10).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LstdCriticSettings {
+    /// Ridge ρ toward the initial weights (default 1e-3).
+    pub ridge: Real,
+    /// Column length without probing, samples (default 1; with probing the probe's hold).
+    pub period: usize,
+    /// The critic and actor learn only while probing (default false).
+    pub only_while_probing: bool,
+}
+
+impl Default for LstdCriticSettings {
+    fn default() -> Self {
+        LstdCriticSettings {
+            ridge: 1e-3,
+            period: 1,
+            only_while_probing: false,
+        }
+    }
+}
+
+kinded! {
+    /// How the critic evaluates the policy (`critic_law`).
+    pub enum ServoCriticLaw {
+        /// HDP with the identifier as model network: the normalized Bellman residual of the
+        /// current policy on the identified reduced model, by recursive least squares.
+        "model" => Model(ModelCriticSettings),
+        /// LSTD on measured transitions (needs probing; measured biased under delay errors).
+        "lstd" => Lstd(LstdCriticSettings),
+    }
+}
+
+impl Default for ServoCriticLaw {
+    fn default() -> Self {
+        ServoCriticLaw::Model(ModelCriticSettings::default())
+    }
+}
+
+/// Gaussian probing torque.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GaussianProbing {
+    /// Standard deviation per wheel torque, N·m (default 0.5).
+    pub std_nm: Real,
+    /// Over this first fraction of the run (default 0.5).
+    pub fraction: Real,
+    /// Each draw is held this many samples (default T̂2 + 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hold_steps: Option<usize>,
+}
+
+impl Default for GaussianProbing {
+    fn default() -> Self {
+        GaussianProbing {
+            std_nm: 0.5,
+            fraction: 0.5,
+            hold_steps: None,
+        }
+    }
+}
+
+kinded! {
+    /// Persistent excitation added to the feedback (`probing`).
+    pub enum Probing {
+        /// None (the model critic needs none).
+        "none" => None(NoSettings),
+        /// Held white Gaussian torque.
+        "gaussian" => Gaussian(GaussianProbing),
+    }
+}
+
+impl Default for Probing {
+    fn default() -> Self {
+        Probing::None(NoSettings {})
+    }
+}
+
+/// The error filter's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct KalmanErrorFilter {
+    /// Process-noise standard deviation per step, state units: the one-step accuracy of the
+    /// model with the identifier (default 3e-6).
+    pub process_std: Real,
+    /// σ integrates the filtered error (default true; false: the measured one).
+    pub integrate_filtered: bool,
+}
+
+impl Default for KalmanErrorFilter {
+    fn default() -> Self {
+        KalmanErrorFilter {
+            process_std: 3e-6,
+            integrate_filtered: true,
+        }
+    }
+}
+
+kinded! {
+    /// The filter on the measured tracking error (`error_filter`), for sensor noise.
+    pub enum ErrorFilter {
+        /// The measured error is used as it is.
+        "none" => None(NoSettings),
+        /// A Kalman filter on e(k+1) = A e + G u(k − D) + (identified residual), its
+        /// measurement-noise level from the identifier's innovations.
+        "kalman" => Kalman(KalmanErrorFilter),
+    }
+}
+
+impl Default for ErrorFilter {
+    fn default() -> Self {
+        ErrorFilter::Kalman(KalmanErrorFilter::default())
+    }
+}
+
+/// `[controller]` with `kind = "adp-servo"` (docs/scenario.md, docs/servo.md). Every element
+/// of the method is a setting that can be switched off.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ServoConfig {
+    /// T̂1, samples (default 18, the paper's).
+    pub state_delay_estimate: usize,
+    /// T̂2 = D, samples (default 12, the paper's).
+    pub input_delay_estimate: usize,
+    /// Predict the error and its integral D steps ahead (default true; false: s = [e; σ]).
+    pub delay_compensation: bool,
+    /// What of `[controller.model]` is used: `nominal` (default: f̂ and g) or `g-only`.
+    pub model_knowledge: Knowledge,
+    /// r, the cost of each wheel torque (default 0.002, the tracker's S1).
+    pub torque_weight: Real,
+    /// The initial policy: `lqi` (the recipe, docs/servo.md §4).
+    pub initial_policy: InitialPolicy,
+    /// Preview the reference by D in the feedforward (default true).
+    pub feedforward_preview: bool,
+    /// N, lugs per wheel, for the ripple basis (default 15): wheel-design knowledge.
+    pub lug_count: u32,
+    /// H, harmonics of the ripple basis, 0 ..= 3 (default 1).
+    pub ripple_harmonics: usize,
+    /// Cancel the ripple at the lug phase predicted D steps ahead (default true).
+    pub ripple_preview: bool,
+    /// The identifier also has the linear terms ξ − ξ_op (default false).
+    pub identifier_linear_terms: bool,
+    /// The identifier learns the relative input-gain error of each channel, and the critic
+    /// and actor use the identified gain (default false).
+    pub identifier_gain_terms: bool,
+    /// Prior standard deviation of the gain error (default 0.3).
+    pub gain_prior_fraction: Real,
+    /// Random-walk standard deviation per step of the gain error (default 1e-6).
+    pub gain_drift_fraction: Real,
+    /// Remove the feedback's mean over this many samples from the gain regressor (default 0:
+    /// none).
+    pub gain_regressor_mean_steps: usize,
+    /// Random-walk standard deviation per step of the bias weights [v, ω], state units
+    /// (default [1e-6, 1e-6]).
+    pub bias_drift_std: [Real; 2],
+    /// Random-walk standard deviation per step of the ripple weights (default 1e-7).
+    pub ripple_drift_std: Real,
+    /// Random-walk standard deviation per step of the linear weights (default 1e-9).
+    pub linear_drift_std: Real,
+    /// Prior standard deviation of the bias weights (default 1e-3).
+    pub bias_prior_std: Real,
+    /// Prior standard deviation of the ripple weights (default 1e-3).
+    pub ripple_prior_std: Real,
+    /// Prior standard deviation of the linear weights (default 1e-4).
+    pub linear_prior_std: Real,
+    /// κ_b: the bias gain is capped at min(0.5, κ_b / T̂2) (default 1.2).
+    pub bias_gain_delay_product: Real,
+    /// An innovation beyond this many standard deviations is a bias jump (default 0: none).
+    pub bias_jump_sigmas: Real,
+    /// Forgetting of the innovation statistics, per step, (0, 1] (default 1e-3).
+    pub noise_smoothing: Real,
+    /// Learning steps that only estimate the innovation statistics (default 50).
+    pub identifier_calibration_steps: usize,
+    /// The prediction of s carries the bias estimate's change since each buffered command
+    /// (default false).
+    pub predict_bias_change: bool,
+    /// The critic's law: `model` (default) or `lstd`.
+    pub critic_law: ServoCriticLaw,
+    /// α of the actor, (0, 1] (default 0.5).
+    pub actor_rate: Real,
+    /// ν of the actor's normalizer ν + s̃ᵀs̃ (default 1e-12).
+    pub actor_floor: Real,
+    /// The critic learns from this step on (default 500).
+    pub critic_start_step: usize,
+    /// The actor learns from this step on (default 2000).
+    pub actor_start_step: usize,
+    /// Divide the actor's step by 1 + λ_max(R⁻¹B̃ᵀP̃B̃) (default true).
+    pub curvature_normalized: bool,
+    /// Discard actor updates that leave the reduced loop unstable (default true).
+    pub stability_projection: bool,
+    /// Master switch of learning: false freezes every network at its start (default true).
+    pub learning: bool,
+    /// The critic learns (default true).
+    pub learn_critic: bool,
+    /// The actor learns (default true).
+    pub learn_actor: bool,
+    /// The identifier (bias, linear and gain terms) learns (default true).
+    pub learn_identifier: bool,
+    /// The resistance network (the lug ripple) learns (default true).
+    pub learn_resistance: bool,
+    /// Integral action σ (default true).
+    pub integral: bool,
+    /// The register holds sat(τ) − τ_ff and σ freezes while a command saturates (default
+    /// true).
+    pub anti_windup: bool,
+    /// Learning waits until the last saturated command is this many steps old (default
+    /// 2 T̂2 + 10).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub saturation_holdoff: Option<usize>,
+    /// Probing: `none` (default) or `{ kind = "gaussian", … }`.
+    pub probing: Probing,
+    /// The error filter: `kalman` (default) or `none`.
+    pub error_filter: ErrorFilter,
+    /// Library eigenvalue routines instead of the closed forms (Schur–Cohn, Cholesky, 2 × 2
+    /// eigenvalues) in the actor's checks (slower; for verification; default false).
+    pub reference_arithmetic: bool,
+    /// Start from the weights of an earlier run's `weights.json` (path; read by the caller).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_weights: Option<String>,
+}
+
+impl Default for ServoConfig {
+    fn default() -> Self {
+        ServoConfig {
+            state_delay_estimate: 18,
+            input_delay_estimate: 12,
+            delay_compensation: true,
+            model_knowledge: Knowledge::Nominal,
+            torque_weight: 0.002,
+            initial_policy: InitialPolicy::default(),
+            feedforward_preview: true,
+            lug_count: 15,
+            ripple_harmonics: 1,
+            ripple_preview: true,
+            identifier_linear_terms: false,
+            identifier_gain_terms: false,
+            gain_prior_fraction: 0.3,
+            gain_drift_fraction: 1e-6,
+            gain_regressor_mean_steps: 0,
+            bias_drift_std: [1e-6, 1e-6],
+            ripple_drift_std: 1e-7,
+            linear_drift_std: 1e-9,
+            bias_prior_std: 1e-3,
+            ripple_prior_std: 1e-3,
+            linear_prior_std: 1e-4,
+            bias_gain_delay_product: 1.2,
+            bias_jump_sigmas: 0.0,
+            noise_smoothing: 1e-3,
+            identifier_calibration_steps: 50,
+            predict_bias_change: false,
+            critic_law: ServoCriticLaw::default(),
+            actor_rate: 0.5,
+            actor_floor: 1e-12,
+            critic_start_step: 500,
+            actor_start_step: 2000,
+            curvature_normalized: true,
+            stability_projection: true,
+            learning: true,
+            learn_critic: true,
+            learn_actor: true,
+            learn_identifier: true,
+            learn_resistance: true,
+            integral: true,
+            anti_windup: true,
+            saturation_holdoff: None,
+            probing: Probing::default(),
+            error_filter: ErrorFilter::default(),
+            reference_arithmetic: false,
+            initial_weights: None,
+        }
+    }
+}
+
+/// The WMR model the servo needs (its design, feedforward and identifier are the WMR's).
+fn wmr_model<'a>(ctx: &ControllerContext<'a>) -> Result<&'a WmrModel, ConfigError> {
+    ctx.model
+        .and_then(|m| m.as_any().downcast_ref::<WmrModel>())
+        .ok_or_else(|| {
+            ConfigError::invalid(
+                "controller.kind",
+                "\"adp-servo\"",
+                format!(
+                    "\"adp-servo\" needs plant.kind = \"wmr\" (its nominal model and lug phases), not \"{}\"",
+                    ctx.plant_kind
+                ),
+            )
+        })
+}
+
+impl ServoConfig {
+    /// The recipe's settings.
+    fn lqi(&self) -> &LqiStart {
+        match &self.initial_policy {
+            InitialPolicy::Lqi(l) => l,
+        }
+    }
+
+    /// The learning switches with the master switch applied: (critic, actor, identifier,
+    /// resistance).
+    fn learns(&self) -> (bool, bool, bool, bool) {
+        let on = self.learning;
+        (
+            on && self.learn_critic,
+            on && self.learn_actor,
+            on && self.learn_identifier,
+            on && self.learn_resistance,
+        )
+    }
+
+    /// Positive, non-negative and interval settings.
+    fn check_ranges(&self) -> Result<(), ConfigError> {
+        let key = |k: &str| format!("controller.{k}");
+        let l = self.lqi();
+        let p = |k: &str| format!("controller.initial_policy.{k}");
+        for (k, v) in [
+            (key("torque_weight"), self.torque_weight),
+            (p("bandwidth_delay_product"), l.bandwidth_delay_product),
+            (p("damping"), l.damping),
+            (p("critic_scale"), l.critic_scale),
+            (p("actor_scale"), l.actor_scale),
+            (p("bandwidth_max_rad_s[0]"), l.bandwidth_max_rad_s[0]),
+            (p("bandwidth_max_rad_s[1]"), l.bandwidth_max_rad_s[1]),
+            (key("bias_gain_delay_product"), self.bias_gain_delay_product),
+            (key("bias_prior_std"), self.bias_prior_std),
+            (key("ripple_prior_std"), self.ripple_prior_std),
+            (key("linear_prior_std"), self.linear_prior_std),
+            (key("gain_prior_fraction"), self.gain_prior_fraction),
+            (key("actor_floor"), self.actor_floor),
+        ] {
+            positive(&k, v)?;
+        }
+        for (k, v) in [
+            (p("critic_perturbation"), l.critic_perturbation),
+            (key("ripple_drift_std"), self.ripple_drift_std),
+            (key("linear_drift_std"), self.linear_drift_std),
+            (key("gain_drift_fraction"), self.gain_drift_fraction),
+            (key("bias_drift_std[0]"), self.bias_drift_std[0]),
+            (key("bias_drift_std[1]"), self.bias_drift_std[1]),
+            (key("bias_jump_sigmas"), self.bias_jump_sigmas),
+        ] {
+            non_negative(&k, v)?;
+        }
+        let interval = |k: &str, v: Real, what: &str| {
+            if v > 0.0 && v <= 1.0 {
+                Ok(())
+            } else {
+                Err(ConfigError::invalid(k, v, what))
+            }
+        };
+        interval(&key("actor_rate"), self.actor_rate, "α in (0, 1]")?;
+        interval(
+            &key("noise_smoothing"),
+            self.noise_smoothing,
+            "a rate in (0, 1]",
+        )?;
+        if self.ripple_harmonics > 3 {
+            return Err(ConfigError::invalid(
+                key("ripple_harmonics"),
+                self.ripple_harmonics,
+                "0 ..= 3",
+            ));
+        }
+        count(&key("lug_count"), self.lug_count as usize, 10_000)?;
+        for (k, v) in [
+            (key("state_delay_estimate"), self.state_delay_estimate),
+            (key("input_delay_estimate"), self.input_delay_estimate),
+        ] {
+            if v > crate::delay::MAX_DELAY_STEPS {
+                return Err(ConfigError::invalid(
+                    k,
+                    v,
+                    format!("≤ {} samples", crate::delay::MAX_DELAY_STEPS),
+                ));
+            }
+        }
+        if let Some(h) = self.saturation_holdoff {
+            count(&key("saturation_holdoff"), h, 1_000_000)?;
+        }
+        Ok(())
+    }
+
+    /// The kinded sections' own settings.
+    fn check_sections(&self) -> Result<(), ConfigError> {
+        match &self.critic_law {
+            ServoCriticLaw::Model(m) => {
+                positive(
+                    "controller.critic_law.initial_covariance",
+                    m.initial_covariance,
+                )?;
+                if !(m.forgetting > 0.0 && m.forgetting <= 1.0) {
+                    return Err(ConfigError::invalid(
+                        "controller.critic_law.forgetting",
+                        m.forgetting,
+                        "λ in (0, 1]",
+                    ));
+                }
+                if m.virtual_states > 64 {
+                    return Err(ConfigError::invalid(
+                        "controller.critic_law.virtual_states",
+                        m.virtual_states,
+                        "0 ..= 64",
+                    ));
+                }
+            }
+            ServoCriticLaw::Lstd(l) => {
+                positive("controller.critic_law.ridge", l.ridge)?;
+                count("controller.critic_law.period", l.period, 100_000)?;
+            }
+        }
+        if let Probing::Gaussian(g) = &self.probing {
+            non_negative("controller.probing.std_nm", g.std_nm)?;
+            if !(0.0..=1.0).contains(&g.fraction) {
+                return Err(ConfigError::invalid(
+                    "controller.probing.fraction",
+                    g.fraction,
+                    "a fraction in [0, 1]",
+                ));
+            }
+            if let Some(h) = g.hold_steps {
+                count("controller.probing.hold_steps", h, 100_000)?;
+            }
+        }
+        if let ErrorFilter::Kalman(f) = &self.error_filter {
+            positive("controller.error_filter.process_std", f.process_std)?;
+        }
+        Ok(())
+    }
+
+    /// The nominal model as the servo uses it (f̂ and g, or g alone).
+    fn nominal(&self, ctx: &ControllerContext<'_>) -> Result<NominalWmr, ConfigError> {
+        let model = wmr_model(ctx)?;
+        Ok(NominalWmr::new(
+            model.params.clone(),
+            ctx.dt_s,
+            self.model_knowledge,
+        ))
+    }
+
+    /// The LQI design of the reduced model at the operating point (the mean desired state).
+    fn lqi_design(
+        &self,
+        model: &NominalWmr,
+        operating_point: [Real; 2],
+    ) -> Result<ServoDesign, ConfigError> {
+        let l = self.lqi();
+        let weights = design::weights_by_rule(
+            model,
+            self.input_delay_estimate,
+            design::Bandwidth {
+                kappa: l.bandwidth_delay_product,
+                from_delay: l.bandwidth_from_delay,
+                omega_max: l.bandwidth_max_rad_s,
+                damping: l.damping,
+            },
+            self.torque_weight,
+        );
+        let a = model.linearize(operating_point);
+        design::lqi_design(a, model.g, model.dt_s, weights, self.integral)
+            .map_err(|e| ConfigError::invalid("controller.initial_policy", "\"lqi\"", e))
+    }
+
+    /// Where the blocks of the identifier's regressor sit: bias, linear terms, gain error
+    /// (the identifier network), then the ripple (the resistance network).
+    fn layout(&self) -> Layout {
+        let (_, _, identifier, resistance) = self.learns();
+        let h = self.ripple_harmonics;
+        let mut len = 0;
+        let mut take = |on: bool, n: usize| {
+            on.then(|| {
+                len += n;
+                len - n
+            })
+        };
+        let bias = take(identifier, 1);
+        let linear = take(identifier && self.identifier_linear_terms, 2);
+        let gain = take(identifier && self.identifier_gain_terms, 1);
+        let ripple = take(resistance && h > 0, 4 * h).map(|lo| (lo, lo + 4 * h));
+        Layout {
+            bias,
+            ripple,
+            linear,
+            gain,
+            len,
+        }
+    }
+
+    /// One Kalman filter of the weights per channel (docs/servo.md §6).
+    fn filters(&self, layout: &Layout) -> [WeightFilter; 2] {
+        let d = self.input_delay_estimate;
+        let k_max = if d > 0 {
+            (self.bias_gain_delay_product / d as Real).min(0.5)
+        } else {
+            0.5
+        };
+        [0, 1].map(|c| {
+            let mut prior = [0.0; identifier::MAX_FEATURES];
+            let mut drift = [0.0; identifier::MAX_FEATURES];
+            if let Some(b) = layout.bias {
+                prior[b] = self.bias_prior_std;
+                drift[b] = self.bias_drift_std[c];
+            }
+            if let Some((lo, hi)) = layout.ripple {
+                for i in lo..hi {
+                    prior[i] = self.ripple_prior_std;
+                    drift[i] = self.ripple_drift_std;
+                }
+            }
+            if let Some(l) = layout.linear {
+                for i in l..l + 2 {
+                    prior[i] = self.linear_prior_std;
+                    drift[i] = self.linear_drift_std;
+                }
+            }
+            if let Some(gi) = layout.gain {
+                prior[gi] = self.gain_prior_fraction;
+                drift[gi] = self.gain_drift_fraction;
+            }
+            let q_b = self.bias_drift_std[c].powi(2).max(1e-30);
+            let floor = identifier::floor_for_gain(q_b, k_max);
+            let f = WeightFilter::new(layout.len, &prior, &drift, floor, self.noise_smoothing)
+                .with_calibration(self.identifier_calibration_steps);
+            match layout.bias {
+                Some(b) => f.with_jumps(b, self.bias_jump_sigmas),
+                None => f,
+            }
+        })
+    }
+
+    /// The settings the controller reads every step.
+    fn settings(&self, ctx: &ControllerContext<'_>) -> ServoSettings {
+        let d = self.input_delay_estimate;
+        let (critic, actor, _, _) = self.learns();
+        let (probing_std, probing_fraction, probe_hold) = match &self.probing {
+            Probing::Gaussian(g) if g.std_nm > 0.0 => {
+                (g.std_nm, g.fraction, Some(g.hold_steps.unwrap_or(d + 1)))
+            }
+            Probing::Gaussian(g) => (0.0, g.fraction, None),
+            Probing::None(_) => (0.0, GaussianProbing::default().fraction, None),
+        };
+        let (critic_law, virtual_states, only_while_probing, period, p0, forgetting, ridge) =
+            match &self.critic_law {
+                ServoCriticLaw::Model(m) => (
+                    CriticChoice::Model,
+                    m.virtual_states,
+                    false,
+                    1,
+                    m.initial_covariance,
+                    m.forgetting,
+                    LstdCriticSettings::default().ridge,
+                ),
+                ServoCriticLaw::Lstd(l) => {
+                    let m = ModelCriticSettings::default();
+                    let (p0, lam) = (m.initial_covariance, m.forgetting);
+                    (
+                        CriticChoice::Lstd,
+                        0,
+                        l.only_while_probing,
+                        l.period,
+                        p0,
+                        lam,
+                        l.ridge,
+                    )
+                }
+            };
+        let (error_filter, process_std, integrate_filtered) = match &self.error_filter {
+            ErrorFilter::Kalman(f) => (true, f.process_std, f.integrate_filtered),
+            ErrorFilter::None(_) => (false, 0.0, true),
+        };
+        ServoSettings {
+            d,
+            t1: self.state_delay_estimate,
+            dt: ctx.dt_s,
+            holdoff: self.saturation_holdoff.unwrap_or(2 * d + 10),
+            hold: probe_hold.unwrap_or(period),
+            learn_critic: critic,
+            learn_actor: actor,
+            critic_law,
+            virtual_states,
+            only_while_probing,
+            critic_initial_covariance: p0,
+            critic_forgetting: forgetting,
+            critic_ridge: ridge,
+            critic_start_step: self.critic_start_step,
+            actor_start_step: self.actor_start_step,
+            delay_compensation: self.delay_compensation,
+            feedforward_preview: self.feedforward_preview,
+            ripple_preview: self.ripple_preview,
+            predict_bias_change: self.predict_bias_change,
+            integral: self.integral,
+            anti_windup: self.anti_windup,
+            probing_std,
+            probe_until: (probing_fraction * ctx.steps as Real) as usize,
+            error_filter,
+            error_filter_process_std: process_std,
+            integrate_filtered,
+            lug_count: self.lug_count,
+            ripple_harmonics: self.ripple_harmonics,
+            gain_regressor_mean_steps: self.gain_regressor_mean_steps,
+            torque_limit: ctx.input_limit,
+        }
+    }
+
+    /// The lug-phase measurements' positions in [`crate::control::Observation::measurements`].
+    fn phase_indices(
+        &self,
+        ctx: &ControllerContext<'_>,
+    ) -> Result<Option<[usize; 2]>, ConfigError> {
+        let find = |name: &str| ctx.measurement_names.iter().position(|m| m == name);
+        match (find(LUG_PHASES[0]), find(LUG_PHASES[1])) {
+            (Some(a), Some(b)) => Ok(Some([a, b])),
+            _ if self.layout().ripple.is_some() => Err(ConfigError::invalid(
+                "controller.learn_resistance",
+                "true",
+                format!(
+                    "a plant that declares the measurements {} and {} (the resistance network's lug phases)",
+                    LUG_PHASES[0], LUG_PHASES[1]
+                ),
+            )),
+            _ => Ok(None),
+        }
+    }
+
+    /// The servo, assembled (docs/servo.md §4: scale, critic and actor from the design).
+    pub(super) fn assemble(&self, ctx: &ControllerContext<'_>) -> Result<AdpServo, ConfigError> {
+        let model = self.nominal(ctx)?;
+        let mean = crate::control::design::mean_desired(ctx.reference, ctx.steps, 2);
+        let operating_point = [mean[0], mean[1]];
+        let design = self.lqi_design(&model, operating_point)?;
+        let l = self.lqi();
+        let mut scale = [1.0; 4];
+        for i in 0..4 {
+            if design.p[i][i] > 0.0 {
+                scale[i] = design.p[i][i].sqrt();
+            }
+        }
+        let mut b_tilde = [[0.0; 2]; 4];
+        let mut p_tilde = [[0.0; 4]; 4];
+        let mut k_tilde = [[0.0; 4]; 2];
+        for i in 0..4 {
+            for c in 0..2 {
+                b_tilde[i][c] = scale[i] * design.b_bar[i][c];
+                k_tilde[c][i] = l.actor_scale * design.k[c][i] / scale[i];
+            }
+            for j in 0..4 {
+                p_tilde[i][j] = design.p[i][j] / (scale[i] * scale[j]);
+            }
+        }
+        let riccati = learning::weights_of(&p_tilde);
+        let seed = crate::seed::stream_seed(ctx.seed, crate::seed::SERVO);
+        let mut w0 = riccati;
+        let mut rng = crate::seed::stream_seed(seed, 21);
+        for w in &mut w0 {
+            rng = crate::seed::stream_seed(rng, 1);
+            let u = (rng >> 11) as Real / (1u64 << 53) as Real * 2.0 - 1.0;
+            *w *= l.critic_scale * (1.0 + l.critic_perturbation * u);
+        }
+        let settings = self.settings(ctx);
+        let layout = self.layout();
+        let actor = Actor {
+            k: k_tilde,
+            rate: self.actor_rate,
+            floor: self.actor_floor,
+            curvature_normalized: self.curvature_normalized,
+            projected: self.stability_projection,
+            reference_arithmetic: self.reference_arithmetic,
+            applied: 0,
+            rejected: 0,
+            curvature: 0.0,
+        };
+        let p0 = settings.critic_initial_covariance;
+        let (d, t1) = (settings.d, settings.t1);
+        let mut servo = AdpServo {
+            lstd: LstdCritic::new(w0, settings.critic_ridge),
+            model_critic: ModelCritic::new(
+                w0,
+                p0,
+                settings.critic_forgetting,
+                10.0 * p0 * CRITIC_LEN as Real,
+            ),
+            critic_start: w0,
+            riccati,
+            virtual_states: crate::approx::halton_points(64, &[-1.0; 4], &[1.0; 4])
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1], c[2], c[3]])
+                .collect(),
+            virtual_next: 0,
+            actor,
+            desired: RecentDesired::new(2, d + t1 + 3),
+            state: State::new(d, t1, &layout, seed),
+            filters: self.filters(&layout),
+            phases: self.phase_indices(ctx)?,
+            log: ServoLog {
+                tail_start: crate::metrics::tail_start(ctx.steps),
+                ..ServoLog::default()
+            },
+            critic_raw: [0.0; 16],
+            actor_raw: [[0.0; 4]; 2],
+            layout,
+            operating_point,
+            b_tilde,
+            scale,
+            design,
+            model,
+            settings,
+        };
+        servo.refresh_exports();
+        Ok(servo)
+    }
+}
+
+impl ControllerSettings for ServoConfig {
+    fn kind(&self) -> &'static str {
+        "adp-servo"
+    }
+    fn to_table(&self) -> toml::Table {
+        table_of(self)
+    }
+    fn clone_box(&self) -> Box<dyn ControllerSettings> {
+        Box::new(self.clone())
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+    /// The feedforward, the identifier's prediction and the linearization use the nominal
+    /// model's drift f̂ and input gain g; under `g-only` only g.
+    fn knowledge(&self) -> ModelKnowledge {
+        match self.model_knowledge {
+            Knowledge::Nominal => ModelKnowledge::Nominal,
+            Knowledge::GOnly => ModelKnowledge::InputGain,
+        }
+    }
+    fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
+        let model = self.nominal(ctx)?;
+        self.check_ranges()?;
+        self.check_sections()?;
+        self.phase_indices(ctx)?;
+        let mean = crate::control::design::mean_desired(ctx.reference, ctx.steps, 2);
+        self.lqi_design(&model, [mean[0], mean[1]])?;
+        let mut warnings = Vec::new();
+        if matches!(self.critic_law, ServoCriticLaw::Lstd(_))
+            && !matches!(&self.probing, Probing::Gaussian(g) if g.std_nm > 0.0)
+        {
+            warnings.push(Warning {
+                key: "controller.critic_law".into(),
+                message: "the LSTD critic learns from measured transitions and needs probing (controller.probing)".into(),
+            });
+        }
+        Ok(warnings)
+    }
+    fn build(
+        &self,
+        ctx: &ControllerContext<'_>,
+        weights: Option<&Weights>,
+    ) -> Result<Built, ConfigError> {
+        let mut servo = self.assemble(ctx)?;
+        if let Some(w) = weights {
+            crate::control::Controller::load_weights(&mut servo, w).map_err(|e| {
+                ConfigError::invalid(
+                    "controller.initial_weights",
+                    self.initial_weights.as_deref().unwrap_or("(given)"),
+                    format!("weights for this servo: {e}"),
+                )
+            })?;
+        } else if let Some(path) = &self.initial_weights {
+            return Err(ConfigError::invalid(
+                "controller.initial_weights",
+                path,
+                "a weights.json read by the caller and passed to the build",
+            ));
+        }
+        Ok(Built::new(Box::new(servo)))
+    }
+    fn initial_weights(&self) -> Option<&str> {
+        self.initial_weights.as_deref()
+    }
+}

@@ -1,0 +1,299 @@
+//! The identifier and resistance networks of the servo: what the nominal model misses in the
+//! one-step increment, learned online by a Kalman filter on the weights.
+//!
+//! Per state channel c (v, ω) the one-step model residual of step k,
+//!
+//! ```text
+//! w_c(k) = ξ_c(k+1) − ξ_c(k) − T f̂_c(ξ(k), ξ(k − T̂1)) − (g τ_app(k))_c,   τ_app(k) = sat τ(k − T̂2),
+//! ```
+//!
+//! is modelled as `w_c(k) = h(k)ᵀ θ_c + ν`, with the regressor
+//!
+//! ```text
+//! h(k) = [ 1 ;  cos(jN ϑ_i(k)), sin(jN ϑ_i(k))  (j = 1..H, i = 1, 2) ;  ξ(k) − ξ_op ]
+//!          bias   resistance network: the lug ripple            optional linear terms
+//! ```
+//!
+//! where ϑ_i are the measured lug phases (the wheel encoders) and N the lug count. The weights
+//! follow a random walk (`θ(k+1) = θ(k) + η`, `Cov η = diag(q)`): the bias drifts fastest (it is
+//! the identifier's disturbance estimate: slopes, soil, model error), the ripple and linear
+//! weights slowly (their memory is seconds). The measurement variance is estimated from the
+//! innovations (floored so that the bias gain never exceeds its cap `k_max`), and innovations
+//! beyond 4 standard deviations are clipped (a Huber-type guard against the transients of a
+//! delay mismatch). The filter is the exact least-squares estimator of this model; it is the
+//! paper's identifier (61)–(65) with a Kalman gain in place of the fixed rate α_d.
+
+use crate::Real;
+
+/// Largest regressor supported: 1 bias + 4 per harmonic (H ≤ 3) + 4 linear terms.
+pub const MAX_FEATURES: usize = 1 + 12 + 4;
+
+/// One channel's filter.
+#[derive(Debug, Clone)]
+pub struct WeightFilter {
+    /// θ_c.
+    pub theta: [Real; MAX_FEATURES],
+    /// Cov(θ_c), row-major MAX_FEATURES².
+    cov: [Real; MAX_FEATURES * MAX_FEATURES],
+    /// Random-walk variance per weight.
+    drift: [Real; MAX_FEATURES],
+    /// The prior covariance diagonal (for resets and warm starts).
+    prior: [Real; MAX_FEATURES],
+    /// Estimated measurement variance R_y and its floor.
+    pub noise_var: Real,
+    noise_floor: Real,
+    /// Smoothing of the innovation-based R_y estimate.
+    noise_smoothing: Real,
+    len: usize,
+    ph: [Real; MAX_FEATURES],
+    /// The last innovation (for diagnostics).
+    pub last_innovation: Real,
+    /// Index of the weight that may jump (the bias) and the jump test's threshold in standard
+    /// deviations (0: no jumps).
+    jump: Option<(usize, Real)>,
+    /// Jumps detected.
+    pub jumps: usize,
+    last_prev: Real,
+    excess_var: Real,
+    /// Learning updates so far (the variance estimate averages 1/n until 1/n < smoothing).
+    updates: usize,
+    /// Innovation autocovariances at lags 0 and 1 (running means, then exponential).
+    pub c0: Real,
+    /// Lag-1 autocovariance: −σ_n² for white measurement noise on the increments.
+    pub c1: Real,
+    /// Updates spent estimating the statistics before the weights learn.
+    calibration: usize,
+}
+
+impl WeightFilter {
+    /// A filter over `len` features with prior standard deviations `prior_std`, random-walk
+    /// standard deviations `drift_std` (per step), measurement-noise floor `noise_floor_var`.
+    pub fn new(
+        len: usize,
+        prior_std: &[Real],
+        drift_std: &[Real],
+        noise_floor_var: Real,
+        noise_smoothing: Real,
+    ) -> Self {
+        assert!(len <= MAX_FEATURES);
+        let mut f = WeightFilter {
+            theta: [0.0; MAX_FEATURES],
+            cov: [0.0; MAX_FEATURES * MAX_FEATURES],
+            drift: [0.0; MAX_FEATURES],
+            prior: [0.0; MAX_FEATURES],
+            noise_var: noise_floor_var,
+            noise_floor: noise_floor_var,
+            noise_smoothing,
+            len,
+            ph: [0.0; MAX_FEATURES],
+            last_innovation: 0.0,
+            jump: None,
+            jumps: 0,
+            last_prev: 0.0,
+            excess_var: 0.0,
+            updates: 0,
+            c0: 0.0,
+            c1: 0.0,
+            calibration: 0,
+        };
+        for i in 0..len {
+            f.prior[i] = prior_std[i] * prior_std[i];
+            f.drift[i] = drift_std[i] * drift_std[i];
+            f.cov[i * MAX_FEATURES + i] = f.prior[i];
+        }
+        f
+    }
+
+    /// Lets weight `index` jump: an innovation beyond `threshold` standard deviations is a
+    /// jump of that weight, whose variance grows by the innovation's excess energy ν² − S
+    /// (a random walk with occasional jumps: steps of the disturbance go into the bias instead
+    /// of leaking into the slow weights).
+    pub fn with_jumps(mut self, index: usize, threshold: Real) -> Self {
+        if threshold > 0.0 {
+            self.jump = Some((index, threshold));
+        }
+        self
+    }
+
+    /// The first `n` learning steps only estimate the innovation statistics (the weights stay
+    /// at their prior), so that the measurement variance is known before the weights move.
+    pub fn with_calibration(mut self, n: usize) -> Self {
+        self.calibration = n;
+        self
+    }
+
+    /// Number of features.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the filter has no features.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// hᵀθ.
+    pub fn predict(&self, h: &[Real]) -> Real {
+        (0..self.len).map(|i| h[i] * self.theta[i]).sum()
+    }
+
+    /// hᵀθ over the features in `range` only.
+    pub fn predict_part(&self, h: &[Real], range: std::ops::Range<usize>) -> Real {
+        range.map(|i| h[i] * self.theta[i]).sum()
+    }
+
+    /// One Kalman step with regressor h and measurement y; `learn` = false only propagates
+    /// the covariance's random walk (no information).
+    pub fn update(&mut self, h: &[Real], y: Real, learn: bool) {
+        let l = self.len;
+        const S: usize = MAX_FEATURES;
+        for i in 0..l {
+            self.cov[i * S + i] += self.drift[i];
+        }
+        if !learn {
+            return;
+        }
+        // Ph and hᵀPh.
+        let mut hph = 0.0;
+        for i in 0..l {
+            let mut acc = 0.0;
+            for j in 0..l {
+                acc += self.cov[i * S + j] * h[j];
+            }
+            self.ph[i] = acc;
+            hph += h[i] * acc;
+        }
+        let mut innovation = y - self.predict(h);
+        self.last_innovation = innovation;
+        if let Some((b, th)) = self.jump {
+            let s0 = hph + self.noise_var;
+            if innovation * innovation > th * th * s0 && h[b] != 0.0 {
+                // Inflate Var(bias) by the excess, recompute Ph and hᵀPh.
+                let extra = (innovation * innovation - s0) / (h[b] * h[b]);
+                self.cov[b * S + b] += extra;
+                hph = 0.0;
+                for i in 0..l {
+                    let mut acc = 0.0;
+                    for j in 0..l {
+                        acc += self.cov[i * S + j] * h[j];
+                    }
+                    self.ph[i] = acc;
+                    hph += h[i] * acc;
+                }
+                self.jumps += 1;
+                innovation = y - self.predict(h);
+            }
+        }
+        // Measurement variance by covariance matching, floored: E[ν²] = hᵀPh + R_y, and white
+        // noise n on the measured state makes the increments' residuals anticorrelated,
+        // E[ν(k) ν(k−1)] = −σ_n² with R_y ≥ 2σ_n², an estimate that does not depend on P.
+        // Running means (weight 1/n) until 1/n falls below the smoothing, then exponential.
+        self.updates += 1;
+        let weight = (1.0 / self.updates as Real).max(self.noise_smoothing);
+        if self.updates > 1 {
+            self.c1 += weight * (innovation * self.last_prev - self.c1);
+        }
+        self.c0 += weight * (innovation * innovation - self.c0);
+        self.last_prev = innovation;
+        let excess = innovation * innovation - hph;
+        self.excess_var += weight * (excess - self.excess_var);
+        self.noise_var = self.excess_var.max(-2.0 * self.c1).max(self.noise_floor);
+        if self.updates <= self.calibration {
+            return;
+        }
+        let s = hph + self.noise_var;
+        let bound = 4.0 * s.sqrt();
+        let nu = innovation.clamp(-bound, bound);
+        let inv = 1.0 / s;
+        for i in 0..l {
+            self.theta[i] += self.ph[i] * inv * nu;
+        }
+        // P ← P − (Ph)(Ph)ᵀ / s, kept symmetric.
+        for i in 0..l {
+            for j in i..l {
+                let v = self.cov[i * S + j] - self.ph[i] * self.ph[j] * inv;
+                self.cov[i * S + j] = v;
+                self.cov[j * S + i] = v;
+            }
+        }
+    }
+
+    /// Replaces θ (a warm start); the covariance restarts from the prior.
+    pub fn set_weights(&mut self, w: &[Real]) {
+        self.theta[..self.len].copy_from_slice(&w[..self.len]);
+    }
+
+    /// θ.
+    pub fn weights(&self) -> &[Real] {
+        &self.theta[..self.len]
+    }
+
+    /// Cov(θ)_ii.
+    pub fn variance(&self, i: usize) -> Real {
+        self.cov[i * MAX_FEATURES + i]
+    }
+}
+
+/// Steady-state Kalman gain k of a scalar random walk observed in white noise, from q/R:
+/// `k² / (1 − k) = q / R`.
+pub fn random_walk_gain(q_over_r: Real) -> Real {
+    let x = q_over_r;
+    0.5 * (-x + (x * x + 4.0 * x).sqrt())
+}
+
+/// The measurement-variance floor R that caps the steady-state bias gain at `k_max` for a
+/// bias drift variance `q`: `R = q (1 − k) / k²`.
+pub fn floor_for_gain(q: Real, k_max: Real) -> Real {
+    q * (1.0 - k_max) / (k_max * k_max)
+}
+
+/// Writes the ripple features `cos(jN ϑ_i), sin(jN ϑ_i)`, j = 1..H, i = 1, 2, into `out`
+/// (4H values: side 1 harmonic 1 cos, sin, side 2 harmonic 1 cos, sin, then harmonic 2 …).
+pub fn ripple_features(phase: [Real; 2], lug_count: Real, harmonics: usize, out: &mut [Real]) {
+    for side in 0..2 {
+        let (s1, c1) = (lug_count * phase[side]).sin_cos();
+        let (mut s, mut c) = (s1, c1);
+        for j in 0..harmonics {
+            out[4 * j + 2 * side] = c;
+            out[4 * j + 2 * side + 1] = s;
+            // angle addition: (j+1)x from jx and x
+            let (cn, sn) = (c * c1 - s * s1, s * c1 + c * s1);
+            c = cn;
+            s = sn;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gain_and_floor_are_inverse() {
+        let q = 1e-12;
+        let r = floor_for_gain(q, 0.1);
+        assert!((random_walk_gain(q / r) - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_filter_learns_a_bias_and_a_ripple() {
+        let mut f = WeightFilter::new(5, &[1e-3; 5], &[1e-7, 1e-9, 1e-9, 1e-9, 1e-9], 1e-12, 1e-3);
+        let mut h = [0.0; 5];
+        h[0] = 1.0;
+        for k in 0..20000 {
+            let t = k as Real * 0.001;
+            ripple_features([t, t + 0.3], 15.0, 1, &mut h[1..]);
+            let y = 2e-4 + 5e-4 * (15.0 * t - 0.4).cos();
+            f.update(&h, y, true);
+        }
+        // The two sides' features differ (phase offset 0.3 · 15), so the total is identifiable.
+        let mut worst: Real = 0.0;
+        for k in 0..100 {
+            let t = 20.0 + k as Real * 0.0037;
+            ripple_features([t, t + 0.3], 15.0, 1, &mut h[1..]);
+            let y = 2e-4 + 5e-4 * (15.0 * t - 0.4).cos();
+            worst = worst.max((f.predict(&h) - y).abs());
+        }
+        assert!(worst < 1e-7, "{worst}");
+    }
+}

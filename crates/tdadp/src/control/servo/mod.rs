@@ -1,0 +1,1002 @@
+//! The ADP servo tracker (`adp-servo`): the paper's four networks (critic, actor, resistance,
+//! identifier) on the delay-compensated, integral-augmented tracking error
+//! `s = [ê(k+D|k); σ̂(k+D|k)]`, D = T̂2. docs/servo.md derives every element, eq. (S1)–(S12)
+//! there; its settings are in [`config`].
+//!
+//! Per step k, with ξ(k) measured, the lug phases ϑ(k) measured (the wheel encoders, a
+//! declared measurement of the plant) and the reference known:
+//!
+//! 1. **identifier and resistance networks** (lagged): the one-step residual of the nominal
+//!    model at k − 1, `w(k−1) = ξ(k) − ξ(k−1) − T f̂(ξ(k−1), ξ(k−1−T̂1)) − g sat τ(k−1−T̂2)`,
+//!    updates a Kalman filter of the weights θ_c of
+//!    `w_c ≈ [1, (ξ − ξ_op), (g ū(k−1−D))_c, ψ(ϑ)] θ_c` — a bias, optional linear terms, the
+//!    relative input-gain error on the low-passed feedback, and the lug ripple on the basis ψ
+//!    of the lug phases ([`identifier`]);
+//! 2. **error filter**: a Kalman filter on `e(k+1) = A e + G u(k−D) + (identified residual)`,
+//!    whose measurement-noise level is the lag-1 autocovariance of the identifier's
+//!    innovations (it passes e through unchanged without sensor noise);
+//! 3. **reduced state** (finite-spectrum reduction): from e, σ and the buffered feedback
+//!    commands u(k−D) … u(k−1) (what the plant really gets, minus the feedforward),
+//!    `ê(i+1) = A ê(i) + G u(i−D)`, `σ̂(i+1) = σ̂(i) + T ê(i)` give `s(k)`;
+//! 4. **critic and actor** (HDP with the identifier as model network): at the visited state
+//!    and one virtual state, the normalized Bellman residual of the policy on the identified
+//!    reduced model updates the quadratic critic by RLS; the linear actor moves toward the
+//!    implicit stationarity target with the curvature-normalized, projected step
+//!    ([`learning`]);
+//! 5. **feedforward** on the reference previewed by D, refined by the identifier:
+//!    `τ_ff = g⁻¹ [ξ_d(k+D+1) − ξ_d(k+D) − T f̂(ξ_d(k+D), ξ_d(k+D−T̂1)) − ŵ(k+D|k)]` with the lug
+//!    phase extrapolated by the encoder rate, `ϑ̂(k+D) = 2ϑ(k) − ϑ(k−D)`: the ripple is
+//!    cancelled with preview;
+//! 6. **feedback** `u = −K s`, `τ = sat(τ_ff + u)`; the register keeps `sat(τ) − τ_ff`; σ
+//!    integrates T e unless a command saturates (anti-windup); the critic, actor and
+//!    identifier pause until the last saturated command is `holdoff` steps old.
+//!
+//! Model knowledge: the nominal model of `[controller.model]` (f̂ and g: flat ground, nominal
+//! soil, no ripple), the lug count N, the torque limit, the delay estimates T̂1, T̂2.
+
+pub mod config;
+pub mod design;
+pub mod identifier;
+pub mod learning;
+mod report;
+
+pub use config::{
+    ErrorFilter, GaussianProbing, InitialPolicy, KIND, KalmanErrorFilter, LqiStart,
+    LstdCriticSettings, ModelCriticSettings, Probing, ServoConfig, ServoCriticLaw,
+};
+
+use super::diagnostics as names;
+use super::{Controller, ControllerReport, Observation, Weights};
+use crate::Real;
+use crate::reference::RecentDesired;
+use design::{NominalWmr, ServoDesign};
+use identifier::{MAX_FEATURES, WeightFilter};
+use learning::{Actor, CRITIC_LEN, LstdCritic, ModelCritic, quad_features};
+
+/// Which critic law runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CriticChoice {
+    /// HDP on the identified reduced model.
+    Model,
+    /// LSTD on measured transitions.
+    Lstd,
+}
+
+/// The settings the controller reads every step, resolved from [`ServoConfig`].
+#[derive(Debug, Clone)]
+struct ServoSettings {
+    d: usize,
+    t1: usize,
+    dt: Real,
+    holdoff: usize,
+    /// The LSTD critic's column length (the probe's hold while probing).
+    hold: usize,
+    learn_critic: bool,
+    learn_actor: bool,
+    critic_law: CriticChoice,
+    virtual_states: usize,
+    only_while_probing: bool,
+    critic_initial_covariance: Real,
+    critic_forgetting: Real,
+    critic_ridge: Real,
+    critic_start_step: usize,
+    actor_start_step: usize,
+    delay_compensation: bool,
+    feedforward_preview: bool,
+    ripple_preview: bool,
+    predict_bias_change: bool,
+    integral: bool,
+    anti_windup: bool,
+    probing_std: Real,
+    probe_until: usize,
+    error_filter: bool,
+    error_filter_process_std: Real,
+    integrate_filtered: bool,
+    lug_count: u32,
+    ripple_harmonics: usize,
+    gain_regressor_mean_steps: usize,
+    torque_limit: Option<Real>,
+}
+
+/// A fixed-capacity ring of 2-vectors: `get(d)` is the value pushed d pushes ago.
+#[derive(Debug, Clone)]
+struct Ring {
+    buf: Vec<[Real; 2]>,
+    newest: usize,
+}
+
+impl Ring {
+    fn new(max_delay: usize, fill: [Real; 2]) -> Self {
+        Ring {
+            buf: vec![fill; max_delay + 1],
+            newest: 0,
+        }
+    }
+    fn push(&mut self, v: [Real; 2]) {
+        self.newest = (self.newest + 1) % self.buf.len();
+        self.buf[self.newest] = v;
+    }
+    fn get(&self, d: usize) -> [Real; 2] {
+        let n = self.buf.len();
+        self.buf[(self.newest + n - d % n) % n]
+    }
+    fn fill(&mut self, v: [Real; 2]) {
+        self.buf.fill(v);
+    }
+}
+
+/// Where the blocks of the identifier's regressor sit: the identifier network (bias, linear
+/// terms, gain error) first, then the resistance network (the ripple).
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    bias: Option<usize>,
+    linear: Option<usize>,
+    gain: Option<usize>,
+    ripple: Option<(usize, usize)>,
+    len: usize,
+}
+
+impl Layout {
+    /// The identifier network's weights: θ[..start of the ripple].
+    fn identifier_len(&self) -> usize {
+        self.ripple.map_or(self.len, |(lo, _)| lo)
+    }
+}
+
+/// What was learned and measured, for the report.
+#[derive(Debug, Clone, Default)]
+struct ServoLog {
+    tail_start: usize,
+    /// Both filters' weights at the start of the tail.
+    tail_theta: Option<[[Real; MAX_FEATURES]; 2]>,
+    tail_critic: Option<[Real; CRITIC_LEN]>,
+    tail_actor: Option<[[Real; 4]; 2]>,
+    innovation_sq: [Real; 2],
+    innovation_n: usize,
+    saturated_steps: usize,
+    learning_steps: usize,
+    first_learning_step: Option<usize>,
+    max_column_energy: (Real, usize),
+}
+
+/// The per-step state: histories, the integral, the error filter, the probe.
+#[derive(Debug, Clone)]
+struct State {
+    xi_hist: Ring,
+    tau_sat: Ring,
+    u_reg: Ring,
+    /// The gain-error regressor ū: the feedback low-passed at 1/(T̂2 T) minus its slow mean.
+    u_slow: Ring,
+    u_fast_state: [Real; 2],
+    u_mean_state: [Real; 2],
+    bias_ff: Ring,
+    /// The feedforward's disturbance estimate ŵ(k+D|k), per command.
+    w_ff: Ring,
+    phase_hist: Ring,
+    sigma: [Real; 2],
+    have_prev: bool,
+    x_prev: [Real; 2],
+    drift_prev: [Real; 2],
+    h_prev: [Real; MAX_FEATURES],
+    s_prev: [Real; 4],
+    u_prev: [Real; 2],
+    u_applied_prev: [Real; 2],
+    prev_clean: bool,
+    since_saturation: usize,
+    col_start: [Real; CRITIC_LEN],
+    col_cost: Real,
+    col_steps: usize,
+    col_valid: bool,
+    s_now: [Real; 4],
+    /// ê(k|k) of the error filter.
+    e_filt: [Real; 2],
+    /// The identifier's (updated) estimate of the residual w(k−1).
+    w_now: [Real; 2],
+    /// The innovation autocovariances at lags 0 and 1 per channel.
+    cov0: [Real; 2],
+    cov1: [Real; 2],
+    cov_n: usize,
+    filter_gain: [Real; 2],
+    probe: [Real; 2],
+    probe_prev: [Real; 2],
+    probe_rng: rand_chacha::ChaCha8Rng,
+}
+
+impl State {
+    fn new(d: usize, t1: usize, layout: &Layout, seed: u64) -> Self {
+        use rand::SeedableRng;
+        let mut h = [0.0; MAX_FEATURES];
+        if let Some(b) = layout.bias {
+            h[b] = 1.0;
+        }
+        State {
+            xi_hist: Ring::new(t1, [0.0; 2]),
+            tau_sat: Ring::new(d + 1, [0.0; 2]),
+            u_reg: Ring::new(d + 1, [0.0; 2]),
+            u_slow: Ring::new(d + 1, [0.0; 2]),
+            u_fast_state: [0.0; 2],
+            u_mean_state: [0.0; 2],
+            bias_ff: Ring::new(d + 1, [0.0; 2]),
+            w_ff: Ring::new(d + 1, [0.0; 2]),
+            phase_hist: Ring::new(d, [0.0; 2]),
+            sigma: [0.0; 2],
+            have_prev: false,
+            x_prev: [0.0; 2],
+            drift_prev: [0.0; 2],
+            h_prev: h,
+            s_prev: [0.0; 4],
+            u_prev: [0.0; 2],
+            u_applied_prev: [0.0; 2],
+            prev_clean: false,
+            since_saturation: 0,
+            col_start: [0.0; CRITIC_LEN],
+            col_cost: 0.0,
+            col_steps: 0,
+            col_valid: false,
+            s_now: [0.0; 4],
+            e_filt: [0.0; 2],
+            w_now: [0.0; 2],
+            cov0: [0.0; 2],
+            cov1: [0.0; 2],
+            cov_n: 0,
+            filter_gain: [1.0; 2],
+            probe: [0.0; 2],
+            probe_prev: [0.0; 2],
+            probe_rng: rand_chacha::ChaCha8Rng::seed_from_u64(crate::seed::stream_seed(seed, 22)),
+        }
+    }
+}
+
+/// What a step measured and computed before its command.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    k: usize,
+    x: [Real; 2],
+    phase: [Real; 2],
+    /// The filtered error ê(k|k).
+    e: [Real; 2],
+    /// The measured error.
+    e_raw: [Real; 2],
+    s_tilde: [Real; 4],
+    /// ŵ(k+D|k) of the feedforward.
+    w_ff: [Real; 2],
+}
+
+/// What the feedback part of a step produced.
+struct Command {
+    tau: [Real; 2],
+    u: [Real; 2],
+    u_reg: [Real; 2],
+    probe: [Real; 2],
+    saturated: bool,
+}
+
+/// The ADP servo tracker. See the module docs; built from [`ServoConfig`].
+pub struct AdpServo {
+    settings: ServoSettings,
+    model: NominalWmr,
+    design: ServoDesign,
+    /// √P_ii of the design: s̃ = s ⊙ scale.
+    scale: [Real; 4],
+    /// B̃ = diag(scale) B̄.
+    b_tilde: [[Real; 2]; 4],
+    operating_point: [Real; 2],
+    layout: Layout,
+    /// Positions of ϑ_1, ϑ_2 in the observation's measurements (None: the plant has none).
+    phases: Option<[usize; 2]>,
+    filters: [WeightFilter; 2],
+    lstd: LstdCritic,
+    model_critic: ModelCritic,
+    /// The critic's weights at the start (the design, or what a warm start loaded).
+    critic_start: [Real; CRITIC_LEN],
+    /// The Riccati value of the nominal reduced model, as critic weights.
+    riccati: [Real; CRITIC_LEN],
+    /// 64 Halton points of s̃ ∈ [−1, 1]⁴: the virtual states and the critic's test set.
+    virtual_states: Vec<[Real; 4]>,
+    virtual_next: usize,
+    actor: Actor,
+    desired: RecentDesired,
+    state: State,
+    log: ServoLog,
+    /// The critic's value matrix P in raw coordinates, row-major (J = sᵀPs; `weights.json`).
+    critic_raw: [Real; 16],
+    /// The actor's gain K in raw coordinates (u = −K s).
+    actor_raw: [[Real; 4]; 2],
+}
+
+impl AdpServo {
+    /// The design (weights, reduced model, Riccati P, gain K).
+    pub fn design(&self) -> &ServoDesign {
+        &self.design
+    }
+
+    /// The active critic's weights (scaled coordinates).
+    fn critic_weights(&self) -> &[Real; CRITIC_LEN] {
+        match self.settings.critic_law {
+            CriticChoice::Model => &self.model_critic.w,
+            CriticChoice::Lstd => &self.lstd.w,
+        }
+    }
+
+    /// Recomputes the raw-coordinate copies of the critic and the actor that the weights
+    /// export (after learning or a load).
+    fn refresh_exports(&mut self) {
+        let pt = learning::value_matrix(self.critic_weights());
+        for i in 0..4 {
+            for j in 0..4 {
+                self.critic_raw[4 * i + j] = pt[i][j] * self.scale[i] * self.scale[j];
+            }
+            for c in 0..2 {
+                self.actor_raw[c][i] = self.actor.k[c][i] * self.scale[i];
+            }
+        }
+    }
+
+    /// The identifier's regressor at lug phase `phase` and state `xi`.
+    fn regressor(&self, phase: [Real; 2], xi: [Real; 2], out: &mut [Real; MAX_FEATURES]) {
+        let s = &self.settings;
+        if let Some(b) = self.layout.bias {
+            out[b] = 1.0;
+        }
+        if let Some((lo, hi)) = self.layout.ripple {
+            identifier::ripple_features(
+                phase,
+                Real::from(s.lug_count),
+                s.ripple_harmonics,
+                &mut out[lo..hi],
+            );
+        }
+        if let Some(l) = self.layout.linear {
+            out[l] = xi[0] - self.operating_point[0];
+            out[l + 1] = xi[1] - self.operating_point[1];
+        }
+        if let Some(gi) = self.layout.gain {
+            out[gi] = 0.0;
+        }
+    }
+
+    /// The identified relative input-gain errors δ = [δ_v, δ_ω] (ĝ_c = (1 + δ_c) g_c).
+    fn gain_errors(&self) -> [Real; 2] {
+        match self.layout.gain {
+            Some(gi) => [self.filters[0].theta[gi], self.filters[1].theta[gi]],
+            None => [0.0; 2],
+        }
+    }
+
+    fn bias(&self) -> [Real; 2] {
+        match self.layout.bias {
+            Some(b) => [self.filters[0].theta[b], self.filters[1].theta[b]],
+            None => [0.0; 2],
+        }
+    }
+
+    /// A standard normal draw (Box–Muller, one of the pair).
+    fn gaussian(&mut self) -> Real {
+        use rand::RngExt;
+        let rng = &mut self.state.probe_rng;
+        let u1: Real = 1.0 - rng.random::<Real>();
+        let u2: Real = rng.random::<Real>();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+
+    fn stage_cost(&self, s: &[Real; 4], u: [Real; 2]) -> Real {
+        let q = &self.design.q_bar;
+        (0..4).map(|i| q[i] * s[i] * s[i]).sum::<Real>()
+            + self.design.r * (u[0] * u[0] + u[1] * u[1])
+    }
+
+    /// ϑ_1, ϑ_2 of the observation (zeros if the plant declares none).
+    fn phase_of(&self, obs: &Observation<'_>) -> [Real; 2] {
+        match self.phases {
+            Some([a, b]) => [obs.measurements[a], obs.measurements[b]],
+            None => [0.0; 2],
+        }
+    }
+
+    /// Step 1: the identifier and resistance networks on the sample k − 1.
+    fn identify(&mut self, k: usize, x: [Real; 2]) {
+        if !(self.state.have_prev && self.layout.len > 0) {
+            return;
+        }
+        let st = &self.state;
+        let d = self.settings.d;
+        let dt = self.settings.dt;
+        let applied = st.tau_sat.get(d);
+        let g_tau = self.model.g_times(applied);
+        let learn = st.since_saturation > self.settings.holdoff;
+        let gu = self.model.g_times(st.u_slow.get(d));
+        let mut h = st.h_prev;
+        let tail = k >= self.log.tail_start;
+        for c in 0..2 {
+            if let Some(gi) = self.layout.gain {
+                // The nominal effect of the feedback part believed to act now, u(k−1−D).
+                h[gi] = gu[c];
+            }
+            let w = x[c] - self.state.x_prev[c] - dt * self.state.drift_prev[c] - g_tau[c];
+            self.filters[c].update(&h, w, learn);
+            self.state.w_now[c] = self.filters[c].predict(&h);
+            if learn && tail {
+                self.log.innovation_sq[c] += self.filters[c].last_innovation.powi(2);
+            }
+        }
+        if learn && tail {
+            self.log.innovation_n += 1;
+        }
+        if learn {
+            self.state.cov_n += 1;
+            for c in 0..2 {
+                self.state.cov0[c] = self.filters[c].c0;
+                self.state.cov1[c] = self.filters[c].c1;
+            }
+        }
+    }
+
+    /// Step 2: the error filter (measurement noise r = −c₁, process noise q by design).
+    fn filter_error(&mut self, e: [Real; 2]) -> [Real; 2] {
+        if !(self.settings.error_filter && self.state.have_prev) {
+            return e;
+        }
+        let a = &self.design.a;
+        let g = &self.model.g;
+        let st = &self.state;
+        let u = st.u_reg.get(self.settings.d);
+        let ep = st.e_filt;
+        // What the feedforward of the command acting at k − 1 missed, as the identifier now
+        // sees it: the error model's residual.
+        let assumed = st.w_ff.get(self.settings.d);
+        let mut out = [0.0; 2];
+        let mut gains = [0.0; 2];
+        for c in 0..2 {
+            let residual = if self.layout.len > 0 {
+                st.w_now[c] - assumed[c]
+            } else {
+                0.0
+            };
+            let pred =
+                a[c][0] * ep[0] + a[c][1] * ep[1] + g[c][0] * u[0] + g[c][1] * u[1] + residual;
+            // r = −c₁ is robust; c₀ + 2c₁, the process part, is the small difference of two
+            // large noisy estimates under noise, so q is the design value.
+            let r = (-st.cov1[c]).max(0.0);
+            let q = self.settings.error_filter_process_std.powi(2);
+            let gain = if st.cov_n > 100 && r > 0.0 {
+                identifier::random_walk_gain(q / r)
+            } else {
+                1.0
+            };
+            gains[c] = gain;
+            out[c] = pred + gain * (e[c] - pred);
+        }
+        self.state.filter_gain = gains;
+        out
+    }
+
+    /// Step 3: the reduced state s(k) = [ê(k+D|k); σ̂(k+D|k)], eq. (S3).
+    fn reduced_state(&self, e: [Real; 2]) -> [Real; 4] {
+        let s = &self.settings;
+        let sigma = self.state.sigma;
+        if !s.delay_compensation {
+            return [e[0], e[1], sigma[0], sigma[1]];
+        }
+        let a = &self.design.a;
+        let g = &self.model.g;
+        let b_now = if s.predict_bias_change {
+            self.bias()
+        } else {
+            [0.0; 2]
+        };
+        let (mut ehat, mut shat) = (e, sigma);
+        for i in 0..s.d {
+            let back = s.d - 1 - i;
+            let u = self.state.u_reg.get(back);
+            let b = if s.predict_bias_change {
+                self.state.bias_ff.get(back)
+            } else {
+                [0.0; 2]
+            };
+            shat[0] += s.dt * ehat[0];
+            shat[1] += s.dt * ehat[1];
+            let next = [
+                a[0][0] * ehat[0] + a[0][1] * ehat[1] + g[0][0] * u[0] + g[0][1] * u[1] + b_now[0]
+                    - b[0],
+                a[1][0] * ehat[0] + a[1][1] * ehat[1] + g[1][0] * u[0] + g[1][1] * u[1] + b_now[1]
+                    - b[1],
+            ];
+            ehat = next;
+        }
+        [ehat[0], ehat[1], shat[0], shat[1]]
+    }
+
+    /// Whether the critic and actor may learn at k: after their start, with a clean
+    /// previous sample and no saturated command in the register.
+    fn clean(&self, k: usize) -> bool {
+        k >= self.settings.critic_start_step
+            && self.state.prev_clean
+            && self.state.since_saturation > self.settings.holdoff
+    }
+
+    /// Step 4 with the LSTD critic: the lagged measured sample closes a column.
+    fn learn_lstd(&mut self, k: usize, s_tilde: &[Real; 4]) {
+        let s = &self.settings;
+        let in_phase = !s.only_while_probing || k <= s.probe_until;
+        if !(in_phase && self.clean(k)) {
+            self.state.col_valid = false;
+            return;
+        }
+        self.log.learning_steps += 1;
+        self.log.first_learning_step.get_or_insert(k);
+        let mut s_raw = [0.0; 4];
+        for i in 0..4 {
+            s_raw[i] = self.state.s_prev[i] / self.scale[i];
+        }
+        // The cost incurred: the torque the plant got (feedback plus probing).
+        let cost = self.stage_cost(&s_raw, self.state.u_applied_prev);
+        let mut phi_now = [0.0; CRITIC_LEN];
+        quad_features(s_tilde, &mut phi_now);
+        // Columns are the probe's blocks [jH, (j+1)H): they start at a block's first sample.
+        let h = self.settings.hold;
+        let st = &mut self.state;
+        if (k - 1).is_multiple_of(h) {
+            quad_features(&st.s_prev, &mut st.col_start);
+            st.col_cost = 0.0;
+            st.col_steps = 0;
+            st.col_valid = true;
+        }
+        if st.col_valid {
+            st.col_cost += cost;
+            st.col_steps += 1;
+            if st.col_steps == h {
+                if self.settings.learn_critic {
+                    let energy: Real = st.col_start.iter().map(|x| x * x).sum();
+                    if energy > self.log.max_column_energy.0 {
+                        self.log.max_column_energy = (energy, k);
+                    }
+                    self.lstd
+                        .push(&st.col_start, &phi_now, st.col_cost, st.col_steps);
+                    self.lstd.solve();
+                }
+                st.col_valid = false;
+            }
+        }
+        self.learn_actor_lagged(k, s_tilde);
+    }
+
+    /// The actor on the lagged sample (s(k−1), u(k−1)) with the target at the successor the
+    /// policy alone would have produced, s(k) − B̄ p(k−1) (the probe is known).
+    fn learn_actor_lagged(&mut self, k: usize, s_tilde: &[Real; 4]) {
+        if !(self.settings.learn_actor && k >= self.settings.actor_start_step) {
+            return;
+        }
+        let p = learning::value_matrix(self.critic_weights());
+        if !self.actor.positive_definite(&p) {
+            return;
+        }
+        let mut s_pol = *s_tilde;
+        let probe = self.state.probe_prev;
+        for i in 0..4 {
+            s_pol[i] -= self.b_tilde[i][0] * probe[0] + self.b_tilde[i][1] * probe[1];
+        }
+        let (target, curvature) = self.actor.target(&p, &self.b_tilde, self.design.r, &s_pol);
+        let (s_prev, u_prev) = (self.state.s_prev, self.state.u_prev);
+        self.actor.update(
+            &s_prev,
+            u_prev,
+            target,
+            curvature,
+            &self.scale,
+            &self.design.a_bar,
+            &self.design.b_bar,
+        );
+    }
+
+    /// B̄_id = [diag(1 + δ̂) G; 0] (raw) and diag(scale) B̄_id: the identified reduced model's
+    /// input matrix.
+    fn identified_input(&self) -> ([[Real; 2]; 4], [[Real; 2]; 4]) {
+        let dl = self.gain_errors();
+        let mut b = self.design.b_bar;
+        let mut bt = [[0.0; 2]; 4];
+        for i in 0..4 {
+            for c in 0..2 {
+                if i < 2 {
+                    b[i][c] *= 1.0 + dl[i].clamp(-0.5, 0.5);
+                }
+                bt[i][c] = self.scale[i] * b[i][c];
+            }
+        }
+        (b, bt)
+    }
+
+    /// Step 4 with the model critic (HDP, the default): updates at the visited state s(k) and
+    /// at the virtual states.
+    fn learn_model(&mut self, k: usize, s_tilde: &[Real; 4]) {
+        if !self.clean(k) {
+            return;
+        }
+        self.log.learning_steps += 1;
+        self.log.first_learning_step.get_or_insert(k);
+        let (b_id, bt_id) = self.identified_input();
+        let actor_on = self.settings.learn_actor && k >= self.settings.actor_start_step;
+        self.model_update(s_tilde, &b_id, &bt_id, actor_on);
+        for _ in 0..self.settings.virtual_states {
+            let v = self.virtual_states[self.virtual_next];
+            self.virtual_next = (self.virtual_next + 1) % self.virtual_states.len();
+            self.model_update(&v, &b_id, &bt_id, actor_on);
+        }
+    }
+
+    /// One critic (and actor) update at scaled state s̃ with the identified input matrix:
+    /// eq. (S7) for the critic, eq. (S9) for the actor.
+    fn model_update(
+        &mut self,
+        s_tilde: &[Real; 4],
+        b_id: &[[Real; 2]; 4],
+        bt_id: &[[Real; 2]; 4],
+        actor_on: bool,
+    ) {
+        let n2: Real = s_tilde.iter().map(|x| x * x).sum();
+        if n2.is_nan() || n2 <= 1e-300 {
+            return;
+        }
+        let a = &self.design.a_bar;
+        // One model step of the policy from s (raw coordinates).
+        let mut s_raw = [0.0; 4];
+        for i in 0..4 {
+            s_raw[i] = s_tilde[i] / self.scale[i];
+        }
+        let u = self.actor.act(s_tilde);
+        let mut next_t = [0.0; 4];
+        for i in 0..4 {
+            let next = (0..4).map(|j| a[i][j] * s_raw[j]).sum::<Real>()
+                + b_id[i][0] * u[0]
+                + b_id[i][1] * u[1];
+            next_t[i] = next * self.scale[i];
+        }
+        if self.settings.learn_critic {
+            let cost = self.stage_cost(&s_raw, u);
+            let (mut z0, mut z1) = ([0.0; CRITIC_LEN], [0.0; CRITIC_LEN]);
+            quad_features(s_tilde, &mut z0);
+            quad_features(&next_t, &mut z1);
+            let mut psi = [0.0; CRITIC_LEN];
+            for i in 0..CRITIC_LEN {
+                psi[i] = (z0[i] - z1[i]) / n2;
+            }
+            self.model_critic.update(&psi, cost / n2);
+        }
+        if actor_on {
+            let p = learning::value_matrix(&self.model_critic.w);
+            if self.actor.positive_definite(&p) {
+                let (target, curvature) = self.actor.target(&p, bt_id, self.design.r, &next_t);
+                self.actor.update(
+                    s_tilde,
+                    u,
+                    target,
+                    curvature,
+                    &self.scale,
+                    &self.design.a_bar,
+                    b_id,
+                );
+            }
+        }
+    }
+
+    /// Step 5: the feedforward on the previewed reference, refined by the identifier, eq.
+    /// (S11); returns τ_ff and the disturbance estimate ŵ(k+D|k) it cancels.
+    fn feedforward(&mut self, obs: &Observation<'_>, phase: [Real; 2]) -> ([Real; 2], [Real; 2]) {
+        let s = &self.settings;
+        let (k, d, t1, dt) = (obs.step, s.d, s.t1, s.dt);
+        let p = if s.feedforward_preview { d } else { 0 };
+        let mut get = |step: usize| {
+            let v = self.desired.get(obs.reference, step);
+            [v[0], v[1]]
+        };
+        let xf = get(k + p);
+        let xf1 = get(k + p + 1);
+        let xfd = get((k + p).saturating_sub(t1));
+        let phase_old = self.state.phase_hist.get(d.max(1) - 1);
+        let phase_ff = if self.settings.ripple_preview && d > 0 {
+            // ϑ(k) + D (ϑ(k) − ϑ(k−D)) / D; the ring holds ϑ(k−1) …, so ϑ(k−D) is get(D−1).
+            [2.0 * phase[0] - phase_old[0], 2.0 * phase[1] - phase_old[1]]
+        } else {
+            phase
+        };
+        let mut h_ff = [0.0; MAX_FEATURES];
+        self.regressor(phase_ff, xf, &mut h_ff);
+        let f_hat = self.model.drift(xf, xfd);
+        let mut target = [0.0; 2];
+        let mut w_ff = [0.0; 2];
+        for c in 0..2 {
+            let w_hat = if self.layout.len > 0 {
+                self.filters[c].predict(&h_ff)
+            } else {
+                0.0
+            };
+            w_ff[c] = w_hat;
+            target[c] = xf1[c] - xf[c] - dt * f_hat[c] - w_hat;
+        }
+        (self.model.g_inv_times(target), w_ff)
+    }
+
+    /// Step 6: feedback, probing, saturation; what the register keeps (anti-windup).
+    fn feedback(&mut self, k: usize, s_tilde: &[Real; 4], tau_ff: [Real; 2]) -> Command {
+        let u = self.actor.act(s_tilde);
+        let s = &self.settings;
+        if k < s.probe_until && s.probing_std > 0.0 {
+            if k.is_multiple_of(s.hold) {
+                let std = s.probing_std;
+                let z = [self.gaussian(), self.gaussian()];
+                self.state.probe = z.map(|z| std * z);
+            }
+        } else {
+            self.state.probe = [0.0; 2];
+        }
+        let probe = self.state.probe;
+        let mut tau = [tau_ff[0] + u[0] + probe[0], tau_ff[1] + u[1] + probe[1]];
+        let mut saturated = false;
+        if let Some(limit) = self.settings.torque_limit {
+            for t in &mut tau {
+                if t.abs() > limit {
+                    saturated = true;
+                    *t = t.clamp(-limit, limit);
+                }
+            }
+        }
+        let u_reg = if self.settings.anti_windup {
+            [tau[0] - tau_ff[0], tau[1] - tau_ff[1]]
+        } else {
+            [u[0] + probe[0], u[1] + probe[1]]
+        };
+        Command {
+            tau,
+            u,
+            u_reg,
+            probe,
+            saturated,
+        }
+    }
+
+    /// The gain-error regressor: under a delay error only the slow part of the feedback has
+    /// a predictable effect, and its constant part cannot be told from a bias, so it is the
+    /// feedback low-passed at 1/(T̂2 T) minus its mean over `gain_regressor_mean_steps`.
+    fn push_gain_regressor(&mut self, u_reg: [Real; 2]) {
+        let alpha = 1.0 / (self.settings.d.max(1) as Real);
+        let mean_steps = self.settings.gain_regressor_mean_steps;
+        let st = &mut self.state;
+        let mut band = [0.0; 2];
+        for c in 0..2 {
+            st.u_fast_state[c] += alpha * (u_reg[c] - st.u_fast_state[c]);
+            if mean_steps > 0 {
+                let beta = 1.0 / mean_steps as Real;
+                st.u_mean_state[c] += beta * (u_reg[c] - st.u_mean_state[c]);
+            }
+            band[c] = st.u_fast_state[c] - st.u_mean_state[c];
+        }
+        st.u_slow.push(band);
+    }
+
+    /// The bookkeeping for the next step: σ, the registers, the lagged regressor.
+    fn bookkeep(&mut self, sample: &Sample, cmd: &Command) {
+        let Sample {
+            k,
+            x,
+            phase,
+            e,
+            e_raw,
+            s_tilde,
+            w_ff,
+        } = *sample;
+        let st = &mut self.state;
+        if cmd.saturated {
+            st.since_saturation = 0;
+            self.log.saturated_steps += 1;
+        } else {
+            st.since_saturation = st.since_saturation.saturating_add(1);
+        }
+        let s = &self.settings;
+        if s.integral && !(cmd.saturated && s.anti_windup) {
+            // The filtered error (its prediction carries the identified residual, so it is
+            // unbiased; the raw error when the filter is off or passes everything).
+            let ei = if s.integrate_filtered { e } else { e_raw };
+            st.sigma[0] += s.dt * ei[0];
+            st.sigma[1] += s.dt * ei[1];
+        }
+        st.tau_sat.push(cmd.tau);
+        st.u_reg.push(cmd.u_reg);
+        self.push_gain_regressor(cmd.u_reg);
+        let bias = self.bias();
+        let st = &mut self.state;
+        st.bias_ff.push(bias);
+        st.w_ff.push(w_ff);
+        st.phase_hist.push(phase);
+        st.xi_hist.push(x);
+        st.drift_prev = self.model.drift(x, st.xi_hist.get(self.settings.t1));
+        // The regressor of the residual w(k), learned from at the next step (every block is
+        // rewritten; the gain block is filled there).
+        let mut h = self.state.h_prev;
+        self.regressor(phase, x, &mut h);
+        let st = &mut self.state;
+        st.h_prev = h;
+        st.x_prev = x;
+        st.s_prev = s_tilde;
+        st.u_prev = cmd.u;
+        st.u_applied_prev = cmd.u_reg;
+        st.probe_prev = cmd.probe;
+        st.prev_clean = !cmd.saturated;
+        st.have_prev = true;
+        if k == self.log.tail_start {
+            self.log.tail_theta = Some([self.filters[0].theta, self.filters[1].theta]);
+            self.log.tail_critic = Some(*self.critic_weights());
+            self.log.tail_actor = Some(self.actor.k);
+        }
+    }
+
+    /// The networks in the fixed order of [`Controller::visit_weights`].
+    const NETWORKS: [&'static str; 4] = ["critic", "actor", "identifier", "resistance"];
+
+    /// The weights of network `net` (an index into [`Self::NETWORKS`]) of channel `c`, None
+    /// past the network's channels.
+    fn network(&self, net: usize, c: usize) -> Option<&[Real]> {
+        let id = self.layout.identifier_len();
+        match (net, c) {
+            (0, 0) => Some(&self.critic_raw),
+            (1, 0 | 1) => Some(&self.actor_raw[c]),
+            (2, 0 | 1) => Some(&self.filters[c].theta[..id]),
+            (3, 0 | 1) => Some(&self.filters[c].theta[id..self.layout.len]),
+            _ => None,
+        }
+    }
+
+    /// Loads critic, actor, identifier and resistance weights already checked for length.
+    fn set_weights(&mut self, w: &Weights) {
+        let p = &w.0["critic"][0];
+        let mut pt = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in 0..4 {
+                pt[i][j] = p[4 * i + j] / (self.scale[i] * self.scale[j]);
+            }
+            for c in 0..2 {
+                self.actor.k[c][i] = w.0["actor"][c][i] / self.scale[i];
+            }
+        }
+        let start = learning::weights_of(&pt);
+        self.lstd.reset_to(start);
+        self.model_critic
+            .reset_to(start, self.settings.critic_initial_covariance);
+        self.critic_start = start;
+        let id = self.layout.identifier_len();
+        for c in 0..2 {
+            self.filters[c].theta[..id].copy_from_slice(&w.0["identifier"][c]);
+            self.filters[c].theta[id..self.layout.len].copy_from_slice(&w.0["resistance"][c]);
+        }
+        self.refresh_exports();
+    }
+}
+
+impl Controller for AdpServo {
+    fn name(&self) -> &str {
+        "adp-servo"
+    }
+
+    fn control(&mut self, obs: &Observation<'_>, command: &mut [Real]) {
+        let k = obs.step;
+        if obs.new_episode {
+            // An excitation reset: the histories restart from the new state.
+            self.state.have_prev = false;
+        }
+        let x = [obs.state[0], obs.state[1]];
+        let phase = self.phase_of(obs);
+        let xd = {
+            let v = self.desired.get(obs.reference, k);
+            [v[0], v[1]]
+        };
+        let e_raw = [x[0] - xd[0], x[1] - xd[1]];
+        if !self.state.have_prev {
+            self.state.xi_hist.fill(x);
+            self.state.phase_hist.fill(phase);
+        }
+        self.identify(k, x);
+        let e = self.filter_error(e_raw);
+        self.state.e_filt = e;
+        let s = self.reduced_state(e);
+        let mut s_tilde = [0.0; 4];
+        for i in 0..4 {
+            s_tilde[i] = s[i] * self.scale[i];
+        }
+        self.state.s_now = s;
+        match self.settings.critic_law {
+            CriticChoice::Model => self.learn_model(k, &s_tilde),
+            CriticChoice::Lstd if self.state.have_prev => self.learn_lstd(k, &s_tilde),
+            CriticChoice::Lstd => {}
+        }
+        self.refresh_exports();
+        let (tau_ff, w_ff) = self.feedforward(obs, phase);
+        let cmd = self.feedback(k, &s_tilde, tau_ff);
+        let sample = Sample {
+            k,
+            x,
+            phase,
+            e,
+            e_raw,
+            s_tilde,
+            w_ff,
+        };
+        self.bookkeep(&sample, &cmd);
+        command[0] = cmd.tau[0];
+        command[1] = cmd.tau[1];
+    }
+
+    fn diagnostic_names(&self) -> Vec<String> {
+        let mut v = vec![
+            names::weight_norm("critic", None),
+            names::weight_norm("actor", None),
+        ];
+        for net in ["identifier", "resistance"] {
+            v.extend((0..2).map(|c| names::weight_norm(net, Some(c))));
+        }
+        v.push(names::bellman_residual(None));
+        v.push(names::bellman_residual_initial(None));
+        v.extend((0..2).map(|c| names::identifier_error(Some(c))));
+        for extra in report::EXTRA_DIAGNOSTICS {
+            v.extend((1..=2).map(|c| format!("{extra}_{c}")));
+        }
+        v
+    }
+
+    fn diagnostics(&self, out: &mut [Real]) {
+        let norm = |w: &[Real]| w.iter().map(|x| x * x).sum::<Real>().sqrt();
+        out[0] = norm(self.critic_weights());
+        out[1] = norm(self.actor.k.as_flattened());
+        let id = self.layout.identifier_len();
+        for c in 0..2 {
+            out[2 + c] = norm(&self.filters[c].theta[..id]);
+            out[4 + c] = norm(&self.filters[c].theta[id..self.layout.len]);
+            out[8 + c] = self.filters[c].last_innovation.abs();
+        }
+        out[6] = self.model_critic.residual_rms;
+        out[7] = self.model_critic.residual_initial_rms;
+        self.extra_diagnostics(&mut out[10..]);
+    }
+
+    fn visit_weights(&self, f: &mut dyn FnMut(&str, usize, &[Real])) {
+        for (net, name) in Self::NETWORKS.iter().enumerate() {
+            for c in 0..2 {
+                if let Some(w) = self.network(net, c) {
+                    f(name, c, w);
+                }
+            }
+        }
+    }
+
+    /// Replaces the weights (an earlier run's `weights.json`): the critic's value matrix and
+    /// the actor's gain in raw coordinates, the identifier's and the resistance network's
+    /// weights per channel; checks every length.
+    fn load_weights(&mut self, w: &Weights) -> Result<(), String> {
+        for (net, name) in Self::NETWORKS.iter().enumerate() {
+            let given = w.0.get(*name).ok_or_else(|| format!("`{name}`: missing"))?;
+            let channels = if net == 0 { 1 } else { 2 };
+            if given.len() != channels {
+                return Err(format!(
+                    "`{name}`: {} channels, the servo has {channels}",
+                    given.len()
+                ));
+            }
+            for (c, v) in given.iter().enumerate() {
+                let want = self.network(net, c).map_or(0, <[Real]>::len);
+                if v.len() != want {
+                    return Err(format!(
+                        "`{name}` channel {}: {} weights, this servo has {want}",
+                        c + 1,
+                        v.len()
+                    ));
+                }
+            }
+        }
+        self.set_weights(w);
+        Ok(())
+    }
+
+    fn report(&self) -> ControllerReport {
+        self.report_map()
+    }
+}
+
+#[cfg(test)]
+mod tests;
