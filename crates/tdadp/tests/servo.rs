@@ -254,3 +254,40 @@ fn weights_round_trip_and_a_warm_start_equals_the_cold_start() {
         }
     }
 }
+
+#[test]
+fn the_identifier_survives_a_constant_delay_two_samples_off_its_estimate() {
+    // A corner of the declared delays: T2 = 10 constant against T̂2 = 12. After the start-up
+    // saturation the feedback torque moves fast, and the residual w(k−1) carries
+    // g (τ(k−1−T2) − τ(k−1−T̂2)), which the filter would otherwise read as bias and ripple
+    // (measured: learned ω ripple 1.7e-2 per step against the plant's 5.2e-4, ω tail 6.5e-2).
+    // The spread of the buffered commands over T̂2 ± δ enters the residual's variance
+    // (eq. (S8a)), so the transient teaches nothing; measured ω tail 5.6e-8.
+    let corner = [
+        ("plant.delay.profile", "\"constant\""),
+        ("plant.delay.state_min", "18"),
+        ("plant.delay.state_max", "18"),
+        ("plant.delay.input_min", "10"),
+        ("plant.delay.input_max", "10"),
+    ];
+    let servo = run("paper-servo", &corner);
+    let mut off = corner.to_vec();
+    off.push(("controller.learning", "false"));
+    let frozen = run("paper-servo", &off);
+    // As on `paper`: a resistance network within 10 % of the lug term leaves ≤ 10 % of the
+    // frozen servo's ω error (the uncancelled ripple, 2.1e-3).
+    assert!(
+        tail(&servo, 1) < 0.1 * tail(&frozen, 1),
+        "ω tail: servo {:e}, frozen {:e}",
+        tail(&servo, 1),
+        tail(&frozen, 1)
+    );
+    let mut none = corner.to_vec();
+    none.push(("controller.identifier_delay_uncertainty", "0"));
+    let without = run("paper-servo", &none);
+    assert!(
+        tail(&without, 1) > tail(&frozen, 1),
+        "without the delay spread the identifier should learn the transient: ω tail {:e}",
+        tail(&without, 1)
+    );
+}

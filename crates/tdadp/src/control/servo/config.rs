@@ -275,6 +275,11 @@ pub struct ServoConfig {
     pub noise_smoothing: Real,
     /// Learning steps that only estimate the innovation statistics (default 50).
     pub identifier_calibration_steps: usize,
+    /// ±δ, samples: the input-delay uncertainty the identifier allows for; the spread of the
+    /// buffered commands over T̂2 ± δ is added to the residual's variance, eq. (S8a) (default
+    /// round(T̂2 / 6): ±2 at T̂2 = 12, the paper's bounds; 0: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub identifier_delay_uncertainty: Option<usize>,
     /// The prediction of s carries the bias estimate's change since each buffered command
     /// (default false).
     pub predict_bias_change: bool,
@@ -351,6 +356,7 @@ impl Default for ServoConfig {
             bias_jump_sigmas: 0.0,
             noise_smoothing: 1e-3,
             identifier_calibration_steps: 50,
+            identifier_delay_uncertainty: None,
             predict_bias_change: false,
             critic_law: ServoCriticLaw::default(),
             actor_rate: 0.5,
@@ -397,6 +403,12 @@ impl ServoConfig {
         match &self.initial_policy {
             InitialPolicy::Lqi(l) => l,
         }
+    }
+
+    /// ±δ of the identifier: the setting, or round(T̂2 / 6).
+    fn delay_uncertainty(&self) -> usize {
+        self.identifier_delay_uncertainty
+            .unwrap_or((self.input_delay_estimate + 3) / 6)
     }
 
     /// The learning switches with the master switch applied: (critic, actor, identifier,
@@ -476,6 +488,18 @@ impl ServoConfig {
                     format!("≤ {} samples", crate::delay::MAX_DELAY_STEPS),
                 ));
             }
+        }
+        if let Some(dl) = self.identifier_delay_uncertainty
+            && dl > self.input_delay_estimate
+        {
+            return Err(ConfigError::invalid(
+                key("identifier_delay_uncertainty"),
+                dl,
+                format!(
+                    "≤ input_delay_estimate = {} samples",
+                    self.input_delay_estimate
+                ),
+            ));
         }
         if let Some(h) = self.saturation_holdoff {
             count(&key("saturation_holdoff"), h, 1_000_000)?;
@@ -673,6 +697,7 @@ impl ServoConfig {
         ServoSettings {
             d,
             t1: self.state_delay_estimate,
+            delay_uncertainty: self.delay_uncertainty(),
             dt: ctx.dt_s,
             holdoff: self.saturation_holdoff.unwrap_or(2 * d + 10),
             hold: probe_hold.unwrap_or(period),
@@ -790,7 +815,7 @@ impl ServoConfig {
             virtual_next: 0,
             actor,
             desired: RecentDesired::new(2, d + t1 + 3),
-            state: State::new(d, t1, &layout, seed),
+            state: State::new(d, t1, settings.delay_uncertainty, &layout, seed),
             filters: self.filters(&layout),
             phases: self.phase_indices(ctx)?,
             log: ServoLog {

@@ -142,9 +142,11 @@ impl WeightFilter {
         range.map(|i| h[i] * self.theta[i]).sum()
     }
 
-    /// One Kalman step with regressor h and measurement y; `learn` = false only propagates
-    /// the covariance's random walk (no information).
-    pub fn update(&mut self, h: &[Real], y: Real, learn: bool) {
+    /// One Kalman step with regressor h and measurement y whose variance has, beside the
+    /// estimated noise, the known part `extra_var` (the spread the unknown delay puts in the
+    /// residual, docs/servo.md §6); `learn` = false only propagates the covariance's random
+    /// walk (no information).
+    pub fn update(&mut self, h: &[Real], y: Real, learn: bool, extra_var: Real) {
         let l = self.len;
         const S: usize = MAX_FEATURES;
         for i in 0..l {
@@ -195,13 +197,13 @@ impl WeightFilter {
         }
         self.c0 += weight * (innovation * innovation - self.c0);
         self.last_prev = innovation;
-        let excess = innovation * innovation - hph;
+        let excess = innovation * innovation - hph - extra_var;
         self.excess_var += weight * (excess - self.excess_var);
         self.noise_var = self.excess_var.max(-2.0 * self.c1).max(self.noise_floor);
         if self.updates <= self.calibration {
             return;
         }
-        let s = hph + self.noise_var;
+        let s = hph + self.noise_var + extra_var;
         let bound = 4.0 * s.sqrt();
         let nu = innovation.clamp(-bound, bound);
         let inv = 1.0 / s;
@@ -284,7 +286,7 @@ mod tests {
             let t = k as Real * 0.001;
             ripple_features([t, t + 0.3], 15.0, 1, &mut h[1..]);
             let y = 2e-4 + 5e-4 * (15.0 * t - 0.4).cos();
-            f.update(&h, y, true);
+            f.update(&h, y, true, 0.0);
         }
         // The two sides' features differ (phase offset 0.3 · 15), so the total is identifiable.
         let mut worst: Real = 0.0;

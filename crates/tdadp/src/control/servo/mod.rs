@@ -67,6 +67,8 @@ enum CriticChoice {
 struct ServoSettings {
     d: usize,
     t1: usize,
+    /// ±δ, the input-delay uncertainty the identifier allows for (samples).
+    delay_uncertainty: usize,
     dt: Real,
     holdoff: usize,
     /// The LSTD critic's column length (the probe's hold while probing).
@@ -203,7 +205,7 @@ struct State {
 }
 
 impl State {
-    fn new(d: usize, t1: usize, layout: &Layout, seed: u64) -> Self {
+    fn new(d: usize, t1: usize, delta: usize, layout: &Layout, seed: u64) -> Self {
         use rand::SeedableRng;
         let mut h = [0.0; MAX_FEATURES];
         if let Some(b) = layout.bias {
@@ -211,7 +213,7 @@ impl State {
         }
         State {
             xi_hist: Ring::new(t1, [0.0; 2]),
-            tau_sat: Ring::new(d + 1, [0.0; 2]),
+            tau_sat: Ring::new(d + 1 + delta, [0.0; 2]),
             u_reg: Ring::new(d + 1, [0.0; 2]),
             u_slow: Ring::new(d + 1, [0.0; 2]),
             u_fast_state: [0.0; 2],
@@ -403,6 +405,7 @@ impl AdpServo {
         let dt = self.settings.dt;
         let applied = st.tau_sat.get(d);
         let g_tau = self.model.g_times(applied);
+        let spread = self.delay_spread(g_tau);
         let learn = st.since_saturation > self.settings.holdoff;
         let gu = self.model.g_times(st.u_slow.get(d));
         let mut h = st.h_prev;
@@ -413,7 +416,7 @@ impl AdpServo {
                 h[gi] = gu[c];
             }
             let w = x[c] - self.state.x_prev[c] - dt * self.state.drift_prev[c] - g_tau[c];
-            self.filters[c].update(&h, w, learn);
+            self.filters[c].update(&h, w, learn, spread[c] * spread[c]);
             self.state.w_now[c] = self.filters[c].predict(&h);
             if learn && tail {
                 self.log.innovation_sq[c] += self.filters[c].last_innovation.powi(2);
@@ -429,6 +432,21 @@ impl AdpServo {
                 self.state.cov1[c] = self.filters[c].c1;
             }
         }
+    }
+
+    /// The residual's spread from the unknown input delay, eq. (S8a): per channel
+    /// max over |j| ≤ δ of |(g τ(k−1−D−j))_c − (g τ(k−1−D))_c|, the commands from the register.
+    /// Zero while the commands in that window are equal (a settled loop), large in a transient.
+    fn delay_spread(&self, g_tau: [Real; 2]) -> [Real; 2] {
+        let (d, delta) = (self.settings.d, self.settings.delay_uncertainty);
+        let mut out = [0.0; 2];
+        for j in d.saturating_sub(delta)..=d + delta {
+            let g = self.model.g_times(self.state.tau_sat.get(j));
+            for c in 0..2 {
+                out[c] = Real::max(out[c], (g[c] - g_tau[c]).abs());
+            }
+        }
+        out
     }
 
     /// Step 2: the error filter (measurement noise r = −c₁, process noise q by design).
