@@ -30,6 +30,10 @@ pub fn summary(checked: &CheckedScenario, result: &RunResult) -> serde_json::Val
         "warnings": checked.warnings(),
         "controller_report": result.report,
     });
+    let facts = s.plant.facts(s.dt_s);
+    if let (Some(out), false) = (summary.as_object_mut(), facts.is_empty()) {
+        out.insert("plant_facts".into(), serde_json::Value::Object(facts));
+    }
     if let (Some(out), Some(learning)) = (summary.as_object_mut(), &result.learning) {
         out.insert("learning".into(), json!(learning));
     }

@@ -45,6 +45,15 @@ fn every_key_of_the_wmr_baselines_is_documented() {
         ("pid", "{ kind = \"pid\" }"),
         ("smith-pi", "{ kind = \"smith-pi\" }"),
         ("lqi", "{ kind = \"lqi\", operating_point = [1.2, 0.0] }"),
+        // The servo with every optional key given and each kinded section's other kind.
+        (
+            "adp-servo",
+            "{ kind = \"adp-servo\", saturation_holdoff = 34, identifier_delay_uncertainty = 2, initial_weights = \"w.json\", probing = { kind = \"gaussian\", hold_steps = 13 } }",
+        ),
+        (
+            "adp-servo",
+            "{ kind = \"adp-servo\", critic_law = { kind = \"lstd\" }, initial_policy = { kind = \"lqi\" } }",
+        ),
     ] {
         let heading = format!("## `[controller]`, `kind = \"{kind}\"`");
         let start = doc

@@ -126,6 +126,13 @@ fn the_resistance_network_learns_the_plants_lug_term() {
         .parse()
         .unwrap();
     let plant = plant_lug_term_omega(&table);
+    // summary.json's `plant_facts` carries the same number (the plant's own formula).
+    let scenario = tdadp::scenario::presets::load("paper-servo").unwrap();
+    let facts = scenario.plant.facts(scenario.dt_s);
+    let fact = facts["lug_term_first_harmonic_common_phase"][1]
+        .as_f64()
+        .unwrap();
+    assert!((fact / plant - 1.0).abs() < 1e-12, "{fact:e} vs {plant:e}");
     let learned = pair(&r, &["ripple", "first_harmonic_common_phase"])[1];
     // The target: the first harmonic within 10 % of the plant's lug term (5.18e-4
     // rad/s per step here). Measured 0.9998 of it. Without its update the network stays at

@@ -71,3 +71,35 @@ fn paper_preset_stays_bounded_ten_times_longer() {
     let m = &r.metrics;
     assert!(m.tail_max_error_norm.unwrap() < 0.05 * m.initial_error_norm);
 }
+
+#[test]
+fn the_identifier_gain_k_d_is_vacuous_as_implemented() {
+    // docs/method.md §6: the prediction is ξ̂(k) = p(k) − K_d ξ̃(k−1), with p the network's own
+    // one-step prediction, and ξ̃(k) = ξ(k) − ξ̂(k) = ξ(k) − p(k) + K_d ξ̃(k−1); the update
+    // eq. (65) uses ξ̃(k) − K_d ξ̃(k−1) = ξ(k) − p(k), in which K_d cancels, and ξ̂ drives no
+    // command. So the weights and the commands do not depend on K_d, up to the rounding of
+    // adding and removing K_d ξ̃, which the closed loop amplifies to about 1e-12–1e-11 of a
+    // signal's scale (docs/method.md §10); 1e-9 of the tail RMS is above that. If K_d is ever
+    // made to matter, this test fails and the docs must change with it.
+    let short = [("steps", "5000")];
+    let a = common::run_preset(
+        "paper",
+        &[short[0], ("controller.identifier_gain", "0.1")],
+        false,
+    );
+    let b = common::run_preset(
+        "paper",
+        &[short[0], ("controller.identifier_gain", "0.5")],
+        false,
+    );
+    for c in 0..2 {
+        let (x, y) = (
+            a.metrics.tracking[c].tail.as_ref().unwrap().rms,
+            b.metrics.tracking[c].tail.as_ref().unwrap().rms,
+        );
+        assert!(
+            (x - y).abs() <= 1e-9 * x.abs(),
+            "channel {c}: tail RMS {x:e} with K_d = 0.1, {y:e} with K_d = 0.5"
+        );
+    }
+}

@@ -56,6 +56,11 @@ pub trait PlantSettings: std::fmt::Debug + Send + Sync {
     fn planar_pose(&self) -> bool {
         false
     }
+    /// True values of the plant that a learning controller may estimate, for `summary.json`
+    /// (`plant_facts`) to show beside what it learned (default: none).
+    fn facts(&self, _dt_s: Real) -> serde_json::Map<String, serde_json::Value> {
+        serde_json::Map::new()
+    }
     /// Reads a controller's nominal model of this kind of plant (`[controller.model]`, None:
     /// the default model) at the dotted path given.
     fn read_model(

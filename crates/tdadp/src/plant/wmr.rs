@@ -443,6 +443,36 @@ impl PlantSettings for WmrConfig {
     fn planar_pose(&self) -> bool {
         true
     }
+    /// The lug term's first harmonic in ξ(k+1) (Euler of eq. (72), flat ground, at speed where
+    /// sgn ≈ 1), per step at `dt_s`: per side T F_N A_RC / (m cos β) on v and T d F_N A_RC / I
+    /// on ω (F_N = m g / 2), and, when both sides share one phase (`lug_phase = "paper"`),
+    /// their sum |e^{jNξ0_1} ± e^{jNξ0_2}| times that (+ on v, − on ω: the sides push ω
+    /// oppositely). What the servo's resistance network should find (docs/servo.md §6).
+    fn facts(&self, dt_s: Real) -> serde_json::Map<String, serde_json::Value> {
+        let p = &self.params;
+        let soil = &p.soil;
+        let normal = p.mass_kg * p.gravity_m_s2 / 2.0;
+        let per_side = [
+            dt_s * normal * soil.lug_ripple / (p.mass_kg * p.body_pitch_deg.to_radians().cos()),
+            dt_s * p.half_track_m * normal * soil.lug_ripple / p.inertia_kg_m2,
+        ];
+        let n = Real::from(soil.lug_count);
+        let [a, b] = soil.lug_phase_offset_rad.map(|o| n * o);
+        let sum = ((a.cos() + b.cos()).powi(2) + (a.sin() + b.sin()).powi(2)).sqrt();
+        let difference = ((a.cos() - b.cos()).powi(2) + (a.sin() - b.sin()).powi(2)).sqrt();
+        let mut out = serde_json::Map::new();
+        out.insert(
+            "lug_term_first_harmonic_per_side".into(),
+            serde_json::json!(per_side),
+        );
+        if soil.lug_phase == LugPhase::Paper {
+            out.insert(
+                "lug_term_first_harmonic_common_phase".into(),
+                serde_json::json!([per_side[0] * sum, per_side[1] * difference]),
+            );
+        }
+        out
+    }
     /// The default model is the paper's parameter table, whatever the true plant: a
     /// controller's knowledge does not follow changes of the plant.
     fn read_model(

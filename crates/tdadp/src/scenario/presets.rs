@@ -217,12 +217,16 @@ pub const PRESETS: &[Preset] = &[
     Preset {
         name: "paper-mismatch-servo",
         summary: "paper-mismatch under the ADP servo: true T1 = 20, T2 = 13 samples (estimates 18, 12)",
-        source: Source::Servo { of: "paper-mismatch" },
+        source: Source::Servo {
+            of: "paper-mismatch",
+        },
     },
     Preset {
         name: "paper-fast-delays-servo",
         summary: "paper-fast-delays under the ADP servo: the uncertain delay parts jumping every 5 samples",
-        source: Source::Servo { of: "paper-fast-delays" },
+        source: Source::Servo {
+            of: "paper-fast-delays",
+        },
     },
     Preset {
         name: "paper-hill-servo",
@@ -232,32 +236,44 @@ pub const PRESETS: &[Preset] = &[
     Preset {
         name: "paper-soil-change-servo",
         summary: "paper-soil-change under the ADP servo: k_RC 0.064 → 0.2 at t = 10 s",
-        source: Source::Servo { of: "paper-soil-change" },
+        source: Source::Servo {
+            of: "paper-soil-change",
+        },
     },
     Preset {
         name: "paper-2x-delays-servo",
         summary: "paper-2x-delays under the ADP servo: true T1 ∈ [32, 40], T2 ∈ [20, 28], estimates 36, 24",
-        source: Source::Servo { of: "paper-2x-delays" },
+        source: Source::Servo {
+            of: "paper-2x-delays",
+        },
     },
     Preset {
         name: "paper-3x-delays-servo",
         summary: "paper-3x-delays under the ADP servo: true T1 ∈ [48, 60], T2 ∈ [30, 42], estimates 54, 36",
-        source: Source::Servo { of: "paper-3x-delays" },
+        source: Source::Servo {
+            of: "paper-3x-delays",
+        },
     },
     Preset {
         name: "paper-model-error-servo",
         summary: "paper-model-error under the ADP servo: true m, I +30 %, k_RC ×3, viscous ×2, the servo's model unchanged",
-        source: Source::Servo { of: "paper-model-error" },
+        source: Source::Servo {
+            of: "paper-model-error",
+        },
     },
     Preset {
         name: "paper-delay-over-servo",
         summary: "paper-delay-over under the ADP servo: true T1 = 22, T2 = 16 (estimates 18, 12)",
-        source: Source::Servo { of: "paper-delay-over" },
+        source: Source::Servo {
+            of: "paper-delay-over",
+        },
     },
     Preset {
         name: "paper-delay-under-servo",
         summary: "paper-delay-under under the ADP servo: true T1 = 14, T2 = 8 (estimates 18, 12)",
-        source: Source::Servo { of: "paper-delay-under" },
+        source: Source::Servo {
+            of: "paper-delay-under",
+        },
     },
     Preset {
         name: "paper-noise-servo",
