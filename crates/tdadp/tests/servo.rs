@@ -2,6 +2,14 @@
 //! its frozen variant, and for each network (critic, actor, resistance, identifier) a check
 //! that fails when that network's update is removed; weights round-trip and warm starts.
 //!
+//! Checked by breaking each update once on purpose (each removed in turn, the suite run, the
+//! code restored): without the critic's RLS step
+//! `the_critic_converges_to_the_riccati_value_from_a_start_50_percent_off` fails; without the
+//! actor's step `the_actor_returns_to_the_lqr_gain_from_1_5_times_it`; without the identifier's
+//! bias step `the_identifier_learns_the_soil_change` (and the warm-start test); without the
+//! resistance network's step `the_resistance_network_learns_the_plants_lug_term`,
+//! `the_servo_beats_its_frozen_variant_on_paper` and the delay-corner test.
+//!
 //! Each tolerance says where it comes from. The measured values quoted are seed 1 of the
 //! evaluation (docs/servo.md §12).
 
