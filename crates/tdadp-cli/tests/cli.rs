@@ -486,13 +486,15 @@ fn compare_writes_a_table_with_every_variant() {
     )
     .unwrap();
     assert_eq!(doc["comparison"]["seeds"].as_array().unwrap().len(), 2);
-    assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 14);
+    // 9 tracker variants, the servo learning and frozen, 4 tuned baselines, the feedforward.
+    assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 16);
     assert_eq!(doc["comparison"]["corners"].as_array().unwrap().len(), 4);
     assert!(doc["schema_version"].is_number());
     for f in [
         "compare.md",
         "compare.csv",
         "compare_adp.png",
+        "compare_adp-servo.png",
         "compare_baseline.png",
         "compare_rms.png",
         "compare_torques.png",
@@ -501,7 +503,7 @@ fn compare_writes_a_table_with_every_variant() {
     }
     // One CSV row per variant, delay condition (the scenario and 4 corners) and seed.
     let csv = std::fs::read_to_string(dir.path().join("cmp/compare.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 14 * 5 * 2);
+    assert_eq!(csv.lines().count(), 1 + 16 * 5 * 2);
     // The four tunings were stored; a second comparison reuses them and gives the same table.
     let stored = std::fs::read_dir(dir.path().join("tuned")).unwrap().count();
     assert_eq!(stored, 4);
