@@ -59,7 +59,38 @@ fn clean(raw: &str) -> String {
         };
         return format!("unknown key (keys valid here: {valid})");
     }
-    line
+    clip_quoted(&line)
+}
+
+/// The message with every quoted value (`"…"` or `` `…` ``) longer than 60 characters cut to
+/// 60 (serde echoes values whole: a 50 MB string would make a 50 MB line).
+pub(crate) fn clip_quoted(line: &str) -> String {
+    let mut out = String::with_capacity(line.len().min(4096));
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        out.push(c);
+        if c != '"' && c != '`' {
+            continue;
+        }
+        let mut inner = String::new();
+        let mut closed = false;
+        let mut escaped = false;
+        for d in chars.by_ref() {
+            if d == c && !escaped {
+                closed = true;
+                break;
+            }
+            escaped = c == '"' && d == '\\' && !escaped;
+            if inner.len() < 1024 {
+                inner.push(d);
+            }
+        }
+        out.push_str(&truncated(&inner));
+        if closed {
+            out.push(c);
+        }
+    }
+    out
 }
 
 /// (location relative to the deserialized value, message) of an error found at `path`.
@@ -426,7 +457,7 @@ pub fn per_channel<T: std::fmt::Debug>(key: &str, v: &[T], n: usize) -> Result<(
     }
 }
 
-pub use crate::error::truncated;
+pub use crate::error::{truncated, truncated_to};
 
 /// How a kind (of plant, of controller) reads its settings from the table at a dotted path.
 pub type ReadSettings<T> = fn(toml::Value, &str) -> Result<Box<T>, ConfigError>;

@@ -92,11 +92,16 @@ pub struct Warning {
 
 /// A value as text for an error message, cut to 60 characters.
 pub fn truncated(text: &str) -> String {
-    const MAX: usize = 60;
-    if text.chars().count() <= MAX {
+    truncated_to(text, 60)
+}
+
+/// `text` cut to `max` (≥ 1) characters, the last one `…` if anything was cut.
+pub fn truncated_to(text: &str, max: usize) -> String {
+    let max = max.max(1);
+    if text.chars().nth(max).is_none() {
         text.to_string()
     } else {
-        let head: String = text.chars().take(MAX - 1).collect();
+        let head: String = text.chars().take(max - 1).collect();
         format!("{head}…")
     }
 }

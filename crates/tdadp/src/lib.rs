@@ -75,6 +75,7 @@
 pub type Real = f64;
 
 pub mod approx;
+pub mod budget;
 #[macro_use]
 pub mod config;
 pub mod control;

@@ -33,6 +33,39 @@ pub struct LqSolution {
 
 const MAX_ITER: usize = 1_000_000;
 
+/// Iterations without a new smallest step ‖P(k+1) − P(k)‖ after which an iteration is taken
+/// to be stuck at the rounding level (an ill-conditioned model whose step never falls to the
+/// convergence tolerance) or growing without bound, and given up: a converging iteration
+/// makes a new smallest step almost every time.
+const STALL_ITER: usize = 10_000;
+
+/// Watches the step sizes of a Riccati iteration for [`STALL_ITER`].
+struct Stall {
+    best: Real,
+    since: usize,
+}
+
+impl Stall {
+    fn new() -> Self {
+        Stall {
+            best: Real::INFINITY,
+            since: 0,
+        }
+    }
+
+    /// Records one step; true once the iteration has stalled.
+    fn stalled(&mut self, a: &DMatrix<Real>, b: &DMatrix<Real>) -> bool {
+        let step = (a - b).norm();
+        if step < self.best {
+            self.best = step;
+            self.since = 0;
+        } else {
+            self.since += 1;
+        }
+        self.since > STALL_ITER
+    }
+}
+
 fn converged(a: &DMatrix<Real>, b: &DMatrix<Real>) -> bool {
     (a - b).norm() <= 1e-13 * (1.0 + b.norm())
 }
@@ -45,7 +78,8 @@ pub fn dare(
     r: &DMatrix<Real>,
 ) -> Result<LqSolution, RiccatiError> {
     let mut p = q.clone();
-    for _ in 0..MAX_ITER {
+    let mut stall = Stall::new();
+    for i in 0..MAX_ITER {
         let s = r + b.transpose() * &p * b;
         let s_inv = s.try_inverse().ok_or(RiccatiError::Breakdown("R + BᵀPB"))?;
         let bpa = b.transpose() * &p * a;
@@ -66,6 +100,9 @@ pub fn dare(
                 k,
                 k_d: DMatrix::zeros(0, a.ncols()),
             });
+        }
+        if stall.stalled(&next, &p) {
+            return Err(RiccatiError::NoConvergence(i + 1));
         }
         p = next;
     }
@@ -106,7 +143,8 @@ pub fn game_dare(
             .ok_or(RiccatiError::Breakdown("the game's block matrix"))?;
         Ok(s_inv * bd.transpose() * p * a)
     };
-    for _ in 0..MAX_ITER {
+    let mut stall = Stall::new();
+    for i in 0..MAX_ITER {
         let kk = gains(&p)?;
         let bpa = bd.transpose() * &p * a;
         let next = q + a.transpose() * &p * a - bpa.transpose() * &kk;
@@ -121,6 +159,9 @@ pub fn game_dare(
                 k: kk.rows(0, m).into_owned(),
                 k_d: kk.rows(m, md).into_owned(),
             });
+        }
+        if stall.stalled(&next, &p) {
+            return Err(RiccatiError::NoConvergence(i + 1));
         }
         p = next;
     }
@@ -197,5 +238,25 @@ mod tests {
         assert!((&game.p - &lqr.p).norm() < 1e-4 * lqr.p.norm());
         // A small γ² gives no saddle point.
         assert!(game_dare(&a, &b, &DMatrix::identity(2, 2), &q, &r, 1.0).is_err());
+    }
+
+    #[test]
+    fn a_riccati_iteration_stuck_at_rounding_noise_gives_up_quickly() {
+        // An uncontrollable unit mode: P grows by q every step and never settles (the step
+        // size stays 1 forever). Without the stall guard this ran the full 1e6 iterations.
+        let a = DMatrix::identity(1, 1);
+        let b = DMatrix::zeros(1, 1);
+        let q = DMatrix::identity(1, 1);
+        let r = DMatrix::identity(1, 1);
+        let start = std::time::Instant::now();
+        match dare(&a, &b, &q, &r) {
+            Err(RiccatiError::NoConvergence(n)) => assert!(n <= 2 * STALL_ITER, "{n}"),
+            other => panic!("{other:?}"),
+        }
+        match game_dare(&a, &b, &DMatrix::identity(1, 1), &q, &r, 1e30) {
+            Err(RiccatiError::NoConvergence(n)) => assert!(n <= 2 * STALL_ITER, "{n}"),
+            other => panic!("{other:?}"),
+        }
+        assert!(start.elapsed().as_secs_f64() < 5.0);
     }
 }

@@ -7,7 +7,9 @@ use std::path::Path;
 
 /// Bottom to top. A module may use any module of its floor or a lower one.
 const FLOORS: &[&[&str]] = &[
-    &["kernels", "seed", "error", "config", "metrics", "lq"],
+    &[
+        "kernels", "seed", "error", "config", "metrics", "lq", "budget",
+    ],
     &["approx", "delay", "reference", "plant", "learning"],
     &["control"],
     &["sim"],

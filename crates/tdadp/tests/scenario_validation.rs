@@ -272,3 +272,137 @@ fn regulator_settings_are_checked_with_the_rule_named() {
         "{msg}"
     );
 }
+
+#[test]
+fn the_diagnostic_count_a_check_sizes_the_recording_with_is_what_the_build_reports() {
+    // The check sizes the recorded trajectory from `diagnostic_count` without building the
+    // controller: it must equal the built controller's diagnostics, or check and run disagree.
+    for p in presets::PRESETS {
+        let checked = p.load().unwrap().check().unwrap();
+        let counted =
+            checked.with_context(|ctx| checked.scenario().controller.diagnostic_count(ctx));
+        let sim = checked.build(false).unwrap();
+        assert_eq!(
+            counted,
+            Some(sim.layout().diagnostic_names.len()),
+            "preset {}",
+            p.name
+        );
+    }
+}
+
+#[test]
+fn sections_given_as_arrays_are_refused_not_read_by_position() {
+    for key in [
+        "actuator",
+        "sensor",
+        "limits",
+        "output",
+        "tuning",
+        "plant.delay",
+    ] {
+        let e = error_with(&paper(), key, "[30, 31, 40, 10, 10, 14]");
+        assert!(
+            e.contains(&format!("`{key}`")) && e.contains("expected a table"),
+            "{key}: {e}"
+        );
+    }
+    assert!(error_with(&paper(), "actuator", "[]").contains("expected a table"));
+}
+
+#[test]
+fn an_empty_open_loop_schedule_is_refused() {
+    let e = error_with(LINEAR, "controller.times_s", "[]");
+    assert!(e.contains("controller.times_s"), "{e}");
+}
+
+#[test]
+fn a_recording_over_the_budget_is_refused_by_check_naming_estimate_and_limit() {
+    // 40 states (126 columns) × 8e6 steps is 7.5 GiB: refused by check, naming the key, the
+    // estimate and the limit (the old guard assumed 64 columns and let it through).
+    let n = 40;
+    let rows = |f: &dyn Fn(usize, usize) -> &'static str| {
+        (0..n)
+            .map(|i| {
+                format!(
+                    "[{}]",
+                    (0..n).map(|j| f(i, j)).collect::<Vec<_>>().join(",")
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let text = format!(
+        "schema = 2\nsteps = 8000000\n[plant]\nkind = \"linear\"\na = [{}]\nb = [{}]\nx0 = [{}]\n[controller]\nkind = \"open-loop\"\ntimes_s = [0.0]\ntorques = [[0.0]]\n",
+        rows(&|i, j| if i == j { "0.5" } else { "0.0" }),
+        vec!["[1.0]"; n].join(","),
+        vec!["0.0"; n].join(",")
+    );
+    let e = Scenario::from_toml(&text, "t", &[])
+        .unwrap()
+        .check()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`output.record_every`"), "{e}");
+    assert!(
+        e.contains("126 columns") && e.contains("7.5 GiB") && e.contains("2.0 GiB"),
+        "{e}"
+    );
+    // Without a trajectory the same run is accepted, and so is a coarser recording.
+    for set in [("output.trajectory", "false"), ("output.record_every", "4")] {
+        let overrides = [(set.0.to_string(), parse_override_value(set.1))];
+        Scenario::from_toml(&text, "t", &overrides)
+            .unwrap()
+            .check()
+            .unwrap();
+    }
+}
+
+#[test]
+fn critic_memory_over_the_budget_is_refused_by_check() {
+    let paper = presets::find("paper").unwrap().text();
+    let e = error_with(&paper, "controller.critic_nodes", "[10000, 10000]");
+    assert!(
+        e.contains("`controller.critic_nodes`") && e.contains("GiB"),
+        "{e}"
+    );
+    let overrides = [
+        (
+            "controller.critic_nodes".to_string(),
+            parse_override_value("[3000, 3000]"),
+        ),
+        (
+            "controller.window".to_string(),
+            parse_override_value("100000"),
+        ),
+    ];
+    let e = Scenario::from_toml(&paper, "t", &overrides)
+        .and_then(Scenario::check)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`controller.window`") && e.contains("budget of 2.0 GiB"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_ill_conditioned_model_fails_the_p0_search_in_well_under_a_second() {
+    // dt = 1e6 s: the game Riccati iteration sat at the rounding level for 1e6 iterations per
+    // candidate (about 40 s of `check`); it now gives up once it stops improving.
+    let start = std::time::Instant::now();
+    let e = error_with(&presets::find("paper").unwrap().text(), "dt_s", "1e6");
+    assert!(e.contains("controller.p0"), "{e}");
+    assert!(
+        start.elapsed().as_secs_f64() < 10.0,
+        "{:?}",
+        start.elapsed()
+    );
+}
+
+#[test]
+fn a_long_value_is_cut_in_the_message() {
+    let long = format!("\"{}\"", "x".repeat(100_000));
+    let e = error_with(&paper(), "steps", &long);
+    assert!(e.contains("`steps`") && e.len() < 300, "{} bytes", e.len());
+}

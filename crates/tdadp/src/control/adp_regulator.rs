@@ -775,6 +775,9 @@ impl ControllerSettings for AdpRegulatorConfig {
     }
     /// It uses g (the model's B) in its action target; the model's A only to check that the
     /// initial gain is admissible.
+    fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
+        Some(4 + usize::from(self.resistance.is_some()))
+    }
     fn knowledge(&self) -> ModelKnowledge {
         ModelKnowledge::InputGain
     }
@@ -791,6 +794,15 @@ impl ControllerSettings for AdpRegulatorConfig {
         let m_u = self.controlled_inputs(m);
         self.check_weights(n, m_u)?;
         self.check_learning(n)?;
+        let l = make_basis(self.critic_basis, n, self).len();
+        crate::budget::check_bytes(
+            "controller.window",
+            self.window,
+            "the critic's window",
+            crate::learning::critic::Critic::memory_bytes(l, self.window, false),
+            crate::budget::CONTROLLER_BYTES,
+            "a shorter window or a smaller critic basis",
+        )?;
         if self.initial_gain.is_empty() {
             return Err(ConfigError::invalid(
                 "controller.initial_gain",

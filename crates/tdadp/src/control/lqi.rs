@@ -203,6 +203,9 @@ impl ControllerSettings for LqiConfig {
         self
     }
     /// The design linearizes the nominal drift; the feedforward uses the model too.
+    fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
+        Some(0)
+    }
     fn knowledge(&self) -> ModelKnowledge {
         ModelKnowledge::Nominal
     }

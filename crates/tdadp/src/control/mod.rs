@@ -339,6 +339,13 @@ pub trait ControllerSettings: std::fmt::Debug + Send + Sync {
     fn initial_weights(&self) -> Option<&str> {
         None
     }
+    /// How many diagnostics the built controller reports (its
+    /// [`Controller::diagnostic_names`]), if the settings know without building: the
+    /// scenario's check sizes the recorded trajectory with it. None (the default): the check
+    /// builds the controller once to count them.
+    fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
+        None
+    }
 }
 
 impl Clone for Box<dyn ControllerSettings> {

@@ -43,10 +43,20 @@ impl ControllerSettings for OpenLoopConfig {
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }
+    fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
+        Some(0)
+    }
     fn knowledge(&self) -> ModelKnowledge {
         ModelKnowledge::None
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
+        if self.times_s.is_empty() {
+            return Err(ConfigError::invalid(
+                "controller.times_s",
+                "[]",
+                "at least one switching time (an empty schedule is no schedule)",
+            ));
+        }
         if self.times_s.len() != self.torques.len() {
             return Err(ConfigError::invalid(
                 "controller.torques",

@@ -111,6 +111,9 @@ impl ControllerSettings for PidConfig {
     }
     /// The feedforward is the nominal model's inverse dynamics; the feedback maps accelerations
     /// to torques through the model's input gain.
+    fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
+        Some(0)
+    }
     fn knowledge(&self) -> ModelKnowledge {
         if self.feedforward {
             ModelKnowledge::Nominal

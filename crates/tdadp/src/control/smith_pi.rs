@@ -122,6 +122,9 @@ impl ControllerSettings for SmithPiConfig {
         self
     }
     /// The predictor rolls the nominal model (drift and input gain) forward.
+    fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
+        Some(4)
+    }
     fn knowledge(&self) -> ModelKnowledge {
         ModelKnowledge::Nominal
     }

@@ -82,6 +82,23 @@ impl Critic {
     /// Pushes between two recomputations of the window sums from scratch.
     pub const REFRESH: usize = 4096;
 
+    /// The bytes [`Critic::new`] (and [`Critic::with_law`], for a least-squares law)
+    /// allocate for `len` weights and a window of `window` columns: the window's columns,
+    /// the Gram matrix and the scratch of the eigenvalue bound, and the covariance (saturating:
+    /// an estimate to check against [`crate::budget::CONTROLLER_BYTES`] before allocating).
+    pub fn memory_bytes(len: usize, window: usize, least_squares: bool) -> usize {
+        let stride = kernels::padded(len.max(1), LANES);
+        let square = len.saturating_mul(len);
+        let words = window
+            .saturating_mul(stride)
+            .saturating_add(window.saturating_mul(2))
+            .saturating_add(square)
+            .saturating_add(len.saturating_mul(stride))
+            .saturating_add(stride.saturating_mul(6))
+            .saturating_add(if least_squares { square } else { 0 });
+        words.saturating_mul(std::mem::size_of::<Real>())
+    }
+
     /// A critic of `len` weights starting at `initial`, with rate α_J and a window of
     /// `window` (= j + 1, at least 1) columns.
     pub fn new(initial: Vec<Real>, rate: Real, window: usize) -> Result<Self, ConfigError> {

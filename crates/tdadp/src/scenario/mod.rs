@@ -94,11 +94,24 @@ impl Default for LimitsConfig {
 pub struct OutputConfig {
     /// Record every n-th step in `trajectory.csv` (default 1; metrics always use every step).
     pub record_every: usize,
+    /// Record the trajectory at all (default true). `false` keeps the metrics, the summary
+    /// and the learned weights but records nothing per step, so that a run of any length
+    /// stays flat in memory (no `trajectory.csv`, no figures). Left out of the resolved
+    /// scenario at its default.
+    #[serde(skip_serializing_if = "is_true")]
+    pub trajectory: bool,
+}
+
+fn is_true(v: &bool) -> bool {
+    *v
 }
 
 impl Default for OutputConfig {
     fn default() -> Self {
-        OutputConfig { record_every: 1 }
+        OutputConfig {
+            record_every: 1,
+            trajectory: true,
+        }
     }
 }
 
@@ -224,6 +237,24 @@ fn take<T: serde::de::DeserializeOwned>(
         .transpose()
 }
 
+/// Removes the section `key` from a table and deserializes it (None if absent); the section
+/// must be a table (serde would read an array into a struct by position: `actuator = []`
+/// would silently drop the limit).
+fn take_section<T: serde::de::DeserializeOwned>(
+    t: &mut Table,
+    key: &str,
+    prefix: &str,
+) -> Result<Option<T>, ConfigError> {
+    let full = crate::config::join(prefix, key);
+    match t.remove(key) {
+        None => Ok(None),
+        Some(Value::Table(section)) => from_value(Value::Table(section), &full).map(Some),
+        Some(other) => Err(ConfigError::Parse {
+            message: format!("`{full}`: expected a table, found {}", other.type_str()),
+        }),
+    }
+}
+
 /// A section that must be a table (`plant`, `controller`): an array read by position or a
 /// bare value is refused.
 fn section(value: Value, key: &str) -> Result<Table, ConfigError> {
@@ -346,14 +377,14 @@ impl Scenario {
         let seed = take(&mut t, "seed", "")?.unwrap_or(0);
         let dt_s = take(&mut t, "dt_s", "")?.unwrap_or(0.001);
         let (plant, delay) = Self::read_plant(t.remove("plant"), &registry)?;
-        let actuator = take(&mut t, "actuator", "")?.unwrap_or_default();
-        let sensor = take(&mut t, "sensor", "")?.unwrap_or_default();
+        let actuator = take_section(&mut t, "actuator", "")?.unwrap_or_default();
+        let sensor = take_section(&mut t, "sensor", "")?.unwrap_or_default();
         let reference = take(&mut t, "reference", "")?.unwrap_or_else(|| plant.default_reference());
         let (controller, model) =
             Self::read_controller(t.remove("controller"), plant.as_ref(), &registry)?;
-        let limits = take(&mut t, "limits", "")?.unwrap_or_default();
-        let output = take(&mut t, "output", "")?.unwrap_or_default();
-        let tuning = take(&mut t, "tuning", "")?.unwrap_or_default();
+        let limits = take_section(&mut t, "limits", "")?.unwrap_or_default();
+        let output = take_section(&mut t, "output", "")?.unwrap_or_default();
+        let tuning = take_section(&mut t, "tuning", "")?.unwrap_or_default();
         Ok(Scenario {
             name,
             description,
@@ -384,7 +415,7 @@ impl Scenario {
         let mut t = section(value, "plant")?;
         let kinds: Vec<&str> = registry.plants.iter().map(|k| k.name).collect();
         let kind = kind_of(&mut t, "plant", &kinds)?;
-        let delay = take(&mut t, "delay", "plant")?.unwrap_or_default();
+        let delay = take_section(&mut t, "delay", "plant")?.unwrap_or_default();
         let read = registry
             .plant(&kind)
             .expect("kind_of checked the name")
@@ -468,16 +499,35 @@ impl Scenario {
     }
 
     /// Checks every rule; returns the checked scenario and its warnings.
+    ///
+    /// The recorded trajectory's size is checked against [`crate::budget::RECORDING_BYTES`]
+    /// too (from the controller's [`ControllerSettings::diagnostic_count`], or else by building
+    /// the simulation once without running it), so that whatever `check` accepts, a build does
+    /// not refuse. A caller that reads `controller.initial_weights` checks that build with
+    /// [`CheckedScenario::check_build`].
     pub fn check(self) -> Result<CheckedScenario, ConfigError> {
         let warnings = self.check_rules()?;
-        Ok(CheckedScenario {
+        let checked = CheckedScenario {
             scenario: self,
             warnings,
-        })
+        };
+        let s = &checked.scenario;
+        let diagnostics = {
+            let (reference, model) = s.parts();
+            s.controller
+                .diagnostic_count(&s.context(reference.as_ref(), model.as_deref()))
+        };
+        match diagnostics {
+            Some(d) if s.output.trajectory => checked.check_recording(&checked.layout(d))?,
+            Some(_) => {}
+            None if s.controller.initial_weights().is_none() => checked.check_build(None)?,
+            None => {}
+        }
+        Ok(checked)
     }
 
     fn check_rules(&self) -> Result<Vec<Warning>, ConfigError> {
-        if self.steps == 0 || self.steps > 1_000_000_000 {
+        if self.steps == 0 || self.steps > crate::budget::MAX_STEPS {
             return Err(ConfigError::invalid(
                 "steps",
                 self.steps,
@@ -642,9 +692,73 @@ impl CheckedScenario {
     /// sim.run();
     /// assert_eq!(sim.finish().termination.steps_run(), 100);
     /// ```
+    ///
+    /// With `output.trajectory = false` nothing is recorded whatever `record` says.
     pub fn build_with_controller(
         &self,
         record: bool,
+        make: impl FnOnce(&ControllerContext<'_>) -> Result<Built, ConfigError>,
+    ) -> Result<Simulation, ConfigError> {
+        let s = &self.scenario;
+        let sim = self.simulation(make)?;
+        if !(record && s.output.trajectory) {
+            return Ok(sim);
+        }
+        self.check_recording(sim.layout())?;
+        Ok(sim.record(s.output.record_every, s.plant.planar_pose()))
+    }
+
+    /// Builds the simulation once without running it and checks what only a build knows (the
+    /// recorded trajectory's size): [`Scenario::check`] does this for a scenario without
+    /// `controller.initial_weights`; a caller that read that file passes its weights here.
+    pub fn check_build(&self, weights: Option<&Weights>) -> Result<(), ConfigError> {
+        let sim = self.simulation(|ctx| self.scenario.controller.build(ctx, weights))?;
+        if self.scenario.output.trajectory {
+            self.check_recording(sim.layout())?;
+        }
+        Ok(())
+    }
+
+    /// The recorded trajectory (rows × columns of 8 bytes, held until the run ends) against
+    /// [`crate::budget::RECORDING_BYTES`].
+    fn check_recording(&self, layout: &crate::sim::RunLayout) -> Result<(), ConfigError> {
+        let s = &self.scenario;
+        let columns = crate::sim::Trajectory::columns(layout, s.plant.planar_pose()).len();
+        let row_bytes = columns.max(1).saturating_mul(std::mem::size_of::<Real>());
+        let rows = s.steps / s.output.record_every + 1;
+        let max_rows = (crate::budget::RECORDING_BYTES / row_bytes).max(2);
+        crate::budget::check_bytes(
+            "output.record_every",
+            s.output.record_every,
+            &format!("a recorded trajectory ({rows} rows of {columns} columns)"),
+            rows.saturating_mul(row_bytes),
+            crate::budget::RECORDING_BYTES,
+            &format!(
+                "output.record_every ≥ {}, or output.trajectory = false to keep the metrics only",
+                s.steps / (max_rows - 1) + 1
+            ),
+        )
+    }
+
+    /// The layout of a run of this scenario whose controller reports `diagnostics`
+    /// diagnostics (without building the controller).
+    fn layout(&self, diagnostics: usize) -> crate::sim::RunLayout {
+        let s = &self.scenario;
+        let plant = s.plant.build(s.dt_s);
+        crate::sim::RunLayout {
+            steps: s.steps,
+            dt_s: s.dt_s,
+            state_names: plant.state_names(),
+            input_names: (1..=plant.input_dim()).map(|i| format!("tau{i}")).collect(),
+            signal_names: plant.signal_names(),
+            diagnostic_names: vec![String::new(); diagnostics],
+            noisy_measurements: s.sensor.noise_std.is_some(),
+        }
+    }
+
+    /// The simulation, not recording.
+    fn simulation(
+        &self,
         make: impl FnOnce(&ControllerContext<'_>) -> Result<Built, ConfigError>,
     ) -> Result<Simulation, ConfigError> {
         let s = &self.scenario;
@@ -676,37 +790,13 @@ impl CheckedScenario {
                 seed: stream_seed(s.seed, seed::MEASUREMENT_NOISE),
             }),
         };
-        if record {
-            // The recorded trajectory is held in memory until the run ends: refuse a recording
-            // that would not fit rather than abort on an allocation failure.
-            const BUDGET_BYTES: usize = 4 << 30;
-            let rows = s.steps / s.output.record_every + 1;
-            let bytes = rows
-                .saturating_mul(64)
-                .saturating_mul(std::mem::size_of::<Real>());
-            if bytes > BUDGET_BYTES {
-                return Err(ConfigError::invalid(
-                    "output.record_every",
-                    s.output.record_every,
-                    format!(
-                        "a value that keeps the recorded rows under 4 GiB (at least {})",
-                        s.steps / (BUDGET_BYTES / 512) + 1
-                    ),
-                ));
-            }
-        }
-        let sim = Simulation::new(
+        Ok(Simulation::new(
             DelayedPlant::new(plant, setup),
             controller,
             reference,
             s.steps,
             s.limits.diagnostic_abs_max,
         )
-        .log_learning();
-        Ok(if record {
-            sim.record(s.output.record_every, s.plant.planar_pose())
-        } else {
-            sim
-        })
+        .log_learning())
     }
 }

@@ -609,6 +609,50 @@ impl TrackerConfig {
         Ok(())
     }
 
+    /// The memory the networks will take (the critics' windows and matrices, the LQR start's
+    /// normal equations), against [`crate::budget::CONTROLLER_BYTES`], before any is allocated.
+    fn check_memory(&self, n: usize) -> Result<(), ConfigError> {
+        let least_squares = matches!(self.critic_law, CriticLawConfig::LeastSquares(_));
+        let fit = matches!(self.initial_policy, InitialPolicy::Lqr(_));
+        let mut bytes = 0usize;
+        for i in 0..n {
+            let l = self
+                .error_basis(
+                    self.critic_terms,
+                    self.critic_nodes[i],
+                    self.critic_flat_at_zero,
+                )
+                .len();
+            let window = self.window.unwrap_or(l);
+            bytes = bytes
+                .saturating_add(crate::learning::critic::Critic::memory_bytes(
+                    l,
+                    window,
+                    least_squares,
+                ))
+                .saturating_add(if fit {
+                    l.saturating_mul(l).saturating_mul(8)
+                } else {
+                    0
+                });
+        }
+        let (key, value) = match self.window {
+            Some(w) => ("controller.window", w.to_string()),
+            None => (
+                "controller.critic_nodes",
+                format!("{:?}", self.critic_nodes),
+            ),
+        };
+        crate::budget::check_bytes(
+            key,
+            value,
+            "critic networks",
+            bytes,
+            crate::budget::CONTROLLER_BYTES,
+            "fewer critic nodes or a shorter controller.window",
+        )
+    }
+
     /// The learning and excitation settings, the bases' terms and the window's size.
     fn check_learning(&self) -> Result<(), ConfigError> {
         if !(self.identifier_gain.is_finite()
@@ -874,6 +918,7 @@ impl ControllerSettings for TrackerConfig {
         self.check_channels(n)?;
         self.check_cost(n)?;
         self.check_learning()?;
+        self.check_memory(n)?;
         let model = self.nominal_model(ctx)?;
         if model.g.clone().try_inverse().is_none() {
             return Err(ConfigError::invalid(
@@ -980,5 +1025,9 @@ impl ControllerSettings for TrackerConfig {
     }
     fn initial_weights(&self) -> Option<&str> {
         self.initial_weights.as_deref()
+    }
+    fn diagnostic_count(&self, ctx: &ControllerContext<'_>) -> Option<usize> {
+        // Per channel: four weight norms, two Bellman residuals, excitation, identifier error.
+        Some(8 * ctx.state_dim)
     }
 }
