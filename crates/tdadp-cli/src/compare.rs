@@ -59,7 +59,7 @@ pub fn compare(
         only: settings.variants,
         ..CompareOptions::default()
     };
-    eprintln!(
+    tell!(
         "comparing controllers on {} over {seeds} seed(s) (tuning the baselines first)…",
         scenario.name
     );

@@ -131,10 +131,10 @@ pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<Loaded, Fai
                     path.display()
                 ))
             })?;
-            // The weights must fit the controller's networks: a build now says so, before
-            // anything runs or is written.
+            // The weights must fit the controller's networks, and the run its budgets: a
+            // build now says so, before anything runs or is written.
             checked
-                .build_with_weights(false, Some(&weights))
+                .check_build(Some(&weights))
                 .map_err(Failure::input)?;
             Some(weights)
         }

@@ -4,17 +4,36 @@
 //! 3 the run diverged (what ran is written, the step and signal are in `summary.json`).
 
 /// `print!` to stdout, where a reader that went away (`tdadp … | head`) is not an error: the
-/// work goes on and the rest of the text is dropped. Any other write error is reported on
-/// stderr.
+/// work goes on and the rest of the text is dropped. Any other write error (a full disk,
+/// `> /dev/full`) is reported on stderr once and makes the exit code 1.
 macro_rules! say_text {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
-        if let Err(e) = write!(std::io::stdout(), $($arg)*) {
-            if e.kind() != std::io::ErrorKind::BrokenPipe {
-                eprintln!("error: cannot write to stdout: {e}");
-            }
+        let mut out = std::io::stdout().lock();
+        if let Err(e) = write!(out, $($arg)*).and_then(|_| out.flush()) {
+            $crate::stdout_failed(e);
         }
     }};
+}
+
+/// `eprintln!` that never panics: a message that cannot be written to stderr is dropped (the
+/// exit code still tells).
+macro_rules! tell {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// Whether a write to stdout failed (other than a closed pipe).
+static STDOUT_FAILED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Records a failed write to stdout: reported once, exit code 1 at the end.
+fn stdout_failed(e: std::io::Error) {
+    use std::sync::atomic::Ordering;
+    if e.kind() != std::io::ErrorKind::BrokenPipe && !STDOUT_FAILED.swap(true, Ordering::SeqCst) {
+        tell!("error: cannot write to stdout: {e}");
+    }
 }
 
 /// [`say_text!`] with a newline, in place of `println!`.
@@ -230,9 +249,44 @@ fn handle_signals() {
     }
 }
 
+/// The command line, or the exit for a bad one: clap's error in one line (exit 2), or the
+/// help and version texts as clap prints them (exit 0).
+fn parse() -> Result<Cli, ExitCode> {
+    Cli::try_parse().map_err(|e| {
+        use clap::error::ErrorKind;
+        if matches!(
+            e.kind(),
+            ErrorKind::DisplayHelp
+                | ErrorKind::DisplayVersion
+                | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+        ) {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+        // The message without clap's tip, usage and help lines, joined into one line.
+        let text = e.render().to_string();
+        let words: Vec<&str> = text
+            .lines()
+            .map(str::trim)
+            .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+            .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+            .collect();
+        let line = words.join(" ");
+        let line = line.strip_prefix("error: ").unwrap_or(&line);
+        tell!(
+            "error: {} (see `tdadp --help`)",
+            tdadp::config::truncated_to(line, 300)
+        );
+        ExitCode::from(2)
+    })
+}
+
 fn main() -> ExitCode {
     handle_signals();
-    let cli = Cli::parse();
+    let cli = match parse() {
+        Ok(cli) => cli,
+        Err(code) => return code,
+    };
     let result = match cli.command {
         Command::Run {
             scenario,
@@ -319,11 +373,13 @@ fn main() -> ExitCode {
         } => load::upgrade(&file),
         Command::Plot { dir, svg } => plot::plot(&dir, svg),
     };
+    let failed = STDOUT_FAILED.load(std::sync::atomic::Ordering::SeqCst);
     match result {
+        Ok(0) if failed => ExitCode::from(1),
         Ok(code) => ExitCode::from(code),
         Err(f) => {
             let chain: Vec<String> = f.error.chain().map(|e| e.to_string()).collect();
-            eprintln!("error: {}", chain.join(": "));
+            tell!("error: {}", chain.join(": "));
             ExitCode::from(f.code)
         }
     }

@@ -25,7 +25,7 @@ pub fn results(out: &Path, tunings: &Path, seeds: usize) -> Result<u8, Failure> 
             known,
             ..CompareOptions::default()
         };
-        eprintln!("comparing controllers on {name}…");
+        tell!("comparing controllers on {name}…");
         let bar = Bar::new(format!("results {name}"), "runs");
         let c = compare::compare_with_progress(&loaded.checked, &options, &bar)
             .map_err(Failure::input)?;

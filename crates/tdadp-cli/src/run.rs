@@ -55,7 +55,7 @@ pub fn print_metrics(result: &RunResult) {
 
 fn print_warnings(checked: &tdadp::scenario::CheckedScenario) {
     for w in checked.warnings() {
-        eprintln!("warning: `{}`: {}", w.key, w.message);
+        tell!("warning: `{}`: {}", w.key, w.message);
     }
 }
 
@@ -98,7 +98,7 @@ pub fn run(
             bound,
         } => {
             say!("wrote {}", written.display());
-            eprintln!(
+            tell!(
                 "error: the run diverged at step {step}: {signal} = {value} (bound {bound:e}); what ran is written"
             );
             Ok(3)

@@ -115,7 +115,7 @@ pub fn sweep(args: SweepArgs<'_>) -> Result<u8, Failure> {
     let (progress, done) =
         tdadp_output::sweep::ProgressFile::open(&out_dir, shard, &sweep).map_err(Failure::input)?;
     let todo: Vec<usize> = range.clone().filter(|i| !done.contains_key(i)).collect();
-    eprintln!(
+    tell!(
         "sweep {stem}: {} runs, shard {}/{} has {} ({} done, {} to run)",
         sweep.total(),
         shard.0,
