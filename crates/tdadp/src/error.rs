@@ -95,13 +95,27 @@ pub fn truncated(text: &str) -> String {
     truncated_to(text, 60)
 }
 
-/// `text` cut to `max` (≥ 1) characters, the last one `…` if anything was cut.
+/// `text` cut to `max` (≥ 1) characters, the last one `…` if anything was cut, with control
+/// characters escaped (`\n`, `\u{1b}`): a message stays one line and prints no escape
+/// sequence.
 pub fn truncated_to(text: &str, max: usize) -> String {
     let max = max.max(1);
-    if text.chars().nth(max).is_none() {
-        text.to_string()
+    let cut = text.chars().nth(max).is_some();
+    let escaped: String = text
+        .chars()
+        .take(if cut { max - 1 } else { max })
+        .flat_map(|c| {
+            let s: String = if c.is_control() {
+                c.escape_debug().collect()
+            } else {
+                c.into()
+            };
+            s.chars().collect::<Vec<_>>()
+        })
+        .collect();
+    if cut {
+        format!("{escaped}…")
     } else {
-        let head: String = text.chars().take(max - 1).collect();
-        format!("{head}…")
+        escaped
     }
 }

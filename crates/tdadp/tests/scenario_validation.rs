@@ -312,8 +312,23 @@ fn sections_given_as_arrays_are_refused_not_read_by_position() {
 
 #[test]
 fn an_empty_open_loop_schedule_is_refused() {
-    let e = error_with(LINEAR, "controller.times_s", "[]");
-    assert!(e.contains("controller.times_s"), "{e}");
+    let overrides = [
+        ("controller.times_s".to_string(), parse_override_value("[]")),
+        ("controller.torques".to_string(), parse_override_value("[]")),
+    ];
+    let e = Scenario::from_toml(LINEAR, "t", &overrides)
+        .and_then(Scenario::check)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`controller.times_s`: []"), "{e}");
+}
+
+#[test]
+fn control_characters_in_a_value_are_escaped_so_the_message_stays_one_line() {
+    // Found by the long fuzz campaign: a kind with a newline made a two-line error.
+    let e = error_with(&paper(), "plant.kind", r#""a\nb\u001b[31m""#);
+    assert!(!e.contains('\n') && !e.contains('\u{1b}'), "{e:?}");
+    assert!(e.contains("plant.kind"), "{e}");
 }
 
 #[test]
