@@ -183,7 +183,7 @@ fn mutate(text: &str, u: &mut Unstructured<'_>, keys: &[String]) -> String {
                     .unwrap_or(0);
                 lines[i].truncate(cut);
             }
-            4 | 5 | 6 => {
+            4..=6 => {
                 if let Some((k, _)) = lines[i].split_once('=') {
                     lines[i] = format!("{k}= {}", pick(u, VALUES));
                 }
