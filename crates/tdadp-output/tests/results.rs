@@ -123,8 +123,12 @@ fn tuned_baselines_stay_within_twice_their_headline_at_every_constant_delay_of_p
                     .with_overrides(&[("controller".into(), table.clone())])
                     .and_then(|s| s.check())
                     .unwrap();
-                let out = run(&checked, &ControllerSource::Scenario, &RunOptions::default())
-                    .unwrap();
+                let out = run(
+                    &checked,
+                    &ControllerSource::Scenario,
+                    &RunOptions::default(),
+                )
+                .unwrap();
                 for (ch, limit) in bound.iter().enumerate() {
                     let rms = out.summary.tail_rms[ch].unwrap_or(f64::INFINITY);
                     if rms > *limit {
