@@ -122,3 +122,29 @@ fn no_modules_use_each_other() {
         visit(m, &graph, &mut Vec::new(), &mut done);
     }
 }
+
+/// Equation references come in one greppable form, `eq. (N)` (a newcomer finds eq. (57) by
+/// grepping `eq. (57)`): no `Eq. (N)`, `eq. N` or `equation N` in the library's sources.
+#[test]
+fn equation_references_have_one_form() {
+    let src = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/src"));
+    let mut files = Vec::new();
+    sources(src, &mut files);
+    let mut bad = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let lower = line.to_lowercase();
+            let other_form = ["eq. ", "equation "].iter().any(|p| {
+                lower.match_indices(p).any(|(i, _)| {
+                    let next = lower[i + p.len()..].chars().next();
+                    next.is_some_and(|c| c.is_ascii_digit())
+                })
+            });
+            if line.contains("Eq. (") || other_form {
+                bad.push(format!("{}:{}: {}", f.display(), n + 1, line.trim()));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "write eq. (N):\n{}", bad.join("\n"));
+}

@@ -391,7 +391,7 @@ impl AdpRegulator {
         }
     }
 
-    /// Eq. (28) toward `target_a`, normalized by the critic's curvature along ĝ0 (docs/method.md
+    /// The step of eq. (28) toward `target_a`, normalized by the critic's curvature along ĝ0 (docs/method.md
     /// §3, "the actor's step"): `Curvature` regresses toward `ŷ + (y* − ŷ)/(1 + λ⁺_max)`, which
     /// is the plain step with the rate divided by `1 + λ⁺_max`; `Newton` toward
     /// `ŷ + M̂₊⁻¹ (y* − ŷ)`.
@@ -632,10 +632,10 @@ pub enum BasisChoice {
 /// The regulator's critic law (`controller.critic_law`, docs/method.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum RegulatorCriticLaw {
-    /// Eq. (22) as printed: the step normalized by ‖G + I‖_F.
+    /// The step of eq. (22) as printed: the step normalized by ‖G + I‖_F.
     #[serde(rename = "gradient")]
     Gradient,
-    /// Eq. (22) normalized by (G + I)⁻¹ ([`NewtonCritic`]).
+    /// The step of eq. (22) normalized by (G + I)⁻¹ ([`NewtonCritic`]).
     #[serde(rename = "newton")]
     Newton,
 }

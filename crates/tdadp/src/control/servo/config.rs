@@ -902,4 +902,7 @@ impl ControllerSettings for ServoConfig {
     fn initial_weights(&self) -> Option<&str> {
         self.initial_weights.as_deref()
     }
+    fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
+        Some(super::DIAGNOSTIC_COUNT)
+    }
 }

@@ -26,7 +26,7 @@ use nalgebra::DMatrix;
 #[serde(rename_all = "kebab-case")]
 pub enum Knowledge {
     /// The nominal model: the drift f of the paper table on flat ground with the nominal soil
-    /// and no lug ripple (eq. 70–72), and g. Used by the feedforward, the identifier's
+    /// and no lug ripple (eq. (70)–(72)), and g. Used by the feedforward, the identifier's
     /// prediction and the linearization.
     Nominal,
     /// Only the input gain g = T M⁻¹ B: no drift model (f̂ = 0, A = I); the identifier must

@@ -273,6 +273,11 @@ struct Command {
     saturated: bool,
 }
 
+/// The number of diagnostics of the servo: the critic's and actor's weight norms, per channel
+/// the identifier's and resistance network's, the Bellman residual and its initial-critic twin,
+/// the identifier error per channel and, per channel, each of the report's extra diagnostics.
+pub(crate) const DIAGNOSTIC_COUNT: usize = 2 + 2 * 2 + 2 + 2 + 2 * report::EXTRA_DIAGNOSTICS.len();
+
 /// The ADP servo tracker. See the module docs; built from [`ServoConfig`].
 pub struct AdpServo {
     settings: ServoSettings,
@@ -942,6 +947,7 @@ impl Controller for AdpServo {
     }
 
     fn diagnostic_names(&self) -> Vec<String> {
+        // DIAGNOSTIC_COUNT counts these (the check sizes the recording with it).
         let mut v = vec![
             names::weight_norm("critic", None),
             names::weight_norm("actor", None),
@@ -955,6 +961,7 @@ impl Controller for AdpServo {
         for extra in report::EXTRA_DIAGNOSTICS {
             v.extend((1..=2).map(|c| format!("{extra}_{c}")));
         }
+        debug_assert_eq!(v.len(), DIAGNOSTIC_COUNT);
         v
     }
 
