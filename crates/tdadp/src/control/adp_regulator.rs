@@ -974,11 +974,11 @@ impl ControllerSettings for AdpRegulatorConfig {
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }
-    /// It uses g (the model's B) in its action target; the model's A only to check that the
-    /// initial gain is admissible.
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(4 + usize::from(self.resistance.is_some()))
     }
+    /// It uses g (the model's B) in its action target; the model's A only to check that the
+    /// initial gain is admissible.
     fn knowledge(&self) -> ModelKnowledge {
         ModelKnowledge::InputGain
     }

@@ -202,10 +202,10 @@ impl ControllerSettings for LqiConfig {
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }
-    /// The design linearizes the nominal drift; the feedforward uses the model too.
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(0)
     }
+    /// The design linearizes the nominal drift; the feedforward uses the model too.
     fn knowledge(&self) -> ModelKnowledge {
         ModelKnowledge::Nominal
     }

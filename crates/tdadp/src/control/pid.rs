@@ -109,11 +109,11 @@ impl ControllerSettings for PidConfig {
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }
-    /// The feedforward is the nominal model's inverse dynamics; the feedback maps accelerations
-    /// to torques through the model's input gain.
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(0)
     }
+    /// The feedforward is the nominal model's inverse dynamics; the feedback maps accelerations
+    /// to torques through the model's input gain.
     fn knowledge(&self) -> ModelKnowledge {
         if self.feedforward {
             ModelKnowledge::Nominal

@@ -121,10 +121,10 @@ impl ControllerSettings for SmithPiConfig {
     fn as_any(&self) -> &dyn std::any::Any {
         self
     }
-    /// The predictor rolls the nominal model (drift and input gain) forward.
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(4)
     }
+    /// The predictor rolls the nominal model (drift and input gain) forward.
     fn knowledge(&self) -> ModelKnowledge {
         ModelKnowledge::Nominal
     }
