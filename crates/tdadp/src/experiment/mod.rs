@@ -28,9 +28,12 @@
 
 pub mod bench;
 pub mod compare;
+pub mod env;
+pub mod external;
 mod summary;
 pub mod sweep;
 pub mod tuning;
+pub mod vector_env;
 
 pub use summary::RunSummary;
 

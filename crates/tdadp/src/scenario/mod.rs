@@ -602,6 +602,14 @@ impl CheckedScenario {
         &self.warnings
     }
 
+    /// The same checked scenario with another seed (no rule depends on the seed): what an
+    /// environment's seeded reset runs.
+    pub fn with_seed(&self, seed: u64) -> CheckedScenario {
+        let mut c = self.clone();
+        c.scenario.seed = seed;
+        c
+    }
+
     /// Calls `f` with the context the scenario's controller is checked against and built
     /// with (for designs and custom controllers).
     pub fn with_context<R>(&self, f: impl FnOnce(&ControllerContext<'_>) -> R) -> R {

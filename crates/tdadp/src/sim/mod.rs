@@ -266,6 +266,39 @@ impl Simulation {
 
     /// One step with extra observers (see the module docs for the order of events).
     pub fn step_with(&mut self, observers: &mut [&mut dyn Observer]) -> bool {
+        self.step_inner(None, observers)
+    }
+
+    /// One step with the command τ(k) given from outside (an agent driving the plant, as
+    /// [`crate::experiment::env`] does) instead of computed by the controller, whose
+    /// `control` is then not called. Everything else is as [`Simulation::step`]: resets,
+    /// delays, saturation, divergence checks, metrics and recording. `command` has the
+    /// plant's input dimension. Returns false once the run has ended. Allocates nothing.
+    pub fn step_commanded(&mut self, command: &[Real]) -> bool {
+        self.step_inner(Some(command), &mut [])
+    }
+
+    /// The plant with its delay lines (its current step, measured and true state).
+    pub fn plant(&self) -> &DelayedPlant {
+        &self.plant
+    }
+
+    /// The desired trajectory.
+    pub fn reference(&self) -> &dyn Reference {
+        self.reference.as_ref()
+    }
+
+    /// How the run ended, once it has (None while it runs; a completed run says so only
+    /// after the step that finds the steps done, or [`Simulation::finish`]).
+    pub fn termination(&self) -> Option<&Termination> {
+        self.termination.as_ref()
+    }
+
+    fn step_inner(
+        &mut self,
+        external: Option<&[Real]>,
+        observers: &mut [&mut dyn Observer],
+    ) -> bool {
         if self.termination.is_some() {
             return false;
         }
@@ -305,7 +338,10 @@ impl Simulation {
             reference: self.reference.as_ref(),
             new_episode,
         };
-        self.controller.control(&obs, &mut self.command);
+        match external {
+            Some(command) => self.command.copy_from_slice(command),
+            None => self.controller.control(&obs, &mut self.command),
+        }
         // 3. eq. (1) with the true delays (a bad command stops the run first).
         if let Err(d) = self.plant.apply(&self.command) {
             self.termination = Some(d.into());

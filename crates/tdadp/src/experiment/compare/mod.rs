@@ -317,7 +317,7 @@ pub fn compare(
 }
 
 /// The evaluation seeds, refused if they meet the tuning seeds.
-fn evaluation_seeds(scenario: &Scenario, n: usize) -> Result<Vec<u64>, ConfigError> {
+pub(crate) fn evaluation_seeds(scenario: &Scenario, n: usize) -> Result<Vec<u64>, ConfigError> {
     if n == 0 {
         return Err(ConfigError::invalid("seeds", 0, "at least one seed"));
     }
