@@ -442,3 +442,16 @@ fn an_external_policy_gets_the_rows_compare_gives_the_builtin_controller() {
     assert_eq!(both.seeds, cmp.seeds);
     assert!(both.markdown().contains("mine"));
 }
+
+#[test]
+fn every_run_of_an_evaluation_shows_the_policy_the_same_observation_layout() {
+    let c = checked("paper", &[("steps", "10")]);
+    let plan = external::plan(&c, 1, true, 10).unwrap();
+    let mut obs = Vec::new();
+    let base = Env::new(&c, &EnvOptions::default()).unwrap();
+    for job in plan.jobs() {
+        let env = plan.env(&job, &mut obs).unwrap();
+        assert_eq!(env.layout(), base.layout(), "{}", job.label);
+        assert_eq!(env.spec().delay_estimates, (18, 12), "{}", job.label);
+    }
+}

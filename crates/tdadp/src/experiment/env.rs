@@ -283,6 +283,7 @@ pub struct Env {
     layout: ObservationLayout,
     weights: StageWeights,
     divergence_cost: Real,
+    command_bound: Real,
     sim: Option<Simulation>,
     episode: Option<CheckedScenario>,
     default_seed: u64,
@@ -347,6 +348,7 @@ impl Env {
             layout,
             weights,
             divergence_cost,
+            command_bound: s.limits.command_abs_max,
             sim: None,
             episode: None,
             default_seed: s.seed,
@@ -377,6 +379,7 @@ impl Env {
             layout: self.layout.clone(),
             weights: self.weights.clone(),
             divergence_cost: self.divergence_cost,
+            command_bound: self.command_bound,
             sim: None,
             episode: None,
             default_seed: self.default_seed,
@@ -559,6 +562,12 @@ impl Env {
         let terminated = !running && sim.termination().is_some_and(Termination::diverged);
         let truncated = !terminated && sim.steps_done() >= self.spec.steps;
         self.errors.push(&self.error);
+        // A command the plant refused (non-finite or beyond the bound, ending the episode)
+        // enters the observation inside the box.
+        let b = self.command_bound;
+        for c in &mut self.command {
+            *c = if c.is_finite() { c.clamp(-b, b) } else { 0.0 };
+        }
         self.commands.push(&self.command);
         self.ended = terminated || truncated;
         self.update_error();

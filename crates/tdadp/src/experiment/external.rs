@@ -14,7 +14,7 @@ use super::tuning::{Bench, Condition, Protocol};
 use super::{NoProgress, RunSummary};
 use crate::control::ModelKnowledge;
 use crate::error::ConfigError;
-use crate::scenario::CheckedScenario;
+use crate::scenario::{CheckedScenario, DeclaredDelay};
 use crate::sim::RunResult;
 use toml::Value;
 
@@ -99,6 +99,22 @@ impl EvaluationPlan {
             let delay = Value::try_from(&self.corners[job.condition - 1].delay)
                 .expect("a delay configuration serializes to TOML");
             o.push(("plant.delay".into(), delay));
+            // The designer's declaration stays that of the scenario, so that every run shows
+            // the policy the same observation (its delay estimates and commands in flight);
+            // a run does not read it otherwise.
+            let s = self.checked.scenario();
+            let d = s.tuning.declared(&s.delay);
+            let declared = DeclaredDelay {
+                state_min: d.state_min,
+                state_max: d.state_max,
+                input_min: d.input_min,
+                input_max: d.input_max,
+                profile: d.profile,
+            };
+            o.push((
+                "tuning.declared_delay".into(),
+                Value::try_from(&declared).expect("a delay declaration serializes to TOML"),
+            ));
         }
         o.push(("seed".into(), Value::Integer(job.seed as i64)));
         self.checked.scenario().with_overrides(&o)?.check()

@@ -1,0 +1,131 @@
+"""tdadp: online ADP tracking control of time-delayed nonlinear systems, from Python.
+
+The library (Rust) runs everything; this package is a thin layer over it:
+
+- ``tdadp.run(scenario, seed=..., overrides=...)`` -> :class:`RunResult` (trajectory as NumPy
+  arrays or a pandas DataFrame, summary dict, learned weights, ``.plot()``, the LQ check's
+  ``value_matrix`` P and ``gain`` K);
+- ``tdadp.compare(...)`` -> :class:`Comparison`, ``tdadp.sweep(...)`` -> :class:`SweepResult`;
+- ``tdadp.scenario.list()`` / ``tdadp.scenario.show(name)``, :class:`Scenario`;
+- the Gymnasium environment ``tdadp/WMR-v0`` (:class:`tdadp.envs.WMREnv`), the vector
+  environment stepped in Rust (:class:`tdadp.envs.WMRVectorEnv`), built-in controllers as
+  policies (:func:`tdadp.policies.builtin`), and ``tdadp.evaluate(policy, scenario, seeds)``
+  putting a Python policy into the table of ``compare``.
+
+Errors in scenarios and arguments raise :class:`ScenarioError` (a ``ValueError``) whose
+``key`` names the offending dotted key. docs/python.md is the guide.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+from . import _tdadp
+from ._tdadp import (
+    Comparison,
+    RunResult,
+    Scenario,
+    ScenarioError,
+    SweepResult,
+    __version__,
+)
+from . import scenario
+from .evaluate import evaluate
+
+__all__ = [
+    "Comparison",
+    "RunResult",
+    "Scenario",
+    "ScenarioError",
+    "SweepResult",
+    "compare",
+    "evaluate",
+    "run",
+    "scenario",
+    "sweep",
+    "to_pandas",
+    "__version__",
+]
+
+
+def run(
+    scenario: Any = "paper",
+    *,
+    seed: Optional[int] = None,
+    overrides: Optional[dict] = None,
+    record: bool = True,
+    progress: bool = False,
+) -> RunResult:
+    """Run a scenario to the end and return its :class:`RunResult`.
+
+    ``scenario`` is a preset name (``tdadp.scenario.list()``), a path to a scenario file, a
+    :class:`Scenario` or a dict of scenario keys; ``seed`` replaces the scenario's seed and
+    ``overrides`` maps dotted keys to values (as ``tdadp run --set``). The run is the same
+    bytes as ``tdadp run`` with the same scenario and seed.
+    """
+    return _tdadp.run(scenario, seed=seed, overrides=overrides, record=record, progress=progress)
+
+
+def compare(
+    scenario: Any = "paper",
+    *,
+    seeds: int = 1,
+    variants: Optional[list] = None,
+    corners: bool = True,
+    seed: Optional[int] = None,
+    overrides: Optional[dict] = None,
+    record_every: int = 10,
+    progress: bool = True,
+) -> Comparison:
+    """Compare the controller catalogue (or the named ``variants``) on a scenario over
+    ``seeds`` evaluation seeds, as ``tdadp compare`` does (baselines tuned by the protocol on
+    the tuning seeds, runs at the corners of the declared delays if ``corners``)."""
+    return _tdadp.compare(
+        scenario,
+        seeds=seeds,
+        variants=variants,
+        corners=corners,
+        seed=seed,
+        overrides=overrides,
+        record_every=record_every,
+        progress=progress,
+    )
+
+
+def sweep(definition: str, *, jobs: int = 0, progress: bool = True) -> SweepResult:
+    """Run a sweep (a sweep file's path or its TOML text, docs/sweeps.md) on ``jobs`` threads
+    (0: one per core); the rows are the same bytes whatever ``jobs``."""
+    return _tdadp.sweep(str(definition), jobs=jobs, progress=progress)
+
+
+def to_pandas(result: Any):
+    """A :class:`RunResult`'s trajectory, a :class:`Comparison`'s or a :class:`SweepResult`'s
+    CSV as a pandas DataFrame (pandas is needed only for this)."""
+    try:
+        import pandas as pd
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("to_pandas needs pandas: pip install pandas") from e
+    if isinstance(result, RunResult):
+        return pd.DataFrame(result.data, columns=result.columns)
+    import io
+
+    return pd.read_csv(io.StringIO(result.csv()))
+
+
+def _attach_pandas() -> None:
+    # `result.to_pandas()` on the three result types.
+    for cls in (RunResult, Comparison, SweepResult):
+        try:
+            setattr(cls, "to_pandas", to_pandas)
+        except (AttributeError, TypeError):  # frozen extension types refuse new attributes
+            pass
+
+
+_attach_pandas()
+
+# Registers tdadp/WMR-v0 with Gymnasium.
+from . import envs  # noqa: E402
+from . import policies  # noqa: E402
+from . import wrappers  # noqa: E402
+
+envs.register_envs()

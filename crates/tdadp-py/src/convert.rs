@@ -1,0 +1,166 @@
+//! Conversions between Python values and the library's TOML and JSON values, and errors.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use tdadp::error::ConfigError;
+use toml::Value;
+
+pyo3::create_exception!(
+    tdadp,
+    ScenarioError,
+    PyValueError,
+    "A scenario, an override or an argument that cannot be used; `.key` is the dotted key it is about (None when the message names none)."
+);
+
+/// The dotted key an error is about: the `Invalid` error's key, or the first backticked name
+/// of a parse message (`` `plant.soil.k_rcc`: unknown key ``).
+fn key_of(e: &ConfigError) -> Option<String> {
+    if let Some(k) = e.key() {
+        return Some(k.to_string());
+    }
+    let text = e.to_string();
+    let start = text.find('`')? + 1;
+    let len = text[start..].find('`')?;
+    Some(text[start..start + len].to_string())
+}
+
+/// A library configuration error as a Python `ScenarioError` with `.key`.
+pub fn scenario_error(e: ConfigError) -> PyErr {
+    let key = key_of(&e);
+    let err = ScenarioError::new_err(e.to_string());
+    Python::attach(|py| {
+        // Setting an attribute on a fresh exception cannot fail but for memory.
+        let _ = err.value(py).setattr("key", key);
+    });
+    err
+}
+
+/// A `ScenarioError` about `key`.
+pub fn error_for(key: &str, message: impl Into<String>) -> PyErr {
+    scenario_error(ConfigError::invalid(key, message.into(), "see the message"))
+}
+
+/// A Python value (dict, list, tuple, bool, int, float, str) as TOML.
+pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
+    if v.is_instance_of::<PyBool>() {
+        return Ok(Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return Ok(Value::Integer(v.extract()?));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(Value::Float(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(Value::String(v.extract()?));
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, item) in d.iter() {
+            let k: String = k
+                .extract()
+                .map_err(|_| error_for(path, "a dict with string keys"))?;
+            let sub = if path.is_empty() {
+                k.clone()
+            } else {
+                format!("{path}.{k}")
+            };
+            t.insert(k, to_toml(&item, &sub)?);
+        }
+        return Ok(Value::Table(t));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.extract()?;
+        let items = items
+            .iter()
+            .enumerate()
+            .map(|(i, x)| to_toml(x, &format!("{path}[{i}]")))
+            .collect::<PyResult<Vec<_>>>()?;
+        return Ok(Value::Array(items));
+    }
+    // A numpy array or scalar: its Python equivalent.
+    if v.hasattr("tolist")? {
+        return to_toml(&v.call_method0("tolist")?, path);
+    }
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(Value::Float(f));
+    }
+    Err(error_for(
+        path,
+        format!(
+            "a value of type {} (allowed: bool, int, float, str, list, dict)",
+            v.get_type().name()?
+        ),
+    ))
+}
+
+/// TOML as a Python value.
+pub fn toml_to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::String(s) => s.into_pyobject(py)?.into_any(),
+        Value::Integer(i) => i.into_pyobject(py)?.into_any(),
+        Value::Float(f) => f.into_pyobject(py)?.into_any(),
+        Value::Boolean(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Datetime(d) => d.to_string().into_pyobject(py)?.into_any(),
+        Value::Array(a) => {
+            let items = a
+                .iter()
+                .map(|x| toml_to_py(py, x))
+                .collect::<PyResult<Vec<_>>>()?;
+            PyList::new(py, items)?.into_any()
+        }
+        Value::Table(t) => {
+            let d = PyDict::new(py);
+            for (k, x) in t {
+                d.set_item(k, toml_to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// JSON as a Python value.
+pub fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    use serde_json::Value as J;
+    Ok(match v {
+        J::Null => py.None().into_bound(py),
+        J::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        J::Number(n) => match (n.as_i64(), n.as_f64()) {
+            (Some(i), _) => i.into_pyobject(py)?.into_any(),
+            (None, Some(f)) => f.into_pyobject(py)?.into_any(),
+            _ => n.to_string().into_pyobject(py)?.into_any(),
+        },
+        J::String(s) => s.into_pyobject(py)?.into_any(),
+        J::Array(a) => {
+            let items = a
+                .iter()
+                .map(|x| json_to_py(py, x))
+                .collect::<PyResult<Vec<_>>>()?;
+            PyList::new(py, items)?.into_any()
+        }
+        J::Object(o) => {
+            let d = PyDict::new(py);
+            for (k, x) in o {
+                d.set_item(k, json_to_py(py, x)?)?;
+            }
+            d.into_any()
+        }
+    })
+}
+
+/// `{key: value}` overrides from Python as the library takes them.
+pub fn overrides(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, Value)>> {
+    let Some(d) = d else {
+        return Ok(Vec::new());
+    };
+    d.iter()
+        .map(|(k, v)| {
+            let k: String = k
+                .extract()
+                .map_err(|_| error_for("overrides", "a dict with dotted string keys"))?;
+            let value = to_toml(&v, &k)?;
+            Ok((k, value))
+        })
+        .collect()
+}
