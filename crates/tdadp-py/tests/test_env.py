@@ -39,11 +39,12 @@ def test_check_env_passes():
 def test_the_observation_layout_is_documented_and_hides_the_true_delays():
     env = WMREnv(paper(100))
     names = env.observation_names
-    assert names[:5] == ["t_s", "y_v", "y_omega", "lug_phase_1", "lug_phase_2"] or names[:3] == [
-        "t_s",
-        "y_v",
-        "y_omega",
+    assert names[:13] == [
+        "t_s", "y_v", "y_omega", "lug_phase_1_rad", "lug_phase_2_rad",
+        "ref_v", "ref_omega", "ref_next_v", "ref_next_omega",
+        "ref_preview_v", "ref_preview_omega", "ref_preview_next_v", "ref_preview_next_omega",
     ]
+    assert names[13:15] == ["tau1_lag1", "tau2_lag1"]
     assert len(names) == 1 + 2 + 2 + 8 + 28 == env.observation_space.shape[0]
     assert names[-1] == "tau2_lag14"
     assert not any("delay" in n for n in names)

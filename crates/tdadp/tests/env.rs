@@ -3,6 +3,9 @@
 //! resets reproduce; N vector environments are N single ones whatever the thread count; the
 //! reward is eq. (20)'s stage cost; an external policy's rows equal `compare`'s.
 
+// Exact equalities on purpose: the environment must reproduce values bit for bit.
+#![allow(clippy::float_cmp)]
+
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tdadp::Real;
