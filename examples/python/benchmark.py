@@ -43,8 +43,12 @@ def vector_rate(n=1024, steps=200):
     return n * steps / best(once)
 
 
-def sync_rate(n=1024, steps=5):
-    vec = gym.vector.SyncVectorEnv([lambda: WMREnv("paper") for _ in range(n)])
+def sync_rate(n=1024, steps=5, bare=False):
+    if bare:
+        vec = gym.vector.SyncVectorEnv([lambda: WMREnv("paper") for _ in range(n)])
+    else:
+        # As a user gets it: gym.make's wrappers around each env.
+        vec = gym.make_vec("tdadp/WMR-v0", num_envs=n, vectorization_mode="sync", scenario="paper")
     vec.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-10, 10, size=(steps, n, 2))
@@ -96,9 +100,12 @@ def main():
     rows = []
     v = vector_rate(args.n)
     s = sync_rate(args.n)
+    bare = sync_rate(args.n, bare=True)
     rows.append((f"vector env, N = {args.n}, random actions", f"{v / 1e6:.2f} M steps/s", "≥ 1 M/s"))
-    rows.append((f"SyncVectorEnv of WMREnv, N = {args.n}", f"{s / 1e3:.1f} k steps/s", ""))
-    rows.append(("vector / SyncVectorEnv", f"{v / s:.0f}×", "≥ 50×"))
+    rows.append((f"gym.make_vec(..., vectorization_mode='sync'), N = {args.n}", f"{s / 1e3:.1f} k steps/s", ""))
+    rows.append(("vector / that SyncVectorEnv", f"{v / s:.0f}×", "≥ 50×"))
+    rows.append((f"SyncVectorEnv of bare WMREnv (no gym.make wrappers)", f"{bare / 1e3:.1f} k steps/s", ""))
+    rows.append(("vector / bare SyncVectorEnv", f"{v / bare:.0f}×", ""))
     py_step = single_step_ns()
     py_run = python_run_s()
     if os.path.exists(args.rust_bin):

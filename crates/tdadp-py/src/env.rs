@@ -8,9 +8,7 @@
 use crate::convert::{error_for, scenario_error, to_toml};
 use crate::resolve;
 use crate::results::{Comparison, RunResult};
-use numpy::{
-    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -63,19 +61,18 @@ fn draws(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<ScenarioDraw>> {
     Ok(out)
 }
 
-/// Reads a 1-D float array or any sequence of numbers.
+/// Reads a 1-D float64 array (copied without NumPy's borrow tracking) or any sequence of
+/// numbers.
 fn floats(v: &Bound<'_, PyAny>, into: &mut Vec<f64>) -> PyResult<()> {
     into.clear();
-    if let Ok(a) = v.extract::<PyReadonlyArray1<'_, f64>>() {
-        match a.as_slice() {
-            Ok(s) => into.extend_from_slice(s),
-            Err(_) => into.extend(a.as_array().iter()),
-        }
+    if let Ok(a) = v.cast::<PyArray1<f64>>()
+        && let Ok(values) = a.to_vec()
+    {
+        into.extend_from_slice(&values);
         return Ok(());
     }
     let seq: Vec<f64> = v
-        .call_method0("__iter__")
-        .and_then(|_| v.extract())
+        .extract()
         .or_else(|_| {
             let np = v.py().import("numpy")?;
             np.call_method1("asarray", (v, "float64"))?
@@ -98,6 +95,7 @@ pub struct Env {
 struct EnvState {
     env: LibEnv,
     action: Vec<f64>,
+    obs: Vec<f64>,
 }
 
 fn info<'py>(py: Python<'py>, env: &LibEnv) -> PyResult<Bound<'py, PyDict>> {
@@ -141,14 +139,10 @@ impl Env {
         py: Python<'py>,
         seed: Option<u64>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
-        let mut s = lock(&self.inner)?;
-        let obs = PyArray1::zeros(py, s.env.layout().len(), false);
-        {
-            let mut w = obs.readwrite();
-            let out = w.as_slice_mut().expect("a fresh array is contiguous");
-            s.env.reset(seed, out).map_err(scenario_error)?;
-        }
-        Ok((obs, info(py, &s.env)?))
+        let mut guard = lock(&self.inner)?;
+        let s = &mut *guard;
+        s.env.reset(seed, &mut s.obs).map_err(scenario_error)?;
+        Ok((PyArray1::from_slice(py, &s.obs), info(py, &s.env)?))
     }
 
     /// Applies `action` as the command τ(k); returns (obs, reward, terminated, truncated, info).
@@ -167,14 +161,9 @@ impl Env {
         let mut guard = lock(&self.inner)?;
         let s = &mut *guard;
         floats(action, &mut s.action)?;
-        let obs = PyArray1::zeros(py, s.env.layout().len(), false);
-        let outcome = {
-            let mut w = obs.readwrite();
-            let out = w.as_slice_mut().expect("a fresh array is contiguous");
-            s.env.step(&s.action, out).map_err(scenario_error)?
-        };
+        let outcome = s.env.step(&s.action, &mut s.obs).map_err(scenario_error)?;
         Ok((
-            obs,
+            PyArray1::from_slice(py, &s.obs),
             outcome.reward,
             outcome.terminated,
             outcome.truncated,
@@ -314,6 +303,7 @@ impl Env {
         let m = env.spec().input_dim;
         Env {
             inner: Mutex::new(EnvState {
+                obs: vec![0.0; env.layout().len()],
                 env,
                 action: Vec::with_capacity(m),
             }),
