@@ -1,6 +1,7 @@
 """The Gymnasium environment, the vector environment, built-in policies, evaluate and the
 delay wrappers."""
 
+import sys
 import threading
 import time
 import warnings
@@ -149,28 +150,35 @@ def test_the_vector_step_runs_with_the_interpreter_detached():
     vec = WMRVectorEnv(num_envs=1024, scenario=paper(20000))
     vec.reset(seed=0)
     actions = np.zeros((1024, 2))
-    ticks = []
+    count = [0]
     stop = threading.Event()
 
-    def count():
+    def counter():
         while not stop.is_set():
-            ticks.append(time.perf_counter())
+            count[0] += 1
+            time.sleep(0)  # hands the interpreter back at once
 
-    t = threading.Thread(target=count)
+    # With a long switch interval, a thread waiting for the interpreter gets it only when the
+    # holder lets it go: a step that keeps it attached leaves the counter frozen for the whole
+    # loop (well under the interval); a detached step lets it count during every step.
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(2.0)
+    t = threading.Thread(target=counter)
     t.start()
-    time.sleep(0.02)
-    windows = []
-    for _ in range(20):
-        before = len(ticks)
+    time.sleep(0.01)
+    try:
         start = time.perf_counter()
-        vec.step(actions)
-        windows.append((time.perf_counter() - start, len(ticks) - before))
-    stop.set()
-    t.join()
-    # While a step holds the interpreter, the counting thread cannot run at all during it
-    # (a C call does not yield at the switch interval); detached, it counts throughout.
-    counted = sum(c for _, c in windows)
-    assert counted > 100 * len(windows), windows
+        before = count[0]
+        for _ in range(50):
+            vec.step(actions)
+        during = count[0] - before
+        elapsed = time.perf_counter() - start
+    finally:
+        stop.set()
+        t.join()
+        sys.setswitchinterval(old)
+    assert elapsed < 2.0, "the loop must stay within the switch interval"
+    assert during >= 50, (during, elapsed)
 
 
 def test_evaluate_puts_a_python_policy_into_the_table_of_compare():
