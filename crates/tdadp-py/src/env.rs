@@ -633,14 +633,13 @@ impl EvaluationPlan {
 
     /// The comparison: the built-in variants named in `builtin` (None: the whole catalogue,
     /// [] none) and the recorded runs as the variant `name`, on the same seeds and corners.
-    #[pyo3(signature = (name, *, builtin=None, learning="–", progress=false))]
+    #[pyo3(signature = (name, *, builtin=None, learning="–"))]
     fn comparison(
         &self,
         py: Python<'_>,
         name: &str,
         builtin: Option<Vec<String>>,
         learning: &str,
-        progress: bool,
     ) -> PyResult<Comparison> {
         let results: Vec<LibRun> = lock(&self.results)?
             .iter()
@@ -654,7 +653,6 @@ impl EvaluationPlan {
             .plan
             .variant(name, learning, ModelKnowledge::None, results)
             .map_err(scenario_error)?;
-        let _ = progress;
         let comparison = py
             .detach(|| self.plan.comparison(builtin, vec![row]))
             .map_err(scenario_error)?;

@@ -204,6 +204,14 @@ impl RunResult {
         .map_err(os_error)
     }
 
+    /// As a pandas DataFrame (needs pandas; `tdadp.to_pandas`).
+    fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("tdadp")?
+            .getattr("to_pandas")?
+            .call1((slf,))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "RunResult(scenario={:?}, steps_run={}, diverged={})",
@@ -330,6 +338,14 @@ impl Comparison {
         .map_err(os_error)
     }
 
+    /// As a pandas DataFrame (needs pandas; `tdadp.to_pandas`).
+    fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("tdadp")?
+            .getattr("to_pandas")?
+            .call1((slf,))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Comparison(scenario={:?}, variants={:?}, seeds={:?})",
@@ -397,6 +413,14 @@ impl SweepResult {
     /// Mean, median and worst of every tail metric per controller, as markdown.
     fn aggregate(&self) -> String {
         aggregate(&self.header, self.rows.iter())
+    }
+
+    /// As a pandas DataFrame (needs pandas; `tdadp.to_pandas`).
+    fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("tdadp")?
+            .getattr("to_pandas")?
+            .call1((slf,))
     }
 
     /// Number of runs.

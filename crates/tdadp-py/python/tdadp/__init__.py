@@ -112,17 +112,6 @@ def to_pandas(result: Any):
     return pd.read_csv(io.StringIO(result.csv()))
 
 
-def _attach_pandas() -> None:
-    # `result.to_pandas()` on the three result types.
-    for cls in (RunResult, Comparison, SweepResult):
-        try:
-            setattr(cls, "to_pandas", to_pandas)
-        except (AttributeError, TypeError):  # frozen extension types refuse new attributes
-            pass
-
-
-_attach_pandas()
-
 # Registers tdadp/WMR-v0 with Gymnasium.
 from . import envs  # noqa: E402
 from . import policies  # noqa: E402
