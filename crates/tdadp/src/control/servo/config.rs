@@ -841,12 +841,6 @@ impl ControllerSettings for ServoConfig {
     fn kind(&self) -> &'static str {
         "adp-servo"
     }
-    fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
-        // As `AdpServo::diagnostic_names` lists them (two channels): the critic and actor
-        // norms, two identifier and two resistance norms, two residuals, two identifier
-        // errors and two of each extra diagnostic.
-        Some(10 + 2 * super::report::EXTRA_DIAGNOSTICS.len())
-    }
     fn to_table(&self) -> toml::Table {
         table_of(self)
     }
