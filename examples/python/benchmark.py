@@ -82,7 +82,8 @@ def python_run_s():
         tdadp.run("paper", record=True)
         return time.perf_counter() - t
 
-    return best(once)
+    # Best of 9, as the Rust side: a 60 ms run on a shared VM varies by ±30 % between tries.
+    return best(once, repeat=9)
 
 
 def rust(bin_path):

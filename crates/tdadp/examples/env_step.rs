@@ -29,7 +29,7 @@ fn main() {
         record: true,
         weights: None,
     };
-    let run_s = (0..3)
+    let run_s = (0..9)
         .map(|_| {
             let t = Instant::now();
             experiment::run(&checked, &ControllerSource::Scenario, &options).unwrap();
