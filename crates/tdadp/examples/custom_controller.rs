@@ -115,18 +115,6 @@ impl ControllerSettings for PreviewPSettings {
     fn kind(&self) -> &'static str {
         "preview-p"
     }
-    fn to_table(&self) -> toml::Table {
-        toml::Value::try_from(self)
-            .ok()
-            .and_then(|v| v.as_table().cloned())
-            .unwrap_or_default()
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
     fn knowledge(&self) -> ModelKnowledge {
         ModelKnowledge::Nominal
     }

@@ -114,19 +114,6 @@ impl ControllerSettings for ProportionalSettings {
     fn kind(&self) -> &'static str {
         "proportional"
     }
-    fn to_table(&self) -> toml::Table {
-        toml::Value::try_from(self)
-            .unwrap()
-            .as_table()
-            .unwrap()
-            .clone()
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
     fn knowledge(&self) -> ModelKnowledge {
         ModelKnowledge::None
     }

@@ -25,7 +25,7 @@
 
 use super::{
     Built, Controller, ControllerContext, ControllerKind, ControllerReport, ControllerSettings,
-    EpisodeResets, ModelKnowledge, Observation, Weights, mat_vec, read_settings, table_of,
+    EpisodeResets, ModelKnowledge, Observation, Weights, mat_vec, read_settings,
 };
 use crate::Real;
 use crate::approx::Basis;
@@ -964,15 +964,6 @@ impl AdpRegulatorConfig {
 impl ControllerSettings for AdpRegulatorConfig {
     fn kind(&self) -> &'static str {
         "adp-regulator"
-    }
-    fn to_table(&self) -> toml::Table {
-        table_of(self)
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
     }
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(4 + usize::from(self.resistance.is_some()))

@@ -45,7 +45,7 @@
 use super::nominal::{Feedforward, saturate, wmr_model};
 use super::{
     Built, Controller, ControllerContext, ControllerKind, ControllerReport, ControllerSettings,
-    ModelKnowledge, Observation, Weights, read_settings, table_of,
+    ModelKnowledge, Observation, Weights, read_settings,
 };
 use crate::Real;
 use crate::config::{NoSettings, finite, non_negative, positive};
@@ -192,15 +192,6 @@ impl LqiConfig {
 impl ControllerSettings for LqiConfig {
     fn kind(&self) -> &'static str {
         "lqi"
-    }
-    fn to_table(&self) -> toml::Table {
-        table_of(self)
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
     }
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(0)

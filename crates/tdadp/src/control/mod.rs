@@ -317,16 +317,36 @@ impl ControllerContext<'_> {
     }
 }
 
-/// The settings of a controller as a scenario gives them: checked, then built.
-pub trait ControllerSettings: std::fmt::Debug + Send + Sync {
-    /// The kind.
-    fn kind(&self) -> &'static str;
+/// What every settings type gets for free from `Clone + Serialize`: its TOML keys, a boxed
+/// copy and `Any`. Implemented for every [`ControllerSettings`] type that is `Clone`,
+/// `Serialize` and `'static`; nothing to write by hand.
+pub trait SettingsObject {
     /// The settings as TOML keys (the resolved scenario: every key that applies).
     fn to_table(&self) -> toml::Table;
     /// A boxed copy.
     fn clone_box(&self) -> Box<dyn ControllerSettings>;
     /// The settings as `Any`, to read a particular kind's settings.
     fn as_any(&self) -> &dyn std::any::Any;
+}
+
+impl<T: ControllerSettings + Clone + Serialize + 'static> SettingsObject for T {
+    fn to_table(&self) -> toml::Table {
+        table_of(self)
+    }
+    fn clone_box(&self) -> Box<dyn ControllerSettings> {
+        Box::new(self.clone())
+    }
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+}
+
+/// The settings of a controller as a scenario gives them: checked, then built. A settings
+/// type derives `Clone` and `Serialize` and gets [`SettingsObject`] (its TOML, a boxed copy)
+/// from them.
+pub trait ControllerSettings: SettingsObject + std::fmt::Debug + Send + Sync {
+    /// The kind.
+    fn kind(&self) -> &'static str;
     /// What the controller knows of the plant (None: it gets no `[controller.model]`).
     fn knowledge(&self) -> ModelKnowledge;
     /// Checks every rule against the context (errors name the key under `controller.`);

@@ -2,7 +2,7 @@
 
 use super::{
     Built, Controller, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge,
-    Observation, Weights, read_settings, table_of,
+    Observation, Weights, read_settings,
 };
 use crate::Real;
 use crate::config::{check_vector, non_negative};
@@ -33,15 +33,6 @@ pub struct OpenLoopConfig {
 impl ControllerSettings for OpenLoopConfig {
     fn kind(&self) -> &'static str {
         "open-loop"
-    }
-    fn to_table(&self) -> toml::Table {
-        table_of(self)
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
     }
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(0)

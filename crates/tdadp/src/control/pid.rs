@@ -16,7 +16,7 @@
 use super::nominal::wmr_model;
 use super::{
     Built, Controller, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge,
-    Observation, Weights, read_settings, table_of,
+    Observation, Weights, read_settings,
 };
 use crate::Real;
 use crate::config::{NoSettings, count, non_negative, positive};
@@ -99,15 +99,6 @@ impl Default for PidConfig {
 impl ControllerSettings for PidConfig {
     fn kind(&self) -> &'static str {
         "pid"
-    }
-    fn to_table(&self) -> toml::Table {
-        table_of(self)
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
     }
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(0)

@@ -34,7 +34,7 @@ use super::nominal::{Feedforward, saturate, wmr_model};
 use super::pid::AntiWindup;
 use super::{
     Built, Controller, ControllerContext, ControllerKind, ControllerReport, ControllerSettings,
-    ModelKnowledge, Observation, Weights, read_settings, table_of,
+    ModelKnowledge, Observation, Weights, read_settings,
 };
 use crate::Real;
 use crate::config::non_negative;
@@ -111,15 +111,6 @@ impl SmithPiConfig {
 impl ControllerSettings for SmithPiConfig {
     fn kind(&self) -> &'static str {
         "smith-pi"
-    }
-    fn to_table(&self) -> toml::Table {
-        table_of(self)
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
     }
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(4)

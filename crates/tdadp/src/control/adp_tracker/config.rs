@@ -11,7 +11,7 @@ use crate::control::adp_regulator::BasisChoice;
 use crate::control::design::{fit, max_square_norm, mean_desired, value_shares};
 use crate::control::{
     Built, ControllerContext, ControllerKind, ControllerSettings, EpisodeResets, ModelKnowledge,
-    Weights, read_settings, table_of,
+    Weights, read_settings,
 };
 use crate::error::{ConfigError, Warning};
 use crate::learning::critic::{Critic, CriticLaw};
@@ -885,15 +885,6 @@ impl TrackerConfig {
 impl ControllerSettings for TrackerConfig {
     fn kind(&self) -> &'static str {
         "adp-tracker"
-    }
-    fn to_table(&self) -> toml::Table {
-        table_of(self)
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
     }
     /// The feedforward eq. (66) and the identifier use g; the LQR start is designed on the
     /// nominal model's linearization.

@@ -11,7 +11,7 @@ use crate::Real;
 use crate::config::{NoSettings, count, non_negative, positive};
 use crate::control::{
     Built, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge, Weights,
-    read_settings, table_of,
+    read_settings,
 };
 use crate::error::{ConfigError, Warning};
 use crate::plant::wmr::WmrModel;
@@ -840,15 +840,6 @@ impl ServoConfig {
 impl ControllerSettings for ServoConfig {
     fn kind(&self) -> &'static str {
         "adp-servo"
-    }
-    fn to_table(&self) -> toml::Table {
-        table_of(self)
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
     }
     /// The feedforward, the identifier's prediction and the linearization use the nominal
     /// model's drift f̂ and input gain g; under `g-only` only g.
