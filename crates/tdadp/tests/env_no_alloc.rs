@@ -4,28 +4,12 @@
 // A global allocator is unsafe to implement; this wrapper only counts and defers to System.
 #![allow(unsafe_code)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use tdadp::experiment::env::{BuiltinPolicy, Env, EnvOptions};
 use tdadp::scenario::presets;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{Counting, allocations};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -51,7 +35,7 @@ fn env_steps_and_builtin_policies_allocate_nothing_after_the_reset() {
         env.reset(Some(3), &mut obs).unwrap();
         let mut policy = BuiltinPolicy::new(&env, None, Some(3)).unwrap();
         let mut u = vec![0.0; 2];
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         let mut steps = 0;
         loop {
             policy.act(&obs, &mut u).unwrap();
@@ -61,7 +45,7 @@ fn env_steps_and_builtin_policies_allocate_nothing_after_the_reset() {
                 break;
             }
         }
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        let after = allocations();
         assert_eq!(steps, 3000, "{preset}");
         assert_eq!(
             after - before,

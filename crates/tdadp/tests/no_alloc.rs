@@ -7,27 +7,11 @@
 // A global allocator is unsafe to implement; this wrapper only counts and defers to System.
 #![allow(unsafe_code)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use tdadp::scenario::presets;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{Counting, allocations};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -62,9 +46,9 @@ fn whole_runs_allocate_nothing_after_set_up() {
                 .checked_with(overrides)
                 .unwrap();
             let mut sim = checked.build(record).unwrap();
-            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            let before = allocations();
             sim.run();
-            let during = ALLOCATIONS.load(Ordering::SeqCst) - before;
+            let during = allocations() - before;
             assert!(
                 !sim.finish().termination.diverged(),
                 "{preset} {overrides:?}"
@@ -104,9 +88,9 @@ fn whole_runs_allocate_nothing_after_set_up() {
                 .checked_with(&overrides)
                 .unwrap();
             let mut sim = checked.build(record).unwrap();
-            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            let before = allocations();
             sim.run();
-            let during = ALLOCATIONS.load(Ordering::SeqCst) - before;
+            let during = allocations() - before;
             assert!(!sim.finish().termination.diverged(), "{overrides:?}");
             assert_eq!(
                 during, 0,
