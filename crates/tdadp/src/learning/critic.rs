@@ -478,41 +478,7 @@ impl Critic {
 /// The smallest eigenvalue of the symmetric `l × l` matrix `a` (row-major, overwritten), by
 /// cyclic Jacobi rotations until the off-diagonal mass is below 1e-14 of the total.
 fn symmetric_min_eigenvalue(a: &mut [Real], l: usize) -> Real {
-    let total: Real = a.iter().map(|x| x * x).sum();
-    for _sweep in 0..60 {
-        let mut off = 0.0;
-        for p in 0..l {
-            for q in (p + 1)..l {
-                off += a[p * l + q] * a[p * l + q];
-            }
-        }
-        if off <= 1e-28 * total || total == 0.0 {
-            break;
-        }
-        for p in 0..l {
-            for q in (p + 1)..l {
-                let apq = a[p * l + q];
-                if apq.abs() <= Real::MIN_POSITIVE {
-                    continue;
-                }
-                let theta = (a[q * l + q] - a[p * l + p]) / (2.0 * apq);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..l {
-                    let (akp, akq) = (a[k * l + p], a[k * l + q]);
-                    a[k * l + p] = c * akp - s * akq;
-                    a[k * l + q] = s * akp + c * akq;
-                }
-                for k in 0..l {
-                    let (apk, aqk) = (a[p * l + k], a[q * l + k]);
-                    a[p * l + k] = c * apk - s * aqk;
-                    a[q * l + k] = s * apk + c * aqk;
-                }
-            }
-        }
-    }
+    super::jacobi_diagonalize(a, l, 1e-28, None);
     (0..l).map(|i| a[i * l + i]).fold(Real::INFINITY, Real::min)
 }
 

@@ -498,53 +498,7 @@ pub fn is_positive_definite(a: &mut [Real], n: usize) -> bool {
 /// Eigen-decomposition of the symmetric `m × m` matrix `a` (row-major, overwritten) by cyclic
 /// Jacobi rotations: `a = V diag(values) Vᵀ`, V's columns in `vectors` (row-major).
 fn symmetric_eigen(a: &mut [Real], vectors: &mut [Real], values: &mut [Real], m: usize) {
-    vectors.fill(0.0);
-    for i in 0..m {
-        vectors[i * m + i] = 1.0;
-    }
-    let total: Real = a.iter().map(|x| x * x).sum();
-    for _sweep in 0..60 {
-        let mut off = 0.0;
-        for p in 0..m {
-            for q in (p + 1)..m {
-                off += a[p * m + q] * a[p * m + q];
-            }
-        }
-        if total == 0.0 || off <= 1e-30 * total {
-            break;
-        }
-        for p in 0..m {
-            for q in (p + 1)..m {
-                let apq = a[p * m + q];
-                if apq.abs() <= Real::MIN_POSITIVE {
-                    continue;
-                }
-                let theta = (a[q * m + q] - a[p * m + p]) / (2.0 * apq);
-                let t = if theta == 0.0 {
-                    1.0
-                } else {
-                    theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt())
-                };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..m {
-                    let (akp, akq) = (a[k * m + p], a[k * m + q]);
-                    a[k * m + p] = c * akp - s * akq;
-                    a[k * m + q] = s * akp + c * akq;
-                }
-                for k in 0..m {
-                    let (apk, aqk) = (a[p * m + k], a[q * m + k]);
-                    a[p * m + k] = c * apk - s * aqk;
-                    a[q * m + k] = s * apk + c * aqk;
-                }
-                for k in 0..m {
-                    let (vkp, vkq) = (vectors[k * m + p], vectors[k * m + q]);
-                    vectors[k * m + p] = c * vkp - s * vkq;
-                    vectors[k * m + q] = s * vkp + c * vkq;
-                }
-            }
-        }
-    }
+    super::jacobi_diagonalize(a, m, 1e-30, Some(vectors));
     for i in 0..m {
         values[i] = a[i * m + i];
     }

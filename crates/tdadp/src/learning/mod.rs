@@ -19,3 +19,69 @@ pub mod critic;
 pub mod curvature;
 pub mod identifier;
 pub mod regression;
+
+use crate::Real;
+
+/// Diagonalizes the symmetric `m × m` matrix `a` (row-major, overwritten) by cyclic Jacobi
+/// rotations until the off-diagonal squared mass is at most `rel_off` of the total (at most 60
+/// sweeps): `a` ends as diag(eigenvalues), and `vectors`, if given, as the eigenvectors
+/// (columns, row-major; it is reset to I first). Allocation-free; shared by the critic's
+/// excitation check and the regulator's curvature.
+pub(crate) fn jacobi_diagonalize(
+    a: &mut [Real],
+    m: usize,
+    rel_off: Real,
+    mut vectors: Option<&mut [Real]>,
+) {
+    if let Some(v) = vectors.as_deref_mut() {
+        v.fill(0.0);
+        for i in 0..m {
+            v[i * m + i] = 1.0;
+        }
+    }
+    let total: Real = a.iter().map(|x| x * x).sum();
+    for _sweep in 0..60 {
+        let mut off = 0.0;
+        for p in 0..m {
+            for q in (p + 1)..m {
+                off += a[p * m + q] * a[p * m + q];
+            }
+        }
+        if total == 0.0 || off <= rel_off * total {
+            break;
+        }
+        for p in 0..m {
+            for q in (p + 1)..m {
+                let apq = a[p * m + q];
+                if apq.abs() <= Real::MIN_POSITIVE {
+                    continue;
+                }
+                let theta = (a[q * m + q] - a[p * m + p]) / (2.0 * apq);
+                let t = if theta == 0.0 {
+                    1.0
+                } else {
+                    theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt())
+                };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..m {
+                    let (akp, akq) = (a[k * m + p], a[k * m + q]);
+                    a[k * m + p] = c * akp - s * akq;
+                    a[k * m + q] = s * akp + c * akq;
+                }
+                for k in 0..m {
+                    let (apk, aqk) = (a[p * m + k], a[q * m + k]);
+                    a[p * m + k] = c * apk - s * aqk;
+                    a[q * m + k] = s * apk + c * aqk;
+                }
+                if let Some(v) = vectors.as_deref_mut() {
+                    for k in 0..m {
+                        let (vkp, vkq) = (v[k * m + p], v[k * m + q]);
+                        v[k * m + p] = c * vkp - s * vkq;
+                        v[k * m + q] = s * vkp + c * vkq;
+                    }
+                }
+            }
+        }
+    }
+}
