@@ -24,6 +24,10 @@ pub struct Settings {
     pub corners: bool,
     /// Only these variants.
     pub variants: Option<Vec<String>>,
+    /// The delay-margin curves.
+    pub delay_margin: bool,
+    /// Steps of the evaluation runs.
+    pub steps: Option<usize>,
 }
 
 /// `tdadp compare`.
@@ -38,6 +42,14 @@ pub fn compare(
     if seeds == 0 || seeds > MAX_SEEDS {
         return Err(Failure::input(anyhow!(
             "--seeds {seeds}: an integer in 1 ..= {MAX_SEEDS}"
+        )));
+    }
+    if let Some(n) = settings.steps
+        && (n == 0 || n > tdadp::budget::MAX_STEPS)
+    {
+        return Err(Failure::input(anyhow!(
+            "--steps {n}: an integer in 1 ..= {}",
+            tdadp::budget::MAX_STEPS
         )));
     }
     let loaded = load::load(what, set, None)?;
@@ -57,6 +69,8 @@ pub fn compare(
         known,
         corners: settings.corners,
         only: settings.variants,
+        delay_margin: settings.delay_margin,
+        steps: settings.steps,
         ..CompareOptions::default()
     };
     tell!(

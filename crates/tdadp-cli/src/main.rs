@@ -115,6 +115,14 @@ enum Command {
         /// Run only these variants (comma-separated names).
         #[arg(long, value_delimiter = ',', value_name = "NAMES")]
         variants: Option<Vec<String>>,
+        /// Also run the delay-margin curves (tail RMS at T2 = T̂2 + δ and T1 = T̂1 + δ,
+        /// δ = −4 … 4): a table in compare.md and delay_margin.png.
+        #[arg(long)]
+        delay_margin: bool,
+        /// Steps of every evaluation run (default: the scenario's; the baselines are tuned
+        /// on the scenario's own length).
+        #[arg(long, value_name = "N")]
+        steps: Option<usize>,
         /// Replace the output folder if it exists.
         #[arg(long)]
         force: bool,
@@ -129,7 +137,7 @@ enum Command {
         #[arg(long, default_value = "docs/results/tunings")]
         tunings: PathBuf,
         /// Evaluation seeds per scenario.
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = tdadp_output::results::SEEDS)]
         seeds: usize,
     },
     /// Measure closed-loop steps per second for the paper preset and each controller.
@@ -337,6 +345,8 @@ fn main() -> ExitCode {
             quick,
             no_corners,
             variants,
+            delay_margin,
+            steps,
             force,
         } => compare::compare(
             scenario.as_deref().unwrap_or("paper"),
@@ -348,6 +358,8 @@ fn main() -> ExitCode {
                 quick,
                 corners: !no_corners,
                 variants,
+                delay_margin,
+                steps,
             },
             force,
         ),

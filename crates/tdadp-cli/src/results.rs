@@ -6,7 +6,7 @@ use crate::{Failure, load};
 use anyhow::anyhow;
 use std::path::Path;
 use tdadp::experiment::compare::{self, CompareOptions};
-use tdadp_output::results::{SCENARIOS, Section, document};
+use tdadp_output::results::{DELAY_MARGIN, SCENARIOS, STEPS, Section, document};
 
 /// `tdadp results`.
 pub fn results(out: &Path, tunings: &Path, seeds: usize) -> Result<u8, Failure> {
@@ -23,6 +23,8 @@ pub fn results(out: &Path, tunings: &Path, seeds: usize) -> Result<u8, Failure> 
         let options = CompareOptions {
             seeds,
             known,
+            steps: Some(STEPS),
+            delay_margin: DELAY_MARGIN.contains(name),
             ..CompareOptions::default()
         };
         tell!("comparing controllers on {name}…");
@@ -41,9 +43,14 @@ pub fn results(out: &Path, tunings: &Path, seeds: usize) -> Result<u8, Failure> 
         .map(|(summary, c)| Section {
             summary,
             command: format!(
-                "tdadp compare {} --seeds {seeds} --tunings {}",
+                "tdadp compare {} --seeds {seeds} --steps {STEPS} --tunings {}{}",
                 c.scenario,
-                tunings.display()
+                tunings.display(),
+                if c.delay_margin.is_some() {
+                    " --delay-margin"
+                } else {
+                    ""
+                }
             ),
             comparison: c,
         })

@@ -48,7 +48,7 @@ pub fn csv(c: &Comparison) -> String {
                 };
                 let mut fields = vec![
                     csv_quote(&v.name),
-                    csv_quote(v.knowledge.label()),
+                    csv_quote(&v.knowledge_label()),
                     csv_quote(condition),
                     seed.to_string(),
                     csv_quote(&status),
@@ -306,6 +306,64 @@ pub fn overlays(c: &Comparison) -> Vec<(String, Figure)> {
     out
 }
 
+/// The delay-margin figure (`delay_margin.png`): per delay (T2, T1) and channel, each variant's
+/// tail RMS against the offset δ from its estimate on a log axis; the line is solid over the
+/// offsets where the variant stays within 2× of its own tail at δ = 0 (every channel) and
+/// dotted beyond. A diverged offset leaves a gap. None without curves.
+pub fn delay_margin_figure(c: &Comparison) -> Option<Figure> {
+    let m = c.delay_margin.as_ref()?;
+    let mut panels = Vec::new();
+    for (which, offsets, curves, symbol) in [
+        ("T2 − T̂2", &m.input_offsets, &m.input, "T2"),
+        ("T1 − T̂1", &m.state_offsets, &m.state, "T1"),
+    ] {
+        for (ch, (name, unit)) in c.channels.iter().zip(&c.units).enumerate() {
+            let (pretty, _) = crate::figures::label(name);
+            let mut series = Vec::new();
+            for (i, curve) in curves.iter().enumerate() {
+                let (color, _) = style(i);
+                let within = curve.within(offsets);
+                let points = |keep: &dyn Fn(usize) -> bool| -> Vec<(f64, f64)> {
+                    offsets
+                        .iter()
+                        .enumerate()
+                        .filter(|(j, _)| keep(*j))
+                        .filter_map(|(j, d)| Some((*d as f64, curve.tail_rms[j][ch]?)))
+                        .filter(|p| p.1 > 0.0)
+                        .collect()
+                };
+                series.push(Series::styled(
+                    "",
+                    points(&|_| true),
+                    color,
+                    Dash::Dotted,
+                ));
+                series.push(Series::solid(
+                    curve.name.clone(),
+                    points(&|j| within[j]),
+                    color,
+                ));
+            }
+            panels.push(
+                Panel::new(
+                    format!("constant {symbol}, the other delay at its estimate"),
+                    format!("{which} (samples)"),
+                    format!("tail RMS e_{pretty} ({unit}, log)"),
+                    series,
+                )
+                .log_y(),
+            );
+        }
+    }
+    Some(Figure::new(
+        format!(
+            "{}: delay margin (T̂1 = {}, T̂2 = {}); solid where within 2× of its own tail at δ = 0",
+            c.scenario, m.estimates.0, m.estimates.1
+        ),
+        panels,
+    ))
+}
+
 /// Writes the comparison's folder at `target` atomically (replacing a folder tdadp wrote if
 /// `replace`).
 pub fn write_comparison(
@@ -335,6 +393,9 @@ pub fn write_comparison(
     }
     for (stem, fig) in overlays(c) {
         fig.draw(&staging.path().join(format!("{stem}.png")), Format::Png)?;
+    }
+    if let Some(fig) = delay_margin_figure(c) {
+        fig.draw(&staging.path().join("delay_margin.png"), Format::Png)?;
     }
     Ok(staging.commit(replace)?)
 }

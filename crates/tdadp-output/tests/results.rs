@@ -17,30 +17,33 @@ fn docs() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs"))
 }
 
-/// The section of `name` in docs/results.md and its number of evaluation seeds (read from the
-/// command printed under its heading).
-fn printed(name: &str) -> (String, usize) {
+/// The section of `name` in docs/results.md, its number of evaluation seeds and the steps of
+/// its runs (read from the command printed under its heading).
+fn printed(name: &str) -> (String, usize, Option<usize>) {
     let doc = std::fs::read_to_string(docs().join("results.md")).unwrap();
     let s = section(&doc, name)
         .unwrap_or_else(|| panic!("no section `{name}` in docs/results.md"))
         .to_string();
-    let seeds = s
-        .split("--seeds ")
-        .nth(1)
-        .and_then(|t| t.split_whitespace().next())
-        .and_then(|n| n.parse().ok())
-        .expect("the section's command names --seeds");
-    (s, seeds)
+    let flag = |f: &str| -> Option<usize> {
+        s.split(f)
+            .nth(1)
+            .and_then(|t| t.split_whitespace().next())
+            .and_then(|n| n.parse().ok())
+    };
+    let seeds = flag("--seeds ").expect("the section's command names --seeds");
+    let steps = flag("--steps ");
+    (s, seeds, steps)
 }
 
 /// `name` compared again on the variants `only`, with the stored tunings (all reused).
-fn compared(name: &str, seeds: usize, only: Vec<String>) -> Comparison {
+fn compared(name: &str, seeds: usize, steps: Option<usize>, only: Vec<String>) -> Comparison {
     let known = tdadp_output::tunings::read_tunings(&docs().join("results/tunings")).unwrap();
     let checked = presets::find(name).unwrap().checked_with(&[]).unwrap();
     let options = CompareOptions {
         seeds,
         known,
         only: Some(only),
+        steps,
         ..CompareOptions::default()
     };
     let c = compare::compare(&checked, &options).unwrap();
@@ -55,7 +58,7 @@ fn compared(name: &str, seeds: usize, only: Vec<String>) -> Comparison {
 }
 
 fn headline_rows_reproduce(name: &str) {
-    let (section, seeds) = printed(name);
+    let (section, seeds, steps) = printed(name);
     let only: Vec<String> = HEADLINE
         .iter()
         .filter(|v| row(&section, v).is_some())
@@ -65,7 +68,7 @@ fn headline_rows_reproduce(name: &str) {
         only.len() >= 5,
         "{name}: headline rows missing from docs/results.md: {only:?}"
     );
-    let c = compared(name, seeds, only.clone());
+    let c = compared(name, seeds, steps, only.clone());
     let table = c.markdown();
     for v in &only {
         assert_eq!(
@@ -93,11 +96,12 @@ fn the_headline_rows_of_paper_hill_reproduce_docs_results() {
 /// the bounds (a limit cycle at T2 = 13, say) fails here even if its corners are fine.
 #[test]
 fn tuned_baselines_stay_within_twice_their_headline_at_every_constant_delay_of_paper() {
-    let (_, seeds) = printed("paper");
+    let (_, seeds, steps) = printed("paper");
     let baselines = ["pid", "pid-preview", "smith-pi", "lqi"];
     let c = compared(
         "paper",
         seeds,
+        steps,
         baselines.iter().map(|b| b.to_string()).collect(),
     );
     let base = presets::load("paper").unwrap();
@@ -119,6 +123,8 @@ fn tuned_baselines_stay_within_twice_their_headline_at_every_constant_delay_of_p
                 // run, so one seed stands for all.
                 let mut s = base.clone();
                 s.delay = constant_delay(&base.delay, t1, t2);
+                // The headline's run length (its tail window).
+                s.steps = steps.unwrap_or(base.steps);
                 let checked = s
                     .with_overrides(&[("controller".into(), table.clone())])
                     .and_then(|s| s.check())

@@ -48,6 +48,7 @@ use super::{
     ModelKnowledge, Observation, Weights, read_settings,
 };
 use crate::Real;
+use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::config::{NoSettings, finite, non_negative, positive};
 use crate::delay::MAX_DELAY_STEPS;
 use crate::error::{ConfigError, Warning};
@@ -102,6 +103,10 @@ pub struct LqiConfig {
     /// reference over the run).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub operating_point: Option<[Real; 2]>,
+    /// The disturbance observer, `[controller.disturbance_observer]` (the `-dob` variants: the
+    /// servo's bias and lug-ripple observer with preview, docs/servo.md §6; absent: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub disturbance_observer: Option<ObserverConfig>,
 }
 
 impl Default for LqiConfig {
@@ -115,6 +120,7 @@ impl Default for LqiConfig {
             feedforward: Feedforward::Nominal,
             anti_windup: LqiAntiWindup::default(),
             operating_point: None,
+            disturbance_observer: None,
         }
     }
 }
@@ -204,7 +210,13 @@ impl ControllerSettings for LqiConfig {
         let model = wmr_model(ctx, "lqi")?;
         self.check_settings()?;
         LqiDesign::new(self, model, self.operating_point_in(ctx))?;
+        check_observer(self.disturbance_observer.as_ref(), ctx)?;
         Ok(Vec::new())
+    }
+    fn lug_model(&self) -> Option<u32> {
+        self.disturbance_observer
+            .as_ref()
+            .and_then(ObserverConfig::lug_model)
     }
     fn build(
         &self,
@@ -214,12 +226,13 @@ impl ControllerSettings for LqiConfig {
         let model = wmr_model(ctx, "lqi")?;
         self.check_settings()?;
         let design = LqiDesign::new(self, model, self.operating_point_in(ctx))?;
-        Ok(Built::new(Box::new(Lqi::new(
+        let lqi = Built::new(Box::new(Lqi::new(
             self.clone(),
             model.clone(),
             design,
             ctx.input_limit,
-        ))))
+        )));
+        with_observer(self.disturbance_observer.as_ref(), ctx, model, lqi)
     }
 }
 

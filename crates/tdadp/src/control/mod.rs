@@ -58,6 +58,7 @@ pub mod adp_regulator;
 pub mod adp_tracker;
 pub mod design;
 pub mod diagnostics;
+pub mod disturbance;
 pub mod lqi;
 pub mod nominal;
 pub mod open_loop;
@@ -349,6 +350,11 @@ pub trait ControllerSettings: SettingsObject + std::fmt::Debug + Send + Sync {
     fn kind(&self) -> &'static str;
     /// What the controller knows of the plant (None: it gets no `[controller.model]`).
     fn knowledge(&self) -> ModelKnowledge;
+    /// The lug count N the controller is told, if it models the lug ripple (wheel-design
+    /// knowledge beyond the nominal model, stated in every comparison table). Default: none.
+    fn lug_model(&self) -> Option<u32> {
+        None
+    }
     /// Checks every rule against the context (errors name the key under `controller.`);
     /// returns warnings for settings that are allowed but questionable.
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError>;

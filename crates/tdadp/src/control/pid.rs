@@ -19,6 +19,7 @@ use super::{
     Observation, Weights, read_settings,
 };
 use crate::Real;
+use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::config::{NoSettings, count, non_negative, positive};
 use crate::error::{ConfigError, Warning};
 use crate::plant::wmr::WmrParams;
@@ -80,6 +81,10 @@ pub struct PidConfig {
     pub feedforward: bool,
     /// Preview of the reference in the feedforward, samples (default 0).
     pub preview_steps: usize,
+    /// The disturbance observer, `[controller.disturbance_observer]` (the `-dob` variants: the
+    /// servo's bias and lug-ripple observer with preview, docs/servo.md §6; absent: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub disturbance_observer: Option<ObserverConfig>,
 }
 
 impl Default for PidConfig {
@@ -92,6 +97,7 @@ impl Default for PidConfig {
             anti_windup: AntiWindup::default(),
             feedforward: true,
             preview_steps: 0,
+            disturbance_observer: None,
         }
     }
 }
@@ -130,7 +136,13 @@ impl ControllerSettings for PidConfig {
                 crate::delay::MAX_DELAY_STEPS,
             )?;
         }
+        check_observer(self.disturbance_observer.as_ref(), ctx)?;
         Ok(Vec::new())
+    }
+    fn lug_model(&self) -> Option<u32> {
+        self.disturbance_observer
+            .as_ref()
+            .and_then(ObserverConfig::lug_model)
     }
     fn build(
         &self,
@@ -138,12 +150,13 @@ impl ControllerSettings for PidConfig {
         _weights: Option<&Weights>,
     ) -> Result<Built, ConfigError> {
         let model = wmr_model(ctx, "pid")?;
-        Ok(Built::new(Box::new(Pid::new(
+        let pid = Built::new(Box::new(Pid::new(
             self.clone(),
             model.params.clone(),
             ctx.dt_s,
             ctx.input_limit,
-        ))))
+        )));
+        with_observer(self.disturbance_observer.as_ref(), ctx, model, pid)
     }
 }
 

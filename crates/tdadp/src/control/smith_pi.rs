@@ -37,6 +37,7 @@ use super::{
     ModelKnowledge, Observation, Weights, read_settings,
 };
 use crate::Real;
+use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::config::non_negative;
 use crate::delay::MAX_DELAY_STEPS;
 use crate::error::{ConfigError, Warning};
@@ -70,6 +71,10 @@ pub struct SmithPiConfig {
     /// `none`, `reference` (B⁻¹M ξ̇_d) or `nominal` (default: the nominal inverse dynamics),
     /// evaluated at k + D.
     pub feedforward: Feedforward,
+    /// The disturbance observer, `[controller.disturbance_observer]` (the `-dob` variants: the
+    /// servo's bias and lug-ripple observer with preview, docs/servo.md §6; absent: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub disturbance_observer: Option<ObserverConfig>,
 }
 
 impl Default for SmithPiConfig {
@@ -81,6 +86,7 @@ impl Default for SmithPiConfig {
             correction_filter_s: 0.0,
             anti_windup: AntiWindup::default(),
             feedforward: Feedforward::Nominal,
+            disturbance_observer: None,
         }
     }
 }
@@ -122,7 +128,13 @@ impl ControllerSettings for SmithPiConfig {
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
         wmr_model(ctx, "smith-pi")?;
         self.check_settings()?;
+        check_observer(self.disturbance_observer.as_ref(), ctx)?;
         Ok(Vec::new())
+    }
+    fn lug_model(&self) -> Option<u32> {
+        self.disturbance_observer
+            .as_ref()
+            .and_then(ObserverConfig::lug_model)
     }
     fn build(
         &self,
@@ -131,11 +143,12 @@ impl ControllerSettings for SmithPiConfig {
     ) -> Result<Built, ConfigError> {
         let model = wmr_model(ctx, "smith-pi")?;
         self.check_settings()?;
-        Ok(Built::new(Box::new(SmithPi::new(
+        let smith = Built::new(Box::new(SmithPi::new(
             self.clone(),
             model.clone(),
             ctx.input_limit,
-        ))))
+        )));
+        with_observer(self.disturbance_observer.as_ref(), ctx, model, smith)
     }
 }
 

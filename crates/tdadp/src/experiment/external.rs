@@ -157,6 +157,7 @@ impl EvaluationPlan {
             family: "custom".into(),
             learning: learning.to_string(),
             knowledge,
+            lug_model: None,
             runs: Vec::with_capacity(self.seeds.len()),
             corner_runs: vec![Vec::with_capacity(self.seeds.len()); self.corners.len()],
             recorded: Vec::new(),

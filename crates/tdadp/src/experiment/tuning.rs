@@ -35,6 +35,7 @@
 use super::{ControllerSource, Progress, RunOptions, RunSummary};
 use crate::Real;
 use crate::config::NoSettings;
+use crate::control::disturbance::ObserverConfig;
 use crate::delay::{DelayConfig, DelayProfile};
 use crate::error::ConfigError;
 use crate::plant::wmr::WmrModelConfig;
@@ -79,11 +80,17 @@ pub enum Family {
     SmithPi {
         /// D = T̂2, samples.
         input_delay_estimate: usize,
+        /// The disturbance observer (`smith-pi-dob`; None: `smith-pi`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        observer: Option<ObserverConfig>,
     },
     /// The LQ servo with the delay estimate `input_delay_estimate` (ω_p = a, ω_I = ρ a).
     Lqi {
         /// D = T̂2, samples.
         input_delay_estimate: usize,
+        /// The disturbance observer (`lqi-dob`; None: `lqi`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        observer: Option<ObserverConfig>,
     },
 }
 
@@ -114,6 +121,7 @@ impl Family {
             }
             Family::SmithPi {
                 input_delay_estimate,
+                ..
             } => {
                 t.insert("kind".into(), Value::String("smith-pi".into()));
                 t.insert("kp".into(), arr(a));
@@ -125,6 +133,7 @@ impl Family {
             }
             Family::Lqi {
                 input_delay_estimate,
+                ..
             } => {
                 let q = |w: [Real; 2]| {
                     [
@@ -142,10 +151,22 @@ impl Family {
                 );
             }
         }
+        if let Some(o) = self.observer() {
+            let table = Value::try_from(o).expect("observer settings serialize to TOML");
+            t.insert("disturbance_observer".into(), table);
+        }
         if let Some(m) = model {
             t.insert("model".into(), Value::Table(m.clone()));
         }
         Value::Table(t)
+    }
+
+    /// The disturbance observer of a `-dob` family.
+    pub fn observer(&self) -> Option<&ObserverConfig> {
+        match self {
+            Family::Pid { .. } => None,
+            Family::SmithPi { observer, .. } | Family::Lqi { observer, .. } => observer.as_ref(),
+        }
     }
 
     /// The controller kind of the family.
@@ -217,6 +238,15 @@ pub fn conditions(declared: &DelayConfig) -> Vec<Condition> {
         });
     }
     out
+}
+
+/// Whether the true delays `truth` lie inside the declared bounds `declared` (both delays,
+/// every value they can take).
+pub fn inside(truth: &DelayConfig, declared: &DelayConfig) -> bool {
+    truth.state_min >= declared.state_min
+        && truth.state_max <= declared.state_max
+        && truth.input_min >= declared.input_min
+        && truth.input_max <= declared.input_max
 }
 
 /// Delay bounds in words: `T1 ∈ [16, 20], T2 ∈ [10, 14] samples, random-walk`.

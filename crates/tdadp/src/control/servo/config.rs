@@ -4,9 +4,9 @@
 //! docs/scenario.md lists the keys.
 
 use super::design::{self, Knowledge, NominalWmr, ServoDesign};
-use super::identifier::{self, WeightFilter};
 use super::learning::{self, Actor, CRITIC_LEN, LstdCritic, ModelCritic};
-use super::{AdpServo, CriticChoice, Layout, ServoLog, ServoSettings, State};
+use super::{AdpServo, CriticChoice, ServoLog, ServoSettings, State};
+use crate::control::disturbance::{DisturbanceObserver, ExtraTerms, ObserverConfig};
 use crate::Real;
 use crate::config::{NoSettings, count, non_negative, positive};
 use crate::control::{
@@ -405,12 +405,6 @@ impl ServoConfig {
         }
     }
 
-    /// ±δ of the identifier: the setting, or round(T̂2 / 6).
-    fn delay_uncertainty(&self) -> usize {
-        self.identifier_delay_uncertainty
-            .unwrap_or((self.input_delay_estimate + 3) / 6)
-    }
-
     /// The learning switches with the master switch applied: (critic, actor, identifier,
     /// resistance).
     fn learns(&self) -> (bool, bool, bool, bool) {
@@ -436,9 +430,6 @@ impl ServoConfig {
             (p("actor_scale"), l.actor_scale),
             (p("bandwidth_max_rad_s[0]"), l.bandwidth_max_rad_s[0]),
             (p("bandwidth_max_rad_s[1]"), l.bandwidth_max_rad_s[1]),
-            (key("bias_gain_delay_product"), self.bias_gain_delay_product),
-            (key("bias_prior_std"), self.bias_prior_std),
-            (key("ripple_prior_std"), self.ripple_prior_std),
             (key("linear_prior_std"), self.linear_prior_std),
             (key("gain_prior_fraction"), self.gain_prior_fraction),
             (key("actor_floor"), self.actor_floor),
@@ -447,12 +438,8 @@ impl ServoConfig {
         }
         for (k, v) in [
             (p("critic_perturbation"), l.critic_perturbation),
-            (key("ripple_drift_std"), self.ripple_drift_std),
             (key("linear_drift_std"), self.linear_drift_std),
             (key("gain_drift_fraction"), self.gain_drift_fraction),
-            (key("bias_drift_std[0]"), self.bias_drift_std[0]),
-            (key("bias_drift_std[1]"), self.bias_drift_std[1]),
-            (key("bias_jump_sigmas"), self.bias_jump_sigmas),
         ] {
             non_negative(&k, v)?;
         }
@@ -464,46 +451,8 @@ impl ServoConfig {
             }
         };
         interval(&key("actor_rate"), self.actor_rate, "α in (0, 1]")?;
-        interval(
-            &key("noise_smoothing"),
-            self.noise_smoothing,
-            "a rate in (0, 1]",
-        )?;
-        if self.ripple_harmonics > 3 {
-            return Err(ConfigError::invalid(
-                key("ripple_harmonics"),
-                self.ripple_harmonics,
-                "0 ..= 3",
-            ));
-        }
-        count(&key("lug_count"), self.lug_count as usize, 10_000)?;
-        for (k, v) in [
-            (key("state_delay_estimate"), self.state_delay_estimate),
-            (key("input_delay_estimate"), self.input_delay_estimate),
-        ] {
-            if v > crate::delay::MAX_DELAY_STEPS {
-                return Err(ConfigError::invalid(
-                    k,
-                    v,
-                    format!("≤ {} samples", crate::delay::MAX_DELAY_STEPS),
-                ));
-            }
-        }
-        if let Some(dl) = self.identifier_delay_uncertainty
-            && dl > self.input_delay_estimate
-        {
-            return Err(ConfigError::invalid(
-                key("identifier_delay_uncertainty"),
-                dl,
-                format!(
-                    "≤ input_delay_estimate = {} samples",
-                    self.input_delay_estimate
-                ),
-            ));
-        }
-        if let Some(h) = self.saturation_holdoff {
-            count(&key("saturation_holdoff"), h, 1_000_000)?;
-        }
+        // The identifier's and resistance network's keys: the disturbance observer's.
+        self.observer_config().check("controller")?;
         Ok(())
     }
 
@@ -587,71 +536,46 @@ impl ServoConfig {
             .map_err(|e| ConfigError::invalid("controller.initial_policy", "\"lqi\"", e))
     }
 
-    /// Where the blocks of the identifier's regressor sit: bias, linear terms, gain error
-    /// (the identifier network), then the ripple (the resistance network).
-    fn layout(&self) -> Layout {
-        let (_, _, identifier, resistance) = self.learns();
-        let h = self.ripple_harmonics;
-        let mut len = 0;
-        let mut take = |on: bool, n: usize| {
-            on.then(|| {
-                len += n;
-                len - n
-            })
-        };
-        let bias = take(identifier, 1);
-        let linear = take(identifier && self.identifier_linear_terms, 2);
-        let gain = take(identifier && self.identifier_gain_terms, 1);
-        let ripple = take(resistance && h > 0, 4 * h).map(|lo| (lo, lo + 4 * h));
-        Layout {
-            bias,
-            ripple,
-            linear,
-            gain,
-            len,
+    /// The disturbance observer's settings: the servo's keys of the same names.
+    pub fn observer_config(&self) -> ObserverConfig {
+        ObserverConfig {
+            state_delay_estimate: self.state_delay_estimate,
+            input_delay_estimate: self.input_delay_estimate,
+            lug_count: self.lug_count,
+            ripple_harmonics: self.ripple_harmonics,
+            ripple_preview: self.ripple_preview,
+            bias_drift_std: self.bias_drift_std,
+            ripple_drift_std: self.ripple_drift_std,
+            bias_prior_std: self.bias_prior_std,
+            ripple_prior_std: self.ripple_prior_std,
+            bias_gain_delay_product: self.bias_gain_delay_product,
+            bias_jump_sigmas: self.bias_jump_sigmas,
+            noise_smoothing: self.noise_smoothing,
+            identifier_calibration_steps: self.identifier_calibration_steps,
+            identifier_delay_uncertainty: self.identifier_delay_uncertainty,
+            saturation_holdoff: self.saturation_holdoff,
         }
     }
 
-    /// One Kalman filter of the weights per channel (docs/servo.md §6).
-    fn filters(&self, layout: &Layout) -> [WeightFilter; 2] {
-        let d = self.input_delay_estimate;
-        let k_max = if d > 0 {
-            (self.bias_gain_delay_product / d as Real).min(0.5)
-        } else {
-            0.5
-        };
-        [0, 1].map(|c| {
-            let mut prior = [0.0; identifier::MAX_FEATURES];
-            let mut drift = [0.0; identifier::MAX_FEATURES];
-            if let Some(b) = layout.bias {
-                prior[b] = self.bias_prior_std;
-                drift[b] = self.bias_drift_std[c];
-            }
-            if let Some((lo, hi)) = layout.ripple {
-                for i in lo..hi {
-                    prior[i] = self.ripple_prior_std;
-                    drift[i] = self.ripple_drift_std;
-                }
-            }
-            if let Some(l) = layout.linear {
-                for i in l..l + 2 {
-                    prior[i] = self.linear_prior_std;
-                    drift[i] = self.linear_drift_std;
-                }
-            }
-            if let Some(gi) = layout.gain {
-                prior[gi] = self.gain_prior_fraction;
-                drift[gi] = self.gain_drift_fraction;
-            }
-            let q_b = self.bias_drift_std[c].powi(2).max(1e-30);
-            let floor = identifier::floor_for_gain(q_b, k_max);
-            let f = WeightFilter::new(layout.len, &prior, &drift, floor, self.noise_smoothing)
-                .with_calibration(self.identifier_calibration_steps);
-            match layout.bias {
-                Some(b) => f.with_jumps(b, self.bias_jump_sigmas),
-                None => f,
-            }
-        })
+    /// The observer's blocks: the identifier network (bias, linear terms, gain error) and the
+    /// resistance network (the ripple), as the learning switches leave them.
+    fn observer_terms(&self) -> ExtraTerms {
+        let (_, _, identifier, resistance) = self.learns();
+        ExtraTerms {
+            bias: identifier,
+            linear: self
+                .identifier_linear_terms
+                .then_some((self.linear_prior_std, self.linear_drift_std)),
+            gain: self
+                .identifier_gain_terms
+                .then_some((self.gain_prior_fraction, self.gain_drift_fraction)),
+            ripple: resistance,
+        }
+    }
+
+    /// Whether the resistance network has a ripple block (it needs the lug phases).
+    fn has_ripple(&self) -> bool {
+        self.observer_terms().ripple && self.ripple_harmonics > 0
     }
 
     /// The settings the controller reads every step.
@@ -697,7 +621,6 @@ impl ServoConfig {
         ServoSettings {
             d,
             t1: self.state_delay_estimate,
-            delay_uncertainty: self.delay_uncertainty(),
             dt: ctx.dt_s,
             holdoff: self.saturation_holdoff.unwrap_or(2 * d + 10),
             hold: probe_hold.unwrap_or(period),
@@ -713,7 +636,6 @@ impl ServoConfig {
             actor_start_step: self.actor_start_step,
             delay_compensation: self.delay_compensation,
             feedforward_preview: self.feedforward_preview,
-            ripple_preview: self.ripple_preview,
             predict_bias_change: self.predict_bias_change,
             integral: self.integral,
             anti_windup: self.anti_windup,
@@ -722,8 +644,6 @@ impl ServoConfig {
             error_filter,
             error_filter_process_std: process_std,
             integrate_filtered,
-            lug_count: self.lug_count,
-            ripple_harmonics: self.ripple_harmonics,
             gain_regressor_mean_steps: self.gain_regressor_mean_steps,
             torque_limit: ctx.input_limit,
         }
@@ -734,19 +654,11 @@ impl ServoConfig {
         &self,
         ctx: &ControllerContext<'_>,
     ) -> Result<Option<[usize; 2]>, ConfigError> {
-        let find = |name: &str| ctx.measurement_names.iter().position(|m| m == name);
-        match (find(LUG_PHASES[0]), find(LUG_PHASES[1])) {
-            (Some(a), Some(b)) => Ok(Some([a, b])),
-            _ if self.layout().ripple.is_some() => Err(ConfigError::invalid(
-                "controller.learn_resistance",
-                "true",
-                format!(
-                    "a plant that declares the measurements {} and {} (the resistance network's lug phases)",
-                    LUG_PHASES[0], LUG_PHASES[1]
-                ),
-            )),
-            _ => Ok(None),
-        }
+        DisturbanceObserver::phase_indices(
+            &ctx.measurement_names,
+            self.has_ripple(),
+            "controller.learn_resistance",
+        )
     }
 
     /// The servo, assembled (docs/servo.md §4: scale, critic and actor from the design).
@@ -784,7 +696,13 @@ impl ServoConfig {
             *w *= l.critic_scale * (1.0 + l.critic_perturbation * u);
         }
         let settings = self.settings(ctx);
-        let layout = self.layout();
+        let observer = DisturbanceObserver::new(
+            &self.observer_config(),
+            self.observer_terms(),
+            model.clone(),
+            operating_point,
+            self.phase_indices(ctx)?,
+        );
         let actor = Actor {
             k: k_tilde,
             rate: self.actor_rate,
@@ -815,16 +733,14 @@ impl ServoConfig {
             virtual_next: 0,
             actor,
             desired: RecentDesired::new(2, d + t1 + 3),
-            state: State::new(d, t1, settings.delay_uncertainty, &layout, seed),
-            filters: self.filters(&layout),
-            phases: self.phase_indices(ctx)?,
+            state: State::new(d, seed),
+            observer,
             log: ServoLog {
                 tail_start: crate::metrics::tail_start(ctx.steps),
                 ..ServoLog::default()
             },
             critic_raw: [0.0; 16],
             actor_raw: [[0.0; 4]; 2],
-            layout,
             operating_point,
             b_tilde,
             scale,
@@ -848,6 +764,11 @@ impl ControllerSettings for ServoConfig {
             Knowledge::Nominal => ModelKnowledge::Nominal,
             Knowledge::GOnly => ModelKnowledge::InputGain,
         }
+    }
+    /// N, when the resistance network has a ripple block (given to the servo whether or not
+    /// its learning is on: the frozen twin is told N too).
+    fn lug_model(&self) -> Option<u32> {
+        (self.learn_resistance && self.ripple_harmonics > 0).then_some(self.lug_count)
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
         let model = self.nominal(ctx)?;

@@ -36,7 +36,6 @@
 
 pub mod config;
 pub mod design;
-pub mod identifier;
 pub mod learning;
 mod report;
 
@@ -50,7 +49,7 @@ use super::{Controller, ControllerReport, Observation, Weights};
 use crate::Real;
 use crate::reference::RecentDesired;
 use design::{NominalWmr, ServoDesign};
-use identifier::{MAX_FEATURES, WeightFilter};
+use crate::control::disturbance::{DisturbanceObserver, MAX_FEATURES, Ring};
 use learning::{Actor, CRITIC_LEN, LstdCritic, ModelCritic, quad_features};
 
 /// Which critic law runs.
@@ -67,8 +66,6 @@ enum CriticChoice {
 struct ServoSettings {
     d: usize,
     t1: usize,
-    /// ±δ, the input-delay uncertainty the identifier allows for (samples).
-    delay_uncertainty: usize,
     dt: Real,
     holdoff: usize,
     /// The LSTD critic's column length (the probe's hold while probing).
@@ -85,7 +82,6 @@ struct ServoSettings {
     actor_start_step: usize,
     delay_compensation: bool,
     feedforward_preview: bool,
-    ripple_preview: bool,
     predict_bias_change: bool,
     integral: bool,
     anti_windup: bool,
@@ -94,55 +90,8 @@ struct ServoSettings {
     error_filter: bool,
     error_filter_process_std: Real,
     integrate_filtered: bool,
-    lug_count: u32,
-    ripple_harmonics: usize,
     gain_regressor_mean_steps: usize,
     torque_limit: Option<Real>,
-}
-
-/// A fixed-capacity ring of 2-vectors: `get(d)` is the value pushed d pushes ago.
-#[derive(Debug, Clone)]
-struct Ring {
-    buf: Vec<[Real; 2]>,
-    newest: usize,
-}
-
-impl Ring {
-    fn new(max_delay: usize, fill: [Real; 2]) -> Self {
-        Ring {
-            buf: vec![fill; max_delay + 1],
-            newest: 0,
-        }
-    }
-    fn push(&mut self, v: [Real; 2]) {
-        self.newest = (self.newest + 1) % self.buf.len();
-        self.buf[self.newest] = v;
-    }
-    fn get(&self, d: usize) -> [Real; 2] {
-        let n = self.buf.len();
-        self.buf[(self.newest + n - d % n) % n]
-    }
-    fn fill(&mut self, v: [Real; 2]) {
-        self.buf.fill(v);
-    }
-}
-
-/// Where the blocks of the identifier's regressor sit: the identifier network (bias, linear
-/// terms, gain error) first, then the resistance network (the ripple).
-#[derive(Debug, Clone, Copy)]
-struct Layout {
-    bias: Option<usize>,
-    linear: Option<usize>,
-    gain: Option<usize>,
-    ripple: Option<(usize, usize)>,
-    len: usize,
-}
-
-impl Layout {
-    /// The identifier network's weights: θ[..start of the ripple].
-    fn identifier_len(&self) -> usize {
-        self.ripple.map_or(self.len, |(lo, _)| lo)
-    }
 }
 
 /// What was learned and measured, for the report.
@@ -164,8 +113,6 @@ struct ServoLog {
 /// The per-step state: histories, the integral, the error filter, the probe.
 #[derive(Debug, Clone)]
 struct State {
-    xi_hist: Ring,
-    tau_sat: Ring,
     u_reg: Ring,
     /// The gain-error regressor ū: the feedback low-passed at 1/(T̂2 T) minus its slow mean.
     u_slow: Ring,
@@ -174,17 +121,11 @@ struct State {
     bias_ff: Ring,
     /// The feedforward's disturbance estimate ŵ(k+D|k), per command.
     w_ff: Ring,
-    phase_hist: Ring,
     sigma: [Real; 2],
-    have_prev: bool,
-    x_prev: [Real; 2],
-    drift_prev: [Real; 2],
-    h_prev: [Real; MAX_FEATURES],
     s_prev: [Real; 4],
     u_prev: [Real; 2],
     u_applied_prev: [Real; 2],
     prev_clean: bool,
-    since_saturation: usize,
     col_start: [Real; CRITIC_LEN],
     col_cost: Real,
     col_steps: usize,
@@ -192,8 +133,6 @@ struct State {
     s_now: [Real; 4],
     /// ê(k|k) of the error filter.
     e_filt: [Real; 2],
-    /// The identifier's (updated) estimate of the residual w(k−1).
-    w_now: [Real; 2],
     /// The innovation autocovariances at lags 0 and 1 per channel.
     cov0: [Real; 2],
     cov1: [Real; 2],
@@ -205,39 +144,26 @@ struct State {
 }
 
 impl State {
-    fn new(d: usize, t1: usize, delta: usize, layout: &Layout, seed: u64) -> Self {
+    fn new(d: usize, seed: u64) -> Self {
         use rand::SeedableRng;
-        let mut h = [0.0; MAX_FEATURES];
-        if let Some(b) = layout.bias {
-            h[b] = 1.0;
-        }
         State {
-            xi_hist: Ring::new(t1, [0.0; 2]),
-            tau_sat: Ring::new(d + 1 + delta, [0.0; 2]),
             u_reg: Ring::new(d + 1, [0.0; 2]),
             u_slow: Ring::new(d + 1, [0.0; 2]),
             u_fast_state: [0.0; 2],
             u_mean_state: [0.0; 2],
             bias_ff: Ring::new(d + 1, [0.0; 2]),
             w_ff: Ring::new(d + 1, [0.0; 2]),
-            phase_hist: Ring::new(d, [0.0; 2]),
             sigma: [0.0; 2],
-            have_prev: false,
-            x_prev: [0.0; 2],
-            drift_prev: [0.0; 2],
-            h_prev: h,
             s_prev: [0.0; 4],
             u_prev: [0.0; 2],
             u_applied_prev: [0.0; 2],
             prev_clean: false,
-            since_saturation: 0,
             col_start: [0.0; CRITIC_LEN],
             col_cost: 0.0,
             col_steps: 0,
             col_valid: false,
             s_now: [0.0; 4],
             e_filt: [0.0; 2],
-            w_now: [0.0; 2],
             cov0: [0.0; 2],
             cov1: [0.0; 2],
             cov_n: 0,
@@ -288,10 +214,9 @@ pub struct AdpServo {
     /// B̃ = diag(scale) B̄.
     b_tilde: [[Real; 2]; 4],
     operating_point: [Real; 2],
-    layout: Layout,
-    /// Positions of ϑ_1, ϑ_2 in the observation's measurements (None: the plant has none).
-    phases: Option<[usize; 2]>,
-    filters: [WeightFilter; 2],
+    /// The identifier and resistance networks: the disturbance observer's bias and ripple
+    /// (and the optional linear and gain terms), eq. (S8).
+    observer: DisturbanceObserver,
     lstd: LstdCritic,
     model_critic: ModelCritic,
     /// The critic's weights at the start (the design, or what a warm start loaded).
@@ -339,42 +264,13 @@ impl AdpServo {
         }
     }
 
-    /// The identifier's regressor at lug phase `phase` and state `xi`.
-    fn regressor(&self, phase: [Real; 2], xi: [Real; 2], out: &mut [Real; MAX_FEATURES]) {
-        let s = &self.settings;
-        if let Some(b) = self.layout.bias {
-            out[b] = 1.0;
-        }
-        if let Some((lo, hi)) = self.layout.ripple {
-            identifier::ripple_features(
-                phase,
-                Real::from(s.lug_count),
-                s.ripple_harmonics,
-                &mut out[lo..hi],
-            );
-        }
-        if let Some(l) = self.layout.linear {
-            out[l] = xi[0] - self.operating_point[0];
-            out[l + 1] = xi[1] - self.operating_point[1];
-        }
-        if let Some(gi) = self.layout.gain {
-            out[gi] = 0.0;
-        }
-    }
-
     /// The identified relative input-gain errors δ = [δ_v, δ_ω] (ĝ_c = (1 + δ_c) g_c).
     fn gain_errors(&self) -> [Real; 2] {
-        match self.layout.gain {
-            Some(gi) => [self.filters[0].theta[gi], self.filters[1].theta[gi]],
-            None => [0.0; 2],
-        }
+        self.observer.gain_errors()
     }
 
     fn bias(&self) -> [Real; 2] {
-        match self.layout.bias {
-            Some(b) => [self.filters[0].theta[b], self.filters[1].theta[b]],
-            None => [0.0; 2],
-        }
+        self.observer.bias()
     }
 
     /// A standard normal draw (Box–Muller, one of the pair).
@@ -392,71 +288,34 @@ impl AdpServo {
             + self.design.r * (u[0] * u[0] + u[1] * u[1])
     }
 
-    /// ϑ_1, ϑ_2 of the observation (zeros if the plant declares none).
-    fn phase_of(&self, obs: &Observation<'_>) -> [Real; 2] {
-        match self.phases {
-            Some([a, b]) => [obs.measurements[a], obs.measurements[b]],
-            None => [0.0; 2],
-        }
-    }
-
-    /// Step 1: the identifier and resistance networks on the sample k − 1.
-    fn identify(&mut self, k: usize, x: [Real; 2]) {
-        if !(self.state.have_prev && self.layout.len > 0) {
-            return;
-        }
-        let st = &self.state;
-        let d = self.settings.d;
-        let dt = self.settings.dt;
-        let applied = st.tau_sat.get(d);
-        let g_tau = self.model.g_times(applied);
-        let spread = self.delay_spread(g_tau);
-        let learn = st.since_saturation > self.settings.holdoff;
-        let gu = self.model.g_times(st.u_slow.get(d));
-        let mut h = st.h_prev;
+    /// Step 1: the identifier and resistance networks on the sample k − 1 (the disturbance
+    /// observer, with the gain block's regressor u(k−1−D) low-passed).
+    fn identify(&mut self, k: usize, x: [Real; 2], phase: [Real; 2]) {
+        let gu = self
+            .observer
+            .layout
+            .gain
+            .map(|_| self.model.g_times(self.state.u_slow.get(self.settings.d)));
+        let learn = self.observer.observe(x, phase, gu);
         let tail = k >= self.log.tail_start;
-        for c in 0..2 {
-            if let Some(gi) = self.layout.gain {
-                // The nominal effect of the feedback part believed to act now, u(k−1−D).
-                h[gi] = gu[c];
-            }
-            let w = x[c] - self.state.x_prev[c] - dt * self.state.drift_prev[c] - g_tau[c];
-            self.filters[c].update(&h, w, learn, spread[c] * spread[c]);
-            self.state.w_now[c] = self.filters[c].predict(&h);
-            if learn && tail {
-                self.log.innovation_sq[c] += self.filters[c].last_innovation.powi(2);
-            }
-        }
         if learn && tail {
+            for c in 0..2 {
+                self.log.innovation_sq[c] += self.observer.filters[c].last_innovation.powi(2);
+            }
             self.log.innovation_n += 1;
         }
         if learn {
             self.state.cov_n += 1;
             for c in 0..2 {
-                self.state.cov0[c] = self.filters[c].c0;
-                self.state.cov1[c] = self.filters[c].c1;
+                self.state.cov0[c] = self.observer.filters[c].c0;
+                self.state.cov1[c] = self.observer.filters[c].c1;
             }
         }
-    }
-
-    /// The residual's spread from the unknown input delay, eq. (S8a): per channel
-    /// max over |j| ≤ δ of |(g τ(k−1−D−j))_c − (g τ(k−1−D))_c|, the commands from the register.
-    /// Zero while the commands in that window are equal (a settled loop), large in a transient.
-    fn delay_spread(&self, g_tau: [Real; 2]) -> [Real; 2] {
-        let (d, delta) = (self.settings.d, self.settings.delay_uncertainty);
-        let mut out = [0.0; 2];
-        for j in d.saturating_sub(delta)..=d + delta {
-            let g = self.model.g_times(self.state.tau_sat.get(j));
-            for c in 0..2 {
-                out[c] = Real::max(out[c], (g[c] - g_tau[c]).abs());
-            }
-        }
-        out
     }
 
     /// Step 2: the error filter (measurement noise r = −c₁, process noise q by design).
     fn filter_error(&mut self, e: [Real; 2]) -> [Real; 2] {
-        if !(self.settings.error_filter && self.state.have_prev) {
+        if !(self.settings.error_filter && self.observer.has_previous()) {
             return e;
         }
         let a = &self.design.a;
@@ -470,8 +329,8 @@ impl AdpServo {
         let mut out = [0.0; 2];
         let mut gains = [0.0; 2];
         for c in 0..2 {
-            let residual = if self.layout.len > 0 {
-                st.w_now[c] - assumed[c]
+            let residual = if self.observer.layout.len > 0 {
+                self.observer.residual_estimate()[c] - assumed[c]
             } else {
                 0.0
             };
@@ -482,7 +341,7 @@ impl AdpServo {
             let r = (-st.cov1[c]).max(0.0);
             let q = self.settings.error_filter_process_std.powi(2);
             let gain = if st.cov_n > 100 && r > 0.0 {
-                identifier::random_walk_gain(q / r)
+                crate::control::disturbance::random_walk_gain(q / r)
             } else {
                 1.0
             };
@@ -534,7 +393,7 @@ impl AdpServo {
     fn clean(&self, k: usize) -> bool {
         k >= self.settings.critic_start_step
             && self.state.prev_clean
-            && self.state.since_saturation > self.settings.holdoff
+            && self.observer.since_saturation() > self.settings.holdoff
     }
 
     /// Step 4 with the LSTD critic: the lagged measured sample closes a column.
@@ -714,26 +573,11 @@ impl AdpServo {
         let xf = get(k + p);
         let xf1 = get(k + p + 1);
         let xfd = get((k + p).saturating_sub(t1));
-        let phase_old = self.state.phase_hist.get(d.max(1) - 1);
-        let phase_ff = if self.settings.ripple_preview && d > 0 {
-            // ϑ(k) + D (ϑ(k) − ϑ(k−D)) / D; the ring holds ϑ(k−1) …, so ϑ(k−D) is get(D−1).
-            [2.0 * phase[0] - phase_old[0], 2.0 * phase[1] - phase_old[1]]
-        } else {
-            phase
-        };
-        let mut h_ff = [0.0; MAX_FEATURES];
-        self.regressor(phase_ff, xf, &mut h_ff);
+        let w_ff = self.observer.preview(phase, xf);
         let f_hat = self.model.drift(xf, xfd);
         let mut target = [0.0; 2];
-        let mut w_ff = [0.0; 2];
         for c in 0..2 {
-            let w_hat = if self.layout.len > 0 {
-                self.filters[c].predict(&h_ff)
-            } else {
-                0.0
-            };
-            w_ff[c] = w_hat;
-            target[c] = xf1[c] - xf[c] - dt * f_hat[c] - w_hat;
+            target[c] = xf1[c] - xf[c] - dt * f_hat[c] - w_ff[c];
         }
         (self.model.g_inv_times(target), w_ff)
     }
@@ -806,13 +650,11 @@ impl AdpServo {
             s_tilde,
             w_ff,
         } = *sample;
-        let st = &mut self.state;
         if cmd.saturated {
-            st.since_saturation = 0;
             self.log.saturated_steps += 1;
-        } else {
-            st.since_saturation = st.since_saturation.saturating_add(1);
         }
+        self.observer.record(cmd.tau, cmd.saturated, phase, x);
+        let st = &mut self.state;
         let s = &self.settings;
         if s.integral && !(cmd.saturated && s.anti_windup) {
             // The filtered error (its prediction carries the identified residual, so it is
@@ -821,31 +663,22 @@ impl AdpServo {
             st.sigma[0] += s.dt * ei[0];
             st.sigma[1] += s.dt * ei[1];
         }
-        st.tau_sat.push(cmd.tau);
         st.u_reg.push(cmd.u_reg);
         self.push_gain_regressor(cmd.u_reg);
         let bias = self.bias();
         let st = &mut self.state;
         st.bias_ff.push(bias);
         st.w_ff.push(w_ff);
-        st.phase_hist.push(phase);
-        st.xi_hist.push(x);
-        st.drift_prev = self.model.drift(x, st.xi_hist.get(self.settings.t1));
-        // The regressor of the residual w(k), learned from at the next step (every block is
-        // rewritten; the gain block is filled there).
-        let mut h = self.state.h_prev;
-        self.regressor(phase, x, &mut h);
-        let st = &mut self.state;
-        st.h_prev = h;
-        st.x_prev = x;
         st.s_prev = s_tilde;
         st.u_prev = cmd.u;
         st.u_applied_prev = cmd.u_reg;
         st.probe_prev = cmd.probe;
         st.prev_clean = !cmd.saturated;
-        st.have_prev = true;
         if k == self.log.tail_start {
-            self.log.tail_theta = Some([self.filters[0].theta, self.filters[1].theta]);
+            self.log.tail_theta = Some([
+                self.observer.filters[0].theta,
+                self.observer.filters[1].theta,
+            ]);
             self.log.tail_critic = Some(*self.critic_weights());
             self.log.tail_actor = Some(self.actor.k);
         }
@@ -857,12 +690,12 @@ impl AdpServo {
     /// The weights of network `net` (an index into [`Self::NETWORKS`]) of channel `c`, None
     /// past the network's channels.
     fn network(&self, net: usize, c: usize) -> Option<&[Real]> {
-        let id = self.layout.identifier_len();
+        let id = self.observer.layout.identifier_len();
         match (net, c) {
             (0, 0) => Some(&self.critic_raw),
             (1, 0 | 1) => Some(&self.actor_raw[c]),
-            (2, 0 | 1) => Some(&self.filters[c].theta[..id]),
-            (3, 0 | 1) => Some(&self.filters[c].theta[id..self.layout.len]),
+            (2, 0 | 1) => Some(&self.observer.filters[c].theta[..id]),
+            (3, 0 | 1) => Some(&self.observer.filters[c].theta[id..self.observer.layout.len]),
             _ => None,
         }
     }
@@ -884,10 +717,10 @@ impl AdpServo {
         self.model_critic
             .reset_to(start, self.settings.critic_initial_covariance);
         self.critic_start = start;
-        let id = self.layout.identifier_len();
+        let id = self.observer.layout.identifier_len();
         for c in 0..2 {
-            self.filters[c].theta[..id].copy_from_slice(&w.0["identifier"][c]);
-            self.filters[c].theta[id..self.layout.len].copy_from_slice(&w.0["resistance"][c]);
+            self.observer.filters[c].theta[..id].copy_from_slice(&w.0["identifier"][c]);
+            self.observer.filters[c].theta[id..self.observer.layout.len].copy_from_slice(&w.0["resistance"][c]);
         }
         self.refresh_exports();
     }
@@ -902,20 +735,16 @@ impl Controller for AdpServo {
         let k = obs.step;
         if obs.new_episode {
             // An excitation reset: the histories restart from the new state.
-            self.state.have_prev = false;
+            self.observer.start_episode();
         }
         let x = [obs.state[0], obs.state[1]];
-        let phase = self.phase_of(obs);
+        let phase = self.observer.phase_of(obs);
         let xd = {
             let v = self.desired.get(obs.reference, k);
             [v[0], v[1]]
         };
         let e_raw = [x[0] - xd[0], x[1] - xd[1]];
-        if !self.state.have_prev {
-            self.state.xi_hist.fill(x);
-            self.state.phase_hist.fill(phase);
-        }
-        self.identify(k, x);
+        self.identify(k, x, phase);
         let e = self.filter_error(e_raw);
         self.state.e_filt = e;
         let s = self.reduced_state(e);
@@ -926,7 +755,7 @@ impl Controller for AdpServo {
         self.state.s_now = s;
         match self.settings.critic_law {
             CriticChoice::Model => self.learn_model(k, &s_tilde),
-            CriticChoice::Lstd if self.state.have_prev => self.learn_lstd(k, &s_tilde),
+            CriticChoice::Lstd if self.observer.has_previous() => self.learn_lstd(k, &s_tilde),
             CriticChoice::Lstd => {}
         }
         self.refresh_exports();
@@ -969,11 +798,11 @@ impl Controller for AdpServo {
         let norm = |w: &[Real]| w.iter().map(|x| x * x).sum::<Real>().sqrt();
         out[0] = norm(self.critic_weights());
         out[1] = norm(self.actor.k.as_flattened());
-        let id = self.layout.identifier_len();
+        let id = self.observer.layout.identifier_len();
         for c in 0..2 {
-            out[2 + c] = norm(&self.filters[c].theta[..id]);
-            out[4 + c] = norm(&self.filters[c].theta[id..self.layout.len]);
-            out[8 + c] = self.filters[c].last_innovation.abs();
+            out[2 + c] = norm(&self.observer.filters[c].theta[..id]);
+            out[4 + c] = norm(&self.observer.filters[c].theta[id..self.observer.layout.len]);
+            out[8 + c] = self.observer.filters[c].last_innovation.abs();
         }
         out[6] = self.model_critic.residual_rms;
         out[7] = self.model_critic.residual_initial_rms;

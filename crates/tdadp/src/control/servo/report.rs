@@ -5,7 +5,7 @@
 //! tail, and the resistance network's first harmonic against the nominal lug term.
 
 use super::AdpServo;
-use super::identifier::MAX_FEATURES;
+use crate::control::disturbance::MAX_FEATURES;
 use super::learning::{CRITIC_LEN, quad_features};
 use crate::Real;
 use crate::control::ControllerReport;
@@ -68,8 +68,8 @@ impl AdpServo {
 
     /// The ripple weights of channel c.
     fn ripple_slice(&self, c: usize) -> &[Real] {
-        match self.layout.ripple {
-            Some((lo, hi)) => &self.filters[c].theta[lo..hi],
+        match self.observer.layout.ripple {
+            Some((lo, hi)) => &self.observer.filters[c].theta[lo..hi],
             None => &[],
         }
     }
@@ -144,10 +144,10 @@ impl AdpServo {
     /// Relative change of the weights over the tail, ‖W(end) − W(tail start)‖ / ‖W(end)‖, by
     /// network and block.
     fn settling(&self) -> Value {
-        let now = [self.filters[0].theta, self.filters[1].theta];
+        let now = [self.observer.filters[0].theta, self.observer.filters[1].theta];
         let then = self.log.tail_theta.as_ref();
-        let id = self.layout.identifier_len();
-        let len = self.layout.len;
+        let id = self.observer.layout.identifier_len();
+        let len = self.observer.layout.len;
         let cat = |t: &[[Real; MAX_FEATURES]; 2], r: std::ops::Range<usize>| {
             [&t[0][r.clone()], &t[1][r]].concat()
         };
@@ -165,8 +165,8 @@ impl AdpServo {
         );
         json!({
             "identifier": change(0..id),
-            "identifier_bias": block(self.layout.bias),
-            "identifier_gain_error": block(self.layout.gain),
+            "identifier_bias": block(self.observer.layout.bias),
+            "identifier_gain_error": block(self.observer.layout.gain),
             "resistance": change(id..len),
             "identifier_and_resistance": change(0..len),
             "critic": critic,
@@ -195,7 +195,7 @@ impl AdpServo {
     /// The learning counters and estimates.
     fn learning_report(&self) -> Value {
         let n = self.log.innovation_n.max(1) as Real;
-        let f = &self.filters;
+        let f = &self.observer.filters;
         let st = &self.state;
         json!({
             "critic_model_updates": self.model_critic.updates,

@@ -7,6 +7,7 @@ use crate::Real;
 use crate::config::parse_override_value;
 use crate::control::ModelKnowledge;
 use crate::control::adp_tracker::TrackerConfig;
+use crate::control::disturbance::ObserverConfig;
 use crate::control::servo::ServoConfig;
 use crate::experiment::tuning::Family;
 use crate::scenario::Scenario;
@@ -102,8 +103,10 @@ fn tracker_variants(n: usize) -> Vec<Variant> {
 /// The family of the ADP servo's variants in the figures.
 pub(super) const SERVO_FAMILY: &str = "adp-servo";
 
-/// The ADP servo's variants (for a `wmr` plant): `adp-servo`, learning, and
-/// `adp-servo-frozen`, the same with `learning = false` (its LQI design and the feedforward).
+/// The ADP servo's learning twins (for a `wmr` plant): `adp-servo`, everything learning;
+/// `adp-servo-observer`, the critic and actor frozen (only the disturbance observer, its
+/// identifier and resistance networks, learns); `adp-servo-frozen`, `learning = false` (its LQI
+/// design and the nominal feedforward).
 /// The scenario's own servo if its controller is one; otherwise the servo's defaults with the
 /// delay estimates T̂1, T̂2 = the middles of the declared bounds (what the designer was told,
 /// as for the baselines) and the scenario's `[controller.model]`.
@@ -134,6 +137,9 @@ fn servo_variants(scenario: &Scenario, model: Option<&toml::Table>) -> Vec<Varia
     }
     let mut frozen = base.clone();
     frozen.push(("controller.learning".into(), v("false")));
+    let mut observer = base.clone();
+    observer.push(("controller.learn_critic".into(), v("false")));
+    observer.push(("controller.learn_actor".into(), v("false")));
     let variant = |name: &str, learning: &str, overrides| Variant {
         name: name.into(),
         family: SERVO_FAMILY.into(),
@@ -143,8 +149,28 @@ fn servo_variants(scenario: &Scenario, model: Option<&toml::Table>) -> Vec<Varia
     };
     vec![
         variant("adp-servo", "all", base),
+        variant(
+            "adp-servo-observer",
+            "identifier and resistance (critic and actor frozen)",
+            observer,
+        ),
         variant("adp-servo-frozen", "none", frozen),
     ]
+}
+
+/// The disturbance observer the `-dob` baselines hold: the scenario's servo's if its controller
+/// is one, otherwise the servo's defaults, with the delay estimates at the middles of the
+/// declared bounds (what the servo variants are told), so that every controller with an
+/// observer has the same disturbance knowledge.
+fn same_observer(scenario: &Scenario, declared: &crate::delay::DelayConfig) -> ObserverConfig {
+    match scenario.controller.as_any().downcast_ref::<ServoConfig>() {
+        Some(servo) => servo.observer_config(),
+        None => ObserverConfig {
+            state_delay_estimate: (declared.state_min + declared.state_max) / 2,
+            input_delay_estimate: (declared.input_min + declared.input_max) / 2,
+            ..ObserverConfig::default()
+        },
+    }
 }
 
 /// The feedforward alone: the PID with zero gains and the preview `preview`.
@@ -167,11 +193,18 @@ fn feedforward_only(preview: usize, model: Option<&toml::Table>) -> Variant {
 }
 
 /// The names of the ADP servo's variants (for a `wmr` plant), in catalogue order.
-pub(super) const SERVO: [&str; 2] = ["adp-servo", "adp-servo-frozen"];
+pub(super) const SERVO: [&str; 3] = ["adp-servo", "adp-servo-observer", "adp-servo-frozen"];
 
 /// The names of the baselines of a `wmr` plant, in catalogue order.
-pub(super) const BASELINES: [&str; 5] =
-    ["pid", "pid-preview", "smith-pi", "lqi", "feedforward-only"];
+pub(super) const BASELINES: [&str; 7] = [
+    "pid",
+    "pid-preview",
+    "smith-pi",
+    "lqi",
+    "smith-pi-dob",
+    "lqi-dob",
+    "feedforward-only",
+];
 
 /// The catalogue for `scenario`.
 pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
@@ -234,6 +267,7 @@ pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
     // designer was told), rounded down.
     let declared = scenario.tuning.declared(&scenario.delay);
     let estimate = (declared.input_min + declared.input_max) / 2;
+    let observer = same_observer(scenario, &declared);
     let tuned = vec![
         ("pid".into(), Family::Pid { preview_steps: 0 }),
         (
@@ -246,12 +280,28 @@ pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
             "smith-pi".into(),
             Family::SmithPi {
                 input_delay_estimate: estimate,
+                observer: None,
             },
         ),
         (
             "lqi".into(),
             Family::Lqi {
                 input_delay_estimate: estimate,
+                observer: None,
+            },
+        ),
+        (
+            "smith-pi-dob".into(),
+            Family::SmithPi {
+                input_delay_estimate: estimate,
+                observer: Some(observer.clone()),
+            },
+        ),
+        (
+            "lqi-dob".into(),
+            Family::Lqi {
+                input_delay_estimate: estimate,
+                observer: Some(observer),
             },
         ),
     ];

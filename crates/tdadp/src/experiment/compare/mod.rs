@@ -34,9 +34,10 @@
 //! uncertainty on every evaluation seed: the worst corner is a column of the table.
 
 mod catalogue;
+pub mod margin;
 mod table;
 
-pub use table::Ranked;
+pub use table::{Ranked, Verdict};
 
 use super::tuning::{self, Bench, Family, Protocol, SearchSpace, Tuned};
 use super::{ControllerSource, NoProgress, Progress, RunOptions, RunSummary};
@@ -101,13 +102,38 @@ pub struct Skipped {
     pub reason: String,
 }
 
-/// Mean and sample standard deviation of the finite values, and how many there were.
+/// Mean, sample standard deviation and 95 % confidence interval of the finite values, and how
+/// many there were.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Stat {
     /// Mean (None if no value was finite).
     pub mean: Option<Real>,
     /// Sample standard deviation (0 for one value).
     pub std: Option<Real>,
+    /// Half-width of the 95 % confidence interval of the mean, t_{0.975, n−1} · std / √n
+    /// (Student's t; None for fewer than two values).
+    pub ci95: Option<Real>,
+    /// How many finite values.
+    pub n: usize,
+}
+
+/// t_{0.975, df}: the two-sided 95 % quantile of Student's t with `df` degrees of freedom
+/// (tabulated to df = 30, the Cornish–Fisher expansion beyond, within 1e-3 there).
+pub fn student_t95(df: usize) -> Real {
+    const TABLE: [Real; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+        2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+    ];
+    match df {
+        0 => Real::INFINITY,
+        1..=30 => TABLE[df - 1],
+        _ => {
+            let (z, n): (Real, Real) = (1.959_964, df as Real);
+            z + (z.powi(3) + z) / (4.0 * n)
+                + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * n * n)
+        }
+    }
 }
 
 impl Stat {
@@ -118,6 +144,8 @@ impl Stat {
             return Stat {
                 mean: None,
                 std: None,
+                ci95: None,
+                n: 0,
             };
         }
         let n = finite.len() as Real;
@@ -127,17 +155,28 @@ impl Stat {
         } else {
             0.0
         };
+        let ci95 = (finite.len() > 1).then(|| student_t95(finite.len() - 1) * std / n.sqrt());
         Stat {
             mean: Some(mean),
             std: Some(std),
+            ci95,
+            n: finite.len(),
         }
     }
 
-    /// As the table prints it: `mean ± std` over several seeds, `–` if none.
-    pub fn text(&self, seeds: usize) -> String {
-        match (self.mean, self.std) {
-            (Some(m), Some(sd)) if seeds > 1 => format!("{m:.2e} ± {sd:.1e}"),
-            (Some(m), _) => format!("{m:.2e}"),
+    /// The 95 % interval [mean − ci, mean + ci] (a point for one value).
+    pub fn interval(&self) -> Option<(Real, Real)> {
+        let m = self.mean?;
+        let h = self.ci95.unwrap_or(0.0);
+        Some((m - h, m + h))
+    }
+
+    /// As the table prints it: `mean ± ci95` over several seeds, the value alone for one run,
+    /// `–` if none.
+    pub fn text(&self) -> String {
+        match (self.mean, self.ci95) {
+            (Some(m), Some(h)) => format!("{m:.2e} ± {h:.1e}"),
+            (Some(m), None) => format!("{m:.2e}"),
             _ => "–".into(),
         }
     }
@@ -162,6 +201,11 @@ pub struct CompareOptions {
     pub corners: bool,
     /// Run only the variants of these names (None: every variant).
     pub only: Option<Vec<String>>,
+    /// Also run the delay-margin curves ([`margin`]).
+    pub delay_margin: bool,
+    /// Steps of every evaluation run (None: the scenario's); the tuning keeps the scenario's
+    /// own length (its stored tunings stay valid), so longer evaluations score the same gains.
+    pub steps: Option<usize>,
 }
 
 impl Default for CompareOptions {
@@ -174,6 +218,8 @@ impl Default for CompareOptions {
             known: Vec::new(),
             corners: true,
             only: None,
+            delay_margin: false,
+            steps: None,
         }
     }
 }
@@ -199,6 +245,8 @@ pub struct VariantResult {
     pub learning: String,
     /// What it knows of the plant.
     pub knowledge: ModelKnowledge,
+    /// The lug count N it is told, if it models the lug ripple (wheel-design knowledge).
+    pub lug_model: Option<u32>,
     /// One summary per evaluation seed, in seed order.
     pub runs: Vec<RunSummary>,
     /// Per corner of the declared delays (in [`Comparison::corners`] order), one summary per
@@ -210,6 +258,14 @@ pub struct VariantResult {
 }
 
 impl VariantResult {
+    /// What it knows, as the tables print it: `nominal model + lug model (N = 15)`.
+    pub fn knowledge_label(&self) -> String {
+        match self.lug_model {
+            Some(n) => format!("{} + lug model (N = {n})", self.knowledge.label()),
+            None => self.knowledge.label().to_string(),
+        }
+    }
+
     /// Runs that diverged (evaluation seeds).
     pub fn diverged(&self) -> usize {
         self.runs.iter().filter(|r| r.diverged()).count()
@@ -246,6 +302,18 @@ impl VariantResult {
             .reduce(Real::max)
     }
 
+    /// The worst declared condition for channel `c`: the largest of the worst corner (the
+    /// declared conditions) and the mean tail RMS under the scenario's own delays; infinity if
+    /// a run diverged, None without declared conditions.
+    pub fn worst_declared(&self, c: usize) -> Option<Real> {
+        let own = if self.diverged() > 0 {
+            Real::INFINITY
+        } else {
+            self.tail_rms(c).mean.unwrap_or(Real::INFINITY)
+        };
+        self.worst_corner(c).map(|w| w.max(own))
+    }
+
     /// Tail max |e| of channel `c` over the seeds.
     pub fn tail_max(&self, c: usize) -> Stat {
         Stat::of(self.runs.iter().map(|r| r.tail_max[c]))
@@ -275,9 +343,13 @@ pub struct Comparison {
     pub tuning_seeds: Vec<u64>,
     /// The declared delay uncertainty, in words.
     pub declared: String,
-    /// The constant-delay corners of the declared uncertainty every variant also ran at
-    /// (`T1=16,T2=10`, …; empty if switched off).
+    /// The declared conditions every variant also ran at: the constant-delay corners of the
+    /// declared uncertainty (`T1=16,T2=10`, …) and the square profile between them (empty if
+    /// switched off, or when the true delays lie outside the declared set).
     pub corners: Vec<String>,
+    /// Whether the scenario's true delays lie outside the declared set (a wrong delay
+    /// estimate): then no worst declared condition is printed.
+    pub outside_declared: bool,
     /// The state channels.
     pub channels: Vec<String>,
     /// Their units.
@@ -290,6 +362,9 @@ pub struct Comparison {
     pub skipped: Vec<Skipped>,
     /// The tuned baselines' tunings.
     pub tuning: Vec<TuningRecord>,
+    /// The delay-margin curves, if asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub delay_margin: Option<margin::DelayMargin>,
 }
 
 /// The scenario with `overrides` and a seed, checked.
@@ -459,16 +534,28 @@ pub fn compare_with_progress(
     variants.extend(cat.fixed);
     variants.extend(options.extra.iter().cloned());
     let variants = select(variants, &options.only)?;
-    let corners: Vec<tuning::Condition> = if options.corners {
+    // The worst declared condition is a number only for a scenario whose true delays lie
+    // inside the declared set; otherwise the table says so and the declared conditions are
+    // not run.
+    let outside_declared = !tuning::inside(&scenario.delay, bench.declared());
+    let corners: Vec<tuning::Condition> = if options.corners && !outside_declared {
         bench.corners()
     } else {
         Vec::new()
     };
     let rows = evaluate(scenario, &variants, &seeds, &corners, options, progress)?;
+    let delay_margin = if options.delay_margin {
+        Some(margin::delay_margin(
+            scenario, &variants, &seeds, options, progress,
+        )?)
+    } else {
+        None
+    };
     let plant = scenario.plant.build(scenario.dt_s);
     Ok(Comparison {
         scenario: scenario.name.clone(),
-        steps: scenario.steps,
+        steps: options.steps.unwrap_or(scenario.steps),
+        outside_declared,
         seeds,
         tuning_seeds: scenario.tuning.seeds.clone(),
         declared: tuning::describe(bench.declared()),
@@ -479,6 +566,7 @@ pub fn compare_with_progress(
         variants: rows,
         skipped: cat.skipped,
         tuning,
+        delay_margin,
     })
 }
 
@@ -493,7 +581,76 @@ fn placeholder(name: &str) -> Variant {
     }
 }
 
-/// Runs every variant on every seed (recorded) and at every corner (not recorded).
+/// Runs every variant on every seed under the scenario's own delays (condition 0, recorded,
+/// if `own`) and under each of `corners` (condition c ≥ 1, not recorded): (variant,
+/// condition, seed, run), sorted. A (variant, condition) whose first two seeds give
+/// bit-identical runs has no randomness left: it runs once and is returned once.
+fn run_grid(
+    scenario: &Scenario,
+    variants: &[Variant],
+    seeds: &[u64],
+    corners: &[tuning::Condition],
+    own: bool,
+    options: &CompareOptions,
+    progress: &dyn Progress,
+) -> Result<Vec<(usize, usize, usize, RunResult)>, ConfigError> {
+    // Job (variant, condition, seed); condition 0 is the scenario itself, c > 0 corner c − 1.
+    let from = usize::from(!own);
+    let pairs: Vec<(usize, usize)> = (0..variants.len())
+        .flat_map(|i| (from..=corners.len()).map(move |c| (i, c)))
+        .collect();
+    progress.start((pairs.len() * seeds.len()) as u64);
+    let record_every = Value::Integer(options.record_every.max(1) as i64);
+    let run = |&(i, c, s): &(usize, usize, usize)| {
+        let out = run_one(
+            scenario,
+            &variants[i],
+            corners,
+            c,
+            seeds[s],
+            &record_every,
+            options.steps,
+        );
+        progress.advance(1);
+        out.map_err(|e| e.in_variant(&variants[i].name))
+    };
+    let first = seeds.len().min(2);
+    let jobs: Vec<(usize, usize, usize)> = pairs
+        .iter()
+        .flat_map(|&(i, c)| (0..first).map(move |s| (i, c, s)))
+        .collect();
+    let mut results: Vec<(usize, usize, usize, RunResult)> = Vec::with_capacity(jobs.len());
+    for (job, r) in jobs.iter().zip(jobs.par_iter().map(run).collect::<Vec<_>>()) {
+        results.push((job.0, job.1, job.2, r?));
+    }
+    // The rest of the seeds, where the first two differ.
+    let summaries: Vec<RunSummary> = results.iter().map(|r| RunSummary::of(&r.3)).collect();
+    let mut rest = Vec::new();
+    for (p, &(i, c)) in pairs.iter().enumerate() {
+        let fixed = first == 2 && bit_identical(&summaries[2 * p], &summaries[2 * p + 1]);
+        if fixed {
+            progress.advance((seeds.len() - first) as u64);
+            // One run, not two: the second is the same run again.
+            results[2 * p + 1].2 = usize::MAX;
+        } else {
+            rest.extend((first..seeds.len()).map(|s| (i, c, s)));
+        }
+    }
+    for (job, r) in rest.iter().zip(rest.par_iter().map(run).collect::<Vec<_>>()) {
+        results.push((job.0, job.1, job.2, r?));
+    }
+    results.retain(|r| r.2 != usize::MAX);
+    results.sort_by_key(|r| (r.0, r.1, r.2));
+    Ok(results)
+}
+
+/// Whether two runs' summaries are bit-identical (every metric to the last bit).
+fn bit_identical(a: &RunSummary, b: &RunSummary) -> bool {
+    serde_json::to_string(a).ok() == serde_json::to_string(b).ok()
+}
+
+/// Runs every variant on every seed (recorded) and at every declared condition (not
+/// recorded), [`run_grid`]: a run that does not depend on the seed counts as one run, not n.
 fn evaluate(
     scenario: &Scenario,
     variants: &[Variant],
@@ -502,45 +659,47 @@ fn evaluate(
     options: &CompareOptions,
     progress: &dyn Progress,
 ) -> Result<Vec<VariantResult>, ConfigError> {
-    // Job (variant, condition, seed); condition 0 is the scenario itself, c > 0 corner c − 1.
-    let jobs: Vec<(usize, usize, usize)> = (0..variants.len())
-        .flat_map(|i| {
-            (0..=corners.len()).flat_map(move |c| (0..seeds.len()).map(move |s| (i, c, s)))
-        })
-        .collect();
-    progress.start(jobs.len() as u64);
-    let record_every = Value::Integer(options.record_every.max(1) as i64);
-    let results: Vec<Result<RunResult, ConfigError>> = jobs
-        .par_iter()
-        .map(|&(i, c, s)| {
-            let out = run_one(scenario, &variants[i], corners, c, seeds[s], &record_every);
-            progress.advance(1);
-            out.map_err(|e| e.in_variant(&variants[i].name))
-        })
-        .collect();
+    let results = run_grid(scenario, variants, seeds, corners, true, options, progress)?;
+    let lug_models = variants
+        .iter()
+        .map(|v| lug_model(scenario, v, seeds[0]))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut rows: Vec<VariantResult> = variants
         .iter()
-        .map(|v| VariantResult {
+        .zip(lug_models)
+        .map(|(v, lug_model)| VariantResult {
             name: v.name.clone(),
             family: v.family.clone(),
             learning: v.learning.clone(),
             knowledge: v.knowledge,
+            lug_model,
             runs: Vec::with_capacity(seeds.len()),
             corner_runs: vec![Vec::with_capacity(seeds.len()); corners.len()],
             recorded: Vec::new(),
         })
         .collect();
-    for ((i, c, _), result) in jobs.iter().zip(results) {
-        let result = result?;
+    for (i, c, _, result) in results {
         let summary = RunSummary::of(&result);
-        if *c == 0 {
-            rows[*i].runs.push(summary);
-            rows[*i].recorded.push(result);
+        if c == 0 {
+            rows[i].runs.push(summary);
+            rows[i].recorded.push(result);
         } else {
-            rows[*i].corner_runs[c - 1].push(summary);
+            rows[i].corner_runs[c - 1].push(summary);
         }
     }
     Ok(rows)
+}
+
+/// The lug count `variant`'s controller settings declare (a caller's controller: none).
+fn lug_model(scenario: &Scenario, variant: &Variant, seed: u64) -> Result<Option<u32>, ConfigError> {
+    match &variant.source {
+        VariantSource::Overrides(o) => Ok(with(scenario, o, seed)
+            .map_err(|e| e.in_variant(&variant.name))?
+            .scenario()
+            .controller
+            .lug_model()),
+        VariantSource::Controller(_) => Ok(None),
+    }
 }
 
 /// One run of `variant`: under the scenario's delays (condition 0, recorded) or at corner
@@ -552,12 +711,16 @@ fn run_one(
     condition: usize,
     seed: u64,
     record_every: &Value,
+    steps: Option<usize>,
 ) -> Result<RunResult, ConfigError> {
     let mut o = match &variant.source {
         VariantSource::Overrides(o) => o.clone(),
         VariantSource::Controller(_) => Vec::new(),
     };
     o.push(("output.record_every".into(), record_every.clone()));
+    if let Some(n) = steps {
+        o.push(("steps".into(), Value::Integer(n as i64)));
+    }
     if condition > 0 {
         let delay = Value::try_from(&corners[condition - 1].delay)
             .expect("a delay configuration serializes to TOML");

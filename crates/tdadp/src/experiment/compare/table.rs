@@ -15,6 +15,29 @@ pub struct Ranked {
     pub value: Option<Real>,
     /// `value` / the best value (None where `value` is).
     pub ratio: Option<Real>,
+    /// The 95 % confidence interval of the mean over the seeds (a point for one run).
+    pub interval: Option<(Real, Real)>,
+}
+
+/// The outcome of one channel: a winner whose interval is clear of every other's, or a tie.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub enum Verdict {
+    /// The best's 95 % interval lies below every other variant's.
+    Winner {
+        /// The winner.
+        name: String,
+        /// Its mean.
+        value: Real,
+        /// The runner-up and the ratio of its mean to the winner's.
+        second: Option<(String, Real)>,
+    },
+    /// The best's interval overlaps the runner-up's.
+    Tie {
+        /// The variants whose intervals overlap the best's, best first, with their means.
+        names: Vec<(String, Real)>,
+    },
+    /// Every variant diverged.
+    None,
 }
 
 /// `omega` → `ω` for table headers.
@@ -66,47 +89,68 @@ impl Comparison {
                 name: self.variants[i].name.clone(),
                 value,
                 ratio: value.zip(best).map(|(v, b)| v / b),
+                interval: value.and(self.variants[i].tail_rms(c).interval()),
             })
             .collect()
+    }
+
+    /// Channel `c`'s outcome: the best names a winner only when its 95 % interval over the
+    /// seeds does not overlap the runner-up's (nor any other's); otherwise a tie of the
+    /// variants whose intervals overlap the best's.
+    pub fn channel_verdict(&self, c: usize) -> Verdict {
+        let r = self.ranking(c);
+        let Some((best, value, (_, hi))) = r
+            .first()
+            .and_then(|b| Some((b, b.value?, b.interval?)))
+        else {
+            return Verdict::None;
+        };
+        let overlapping: Vec<(String, Real)> = r[1..]
+            .iter()
+            .filter_map(|o| Some((o, o.value?, o.interval?)))
+            .filter(|(_, _, (lo, _))| *lo <= hi)
+            .map(|(o, v, _)| (o.name.clone(), v))
+            .collect();
+        if overlapping.is_empty() {
+            Verdict::Winner {
+                name: best.name.clone(),
+                value,
+                second: r.get(1).and_then(|s| Some((s.name.clone(), s.ratio?))),
+            }
+        } else {
+            let mut names = vec![(best.name.clone(), value)];
+            names.extend(overlapping);
+            Verdict::Tie { names }
+        }
     }
 
     /// Who wins each channel and by how much, and which variants diverged, in one line.
     pub fn verdict(&self) -> String {
         let mut parts = Vec::new();
         for (c, (ch, unit)) in self.channels.iter().zip(&self.units).enumerate() {
-            let r = self.ranking(c);
-            let text = match (r.first(), r.get(1)) {
-                (
-                    Some(Ranked {
-                        name,
-                        value: Some(v),
-                        ..
-                    }),
-                    Some(second),
-                ) => match second.ratio {
-                    Some(ratio) => format!(
-                        "e_{}: `{name}` wins ({} {unit}), {ratio:.2}× ahead of `{}`",
-                        pretty(ch),
-                        sci(*v),
-                        second.name
-                    ),
-                    None => format!(
-                        "e_{}: `{name}` wins ({} {unit}); every other variant diverged",
-                        pretty(ch),
-                        sci(*v)
-                    ),
-                },
-                (
-                    Some(Ranked {
-                        name,
-                        value: Some(v),
-                        ..
-                    }),
-                    None,
-                ) => {
-                    format!("e_{}: `{name}` alone ({} {unit})", pretty(ch), sci(*v))
+            let text = match self.channel_verdict(c) {
+                Verdict::Winner {
+                    name,
+                    value,
+                    second: Some((second, ratio)),
+                } => format!(
+                    "e_{}: `{name}` wins ({} {unit}), {ratio:.2}× ahead of `{second}`",
+                    pretty(ch),
+                    sci(value)
+                ),
+                Verdict::Winner { name, value, .. } => {
+                    format!("e_{}: `{name}` alone ({} {unit})", pretty(ch), sci(value))
                 }
-                _ => format!("e_{}: every variant diverged", pretty(ch)),
+                Verdict::Tie { names } => format!(
+                    "e_{}: tie (95 % intervals overlap) between {}",
+                    pretty(ch),
+                    names
+                        .iter()
+                        .map(|(n, v)| format!("`{n}` ({})", sci(*v)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                Verdict::None => format!("e_{}: every variant diverged", pretty(ch)),
             };
             parts.push(text);
         }
@@ -142,9 +186,9 @@ impl Comparison {
         for (c, u) in self.channels.iter().zip(&self.units) {
             head.push(format!("tail RMS e_{} ({u})", pretty(c)));
         }
-        if !self.corners.is_empty() {
+        if !self.corners.is_empty() || self.outside_declared {
             for c in &self.channels {
-                head.push(format!("worst corner e_{}", pretty(c)));
+                head.push(format!("worst declared e_{}", pretty(c)));
             }
         }
         for c in &self.channels {
@@ -162,16 +206,23 @@ impl Comparison {
         let mut cells = vec![
             v.name.clone(),
             v.learning.clone(),
-            v.knowledge.label().into(),
+            v.knowledge_label(),
         ];
-        cells.extend((0..n).map(|c| v.tail_rms(c).text(seeds)));
-        if !self.corners.is_empty() {
-            cells.extend((0..n).map(|c| v.worst_corner(c).map_or("–".into(), sci)));
+        cells.extend((0..n).map(|c| v.tail_rms(c).text()));
+        if self.outside_declared {
+            cells.extend((0..n).map(|_| "true delays outside the declared set".to_string()));
+        } else if !self.corners.is_empty() {
+            cells.extend((0..n).map(|c| v.worst_declared(c).map_or("–".into(), sci)));
         }
-        cells.extend((0..n).map(|c| v.tail_max(c).text(seeds)));
-        cells.push(v.peak_input().text(seeds));
-        cells.push(v.rms_input().text(seeds));
-        cells.push(format!("{}/{seeds}", v.diverged()));
+        cells.extend((0..n).map(|c| v.tail_max(c).text()));
+        cells.push(v.peak_input().text());
+        cells.push(v.rms_input().text());
+        let runs = v.runs.len();
+        cells.push(if runs < seeds {
+            format!("{}/{runs} (seed-independent: one run)", v.diverged())
+        } else {
+            format!("{}/{runs}", v.diverged())
+        });
         cells
     }
 
@@ -197,10 +248,16 @@ impl Comparison {
                 self.declared
             );
         }
-        if !self.corners.is_empty() {
+        let _ = write!(
+            md,
+            " Cells: mean ± 95 % confidence interval over the seeds (Student's t); a run that does not depend on the seed (bit-identical on two seeds) is one run."
+        );
+        if self.outside_declared {
+            md.push_str(" The true delays lie outside the declared set: no worst declared condition is given for it.");
+        } else if !self.corners.is_empty() {
             let _ = write!(
                 md,
-                " Worst corner: the largest tail RMS (mean over the seeds) at the constant delays {}.",
+                " Worst declared: the largest tail RMS (mean over the seeds) over the scenario's own delays and the declared conditions {}.",
                 self.corners.join("; ")
             );
         }
@@ -240,6 +297,49 @@ impl Comparison {
         }
         for s in &self.skipped {
             let _ = write!(md, "\nSkipped `{}`: {}.\n", s.name, s.reason);
+        }
+        md.push_str(&self.margin_markdown());
+        md
+    }
+
+    /// The delay-margin tables (empty without curves): per delay, the tail RMS of every
+    /// channel at each offset, `*` where every channel stays within 2× of the variant's own
+    /// tail at δ = 0.
+    pub fn margin_markdown(&self) -> String {
+        let Some(m) = &self.delay_margin else {
+            return String::new();
+        };
+        let mut md = format!(
+            "\n### Delay margin\n\nTail RMS ({}) at constant delays δ samples from the estimates T̂1 = {}, T̂2 = {} (the other delay at its estimate); `*`: within 2× of the variant's own tail at δ = 0 in every channel.\n",
+            self.channels
+                .iter()
+                .map(|c| format!("e_{}", pretty(c)))
+                .collect::<Vec<_>>()
+                .join(" / "),
+            m.estimates.0,
+            m.estimates.1
+        );
+        for (which, offsets, curves) in [
+            ("T2 − T̂2", &m.input_offsets, &m.input),
+            ("T1 − T̂1", &m.state_offsets, &m.state),
+        ] {
+            let _ = write!(md, "\n| variant \\ {which} |");
+            for d in offsets.iter() {
+                let _ = write!(md, " {d:+} |");
+            }
+            let _ = writeln!(md, "\n|---|{}", "---|".repeat(offsets.len()));
+            for curve in curves.iter() {
+                let within = curve.within(offsets);
+                let _ = write!(md, "| {} |", curve.name);
+                for (row, ok) in curve.tail_rms.iter().zip(within) {
+                    let cells: Vec<String> = row
+                        .iter()
+                        .map(|x| x.map_or("diverged".into(), sci))
+                        .collect();
+                    let _ = write!(md, " {}{} |", cells.join(" / "), if ok { " *" } else { "" });
+                }
+                md.push('\n');
+            }
         }
         md
     }

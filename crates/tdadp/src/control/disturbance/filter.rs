@@ -1,5 +1,6 @@
-//! The identifier and resistance networks of the servo: what the nominal model misses in the
-//! one-step increment, learned online by a Kalman filter on the weights.
+//! The disturbance observer's filter (the servo's identifier and resistance networks): what
+//! the nominal model misses in the one-step increment, learned online by a Kalman filter on
+//! the weights.
 //!
 //! Per state channel c (v, ω) the one-step model residual of step k,
 //!
