@@ -5,7 +5,8 @@
 //! part plus an uncertain part that may vary with time inside known bounds (Section II of the
 //! paper). [`DelayLine`] keeps the history in a ring buffer sized once at set-up;
 //! [`DelaySchedule`] produces the delay to use at each step; [`DelayConfig`] is the
-//! `[plant.delay]` section of a scenario that sets both up.
+//! `[plant.delay]` section of a scenario that sets both up. [`declared_corner_square`] builds
+//! the deterministic profile that switches between the corners of a declared delay box.
 
 use crate::Real;
 use crate::config::NoSettings;
@@ -105,6 +106,9 @@ pub enum DelayShape {
     Jump,
     /// A rounded sinusoid between the bounds with a period of `hold_steps` samples.
     Sine,
+    /// A deterministic square wave: every `hold_steps` samples the delay switches to the bound
+    /// (lower or upper) of the next corner of a fixed order ([`DelaySchedule::square`]).
+    Square,
 }
 
 /// How long a profile holds a delay before it moves, samples (default 500).
@@ -135,6 +139,88 @@ impl Default for Period {
     }
 }
 
+/// One corner of the box of total delays `[T1 min, T1 max] × [T2 min, T2 max]`, named
+/// `"T1-T2"`: `"min-max"` holds the state delay T1 at its lower bound and the input delay T2
+/// at its upper bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Corner {
+    /// T1 = min, T2 = min.
+    #[serde(rename = "min-min")]
+    MinMin,
+    /// T1 = min, T2 = max.
+    #[serde(rename = "min-max")]
+    MinMax,
+    /// T1 = max, T2 = min.
+    #[serde(rename = "max-min")]
+    MaxMin,
+    /// T1 = max, T2 = max.
+    #[serde(rename = "max-max")]
+    MaxMax,
+}
+
+impl Corner {
+    /// The four corners in the default order of a square profile: one delay changes at each
+    /// switch (min-min → min-max → max-max → max-min → min-min …).
+    pub const CYCLE: [Corner; 4] = [
+        Corner::MinMin,
+        Corner::MinMax,
+        Corner::MaxMax,
+        Corner::MaxMin,
+    ];
+
+    /// Whether this corner holds the state delay T1 at its upper bound.
+    pub fn state_at_max(self) -> bool {
+        matches!(self, Corner::MaxMin | Corner::MaxMax)
+    }
+
+    /// Whether this corner holds the input delay T2 at its upper bound.
+    pub fn input_at_max(self) -> bool {
+        matches!(self, Corner::MinMax | Corner::MaxMax)
+    }
+}
+
+/// The most corners a square profile's `order` may list (its schedule keeps the order as a
+/// bit mask, so that a step allocates nothing).
+pub const MAX_SQUARE_CORNERS: usize = 16;
+
+/// The settings of a square profile: which corners, in which order, for how long.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Square {
+    /// Samples spent at each corner before the switch to the next (≥ 1; default 500). One cycle
+    /// through the order lasts `hold_steps × order.len()` samples.
+    pub hold_steps: usize,
+    /// The corners in the order they are visited, repeated cyclically (1 ..= 16 entries, a
+    /// corner may appear more than once; default [`Corner::CYCLE`]).
+    pub order: Vec<Corner>,
+}
+
+impl Default for Square {
+    fn default() -> Self {
+        Square {
+            hold_steps: 500,
+            order: Corner::CYCLE.to_vec(),
+        }
+    }
+}
+
+impl Square {
+    /// The order as a bit mask for one delay: bit `i` is set when corner `i` holds that delay
+    /// at its upper bound (`state`: T1, otherwise T2). Corners past [`MAX_SQUARE_CORNERS`]
+    /// (refused by the check) are ignored.
+    fn at_max_mask(&self, state: bool) -> u16 {
+        let order = self.order.iter().take(MAX_SQUARE_CORNERS);
+        order.enumerate().fold(0, |mask, (i, c)| {
+            let at_max = if state {
+                c.state_at_max()
+            } else {
+                c.input_at_max()
+            };
+            mask | (u16::from(at_max) << i)
+        })
+    }
+}
+
 kinded! {
     /// `profile` of `[plant.delay]`: how the uncertain parts of the true delays move inside
     /// their bounds. Seeded from the scenario seed.
@@ -149,6 +235,9 @@ kinded! {
         "jump" => Jump(Hold),
         /// A rounded sinusoid between the bounds with a period of `period_steps` samples.
         "sine" => Sine(Period),
+        /// Deterministic: the delays sit at one corner of their bounds for `hold_steps`
+        /// samples, then switch to the next corner of `order` (the seed plays no part).
+        "square" => Square(Square),
     }
 }
 
@@ -166,7 +255,64 @@ impl DelayProfile {
             DelayProfile::RandomWalk(h) => (DelayShape::RandomWalk, h.hold_steps),
             DelayProfile::Jump(h) => (DelayShape::Jump, h.hold_steps),
             DelayProfile::Sine(p) => (DelayShape::Sine, p.period_steps),
+            DelayProfile::Square(q) => (DelayShape::Square, q.hold_steps),
         }
+    }
+
+    /// Checks the profile's own settings; `section` is where it sits (`plant.delay` or
+    /// `tuning.declared_delay`), so that an error names the full key.
+    pub fn check(&self, section: &str) -> Result<(), ConfigError> {
+        let (shape, hold) = self.shape();
+        if hold == 0 {
+            let key = if shape == DelayShape::Sine {
+                "period_steps"
+            } else {
+                "hold_steps"
+            };
+            return Err(ConfigError::invalid(
+                format!("{section}.profile.{key}"),
+                0,
+                "≥ 1 sample",
+            ));
+        }
+        if let DelayProfile::Square(q) = self
+            && (q.order.is_empty() || q.order.len() > MAX_SQUARE_CORNERS)
+        {
+            return Err(ConfigError::invalid(
+                format!("{section}.profile.order"),
+                format!("{} corners", q.order.len()),
+                format!("1 ..= {MAX_SQUARE_CORNERS} corners such as \"min-max\""),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The square profile over the declared corners: `hold_steps` samples at each of the four
+/// corners of `declared`'s bounds in the order of [`Corner::CYCLE`], and everything else of
+/// `declared` (bounds, nominal parts, histories) kept. The worst case of a declared delay set
+/// runs this beside the four constant corners: it adds the switches between them, which no
+/// constant corner has. `hold_steps` must be ≥ 1 (as [`DelayConfig::check`] asks).
+///
+/// ```
+/// use tdadp::delay::{DelayConfig, declared_corner_square};
+/// let declared = DelayConfig { state_min: 16, state_max: 20, input_min: 10, input_max: 14,
+///                              ..DelayConfig::default() };
+/// let square = declared_corner_square(&declared, 250);
+/// let (mut t1, mut t2) = square.schedules(1, 2);
+/// let first: Vec<(usize, usize)> = (0..1000)
+///     .map(|_| (t1.next_delay(), t2.next_delay()))
+///     .step_by(250)
+///     .collect();
+/// assert_eq!(first, [(16, 10), (16, 14), (20, 14), (20, 10)]);
+/// ```
+pub fn declared_corner_square(declared: &DelayConfig, hold_steps: usize) -> DelayConfig {
+    DelayConfig {
+        profile: DelayProfile::Square(Square {
+            hold_steps,
+            order: Corner::CYCLE.to_vec(),
+        }),
+        ..declared.clone()
     }
 }
 
@@ -241,15 +387,7 @@ impl DelayConfig {
                 ));
             }
         }
-        let (shape, hold) = self.profile.shape();
-        if hold == 0 {
-            let key = if shape == DelayShape::Sine {
-                "plant.delay.profile.period_steps"
-            } else {
-                "plant.delay.profile.hold_steps"
-            };
-            return Err(ConfigError::invalid(key, 0, "≥ 1 sample"));
-        }
+        self.profile.check("plant.delay")?;
         for (key, history, len) in [
             ("plant.delay.state_history", &self.state_history, n),
             ("plant.delay.input_history", &self.input_history, m),
@@ -261,8 +399,28 @@ impl DelayConfig {
         Ok(())
     }
 
-    /// The schedules of the true state and input delays, seeded.
+    /// The schedules of the true state and input delays, seeded (a `square` profile ignores
+    /// the seeds).
     pub fn schedules(&self, state_seed: u64, input_seed: u64) -> (DelaySchedule, DelaySchedule) {
+        if let DelayProfile::Square(q) = &self.profile {
+            let len = q.order.len().clamp(1, MAX_SQUARE_CORNERS);
+            return (
+                DelaySchedule::square(
+                    self.state_min,
+                    self.state_max,
+                    q.hold_steps,
+                    q.at_max_mask(true),
+                    len,
+                ),
+                DelaySchedule::square(
+                    self.input_min,
+                    self.input_max,
+                    q.hold_steps,
+                    q.at_max_mask(false),
+                    len,
+                ),
+            );
+        }
         let (shape, hold) = self.profile.shape();
         (
             DelaySchedule::new(self.state_min, self.state_max, shape, hold, state_seed),
@@ -281,17 +439,23 @@ pub struct DelaySchedule {
     hold_steps: usize,
     current: usize,
     step: usize,
+    /// `Square`: bit `i` set when corner `i` of the order is at `max`.
+    square_at_max: u16,
+    /// `Square`: the number of corners in the order (≥ 1).
+    square_len: usize,
     rng: ChaCha8Rng,
 }
 
 impl DelaySchedule {
     /// A schedule for a total delay bounded by `min ..= max` samples (already validated:
-    /// `min <= max`, `hold_steps >= 1`), seeded for reproducibility.
+    /// `min <= max`, `hold_steps >= 1`), seeded for reproducibility. `DelayShape::Square`
+    /// needs its order of corners: build it with [`DelaySchedule::square`] (here it stays at
+    /// `min`).
     pub fn new(min: usize, max: usize, profile: DelayShape, hold_steps: usize, seed: u64) -> Self {
         debug_assert!(min <= max && hold_steps >= 1);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let current = match profile {
-            DelayShape::Constant => min,
+            DelayShape::Constant | DelayShape::Square => min,
             DelayShape::RandomWalk | DelayShape::Sine => (min + max) / 2,
             DelayShape::Jump => rng.random_range(min..=max),
         };
@@ -302,8 +466,22 @@ impl DelaySchedule {
             hold_steps,
             current,
             step: 0,
+            square_at_max: 0,
+            square_len: 1,
             rng,
         }
+    }
+
+    /// A square wave over a cyclic order of `len` corners (1 ..= [`MAX_SQUARE_CORNERS`]): the
+    /// delay is `max` during the `hold_steps` samples of corner `i` when bit `i` of `at_max` is
+    /// set, `min` otherwise. Deterministic (no seed).
+    pub fn square(min: usize, max: usize, hold_steps: usize, at_max: u16, len: usize) -> Self {
+        debug_assert!((1..=MAX_SQUARE_CORNERS).contains(&len));
+        let mut s = Self::new(min, max, DelayShape::Square, hold_steps, 0);
+        s.square_at_max = at_max;
+        s.square_len = len.clamp(1, MAX_SQUARE_CORNERS);
+        s.current = if at_max & 1 == 1 { max } else { min };
+        s
     }
 
     /// A constant delay of `d` samples.
@@ -333,6 +511,14 @@ impl DelaySchedule {
                     next.clamp(self.min as i64, self.max as i64) as usize
                 }
                 DelayShape::Sine => self.current,
+                DelayShape::Square => {
+                    let corner = (k / self.hold_steps) % self.square_len;
+                    if (self.square_at_max >> corner) & 1 == 1 {
+                        self.max
+                    } else {
+                        self.min
+                    }
+                }
             };
         }
         if self.profile == DelayShape::Sine {
@@ -399,6 +585,128 @@ mod tests {
                 assert_eq!(w[0], w[1], "changed inside a hold period at {k}");
             }
         }
+    }
+
+    fn square(hold_steps: usize, order: &[Corner]) -> DelayConfig {
+        DelayConfig {
+            state_nominal: 15,
+            state_min: 16,
+            state_max: 20,
+            input_nominal: 10,
+            input_min: 10,
+            input_max: 14,
+            profile: DelayProfile::Square(Square {
+                hold_steps,
+                order: order.to_vec(),
+            }),
+            ..DelayConfig::default()
+        }
+    }
+
+    fn pairs(config: &DelayConfig, seeds: (u64, u64), steps: usize) -> Vec<(usize, usize)> {
+        let (mut t1, mut t2) = config.schedules(seeds.0, seeds.1);
+        (0..steps)
+            .map(|_| (t1.next_delay(), t2.next_delay()))
+            .collect()
+    }
+
+    #[test]
+    fn square_profile_holds_each_corner_of_its_order_for_hold_steps_samples() {
+        use Corner::*;
+        // (hold, order): the default cycle, a repeated corner, a single corner, odd holds.
+        for (hold, order) in [
+            (500, Corner::CYCLE.to_vec()),
+            (1, Corner::CYCLE.to_vec()),
+            (7, vec![MaxMax, MinMin, MaxMax, MinMax, MaxMin]),
+            (3, vec![MaxMin]),
+        ] {
+            let config = square(hold, &order);
+            config.check(2, 2).unwrap();
+            let cycles = 3;
+            let v = pairs(&config, (1, 2), hold * order.len() * cycles);
+            // Expected: corner i of the order during samples [i·hold, (i + 1)·hold) of each
+            // cycle, its bounds read off the declared box (T1 ∈ {16, 20}, T2 ∈ {10, 14}).
+            for (k, &(t1, t2)) in v.iter().enumerate() {
+                let c = order[(k / hold) % order.len()];
+                let want = (
+                    if c.state_at_max() { 20 } else { 16 },
+                    if c.input_at_max() { 14 } else { 10 },
+                );
+                assert_eq!((t1, t2), want, "hold {hold}, order {order:?}, k = {k}");
+            }
+            // The runs: every run of equal pairs is a whole number of holds long (adjacent
+            // equal corners merge), and over whole cycles each corner gets hold × its count.
+            for c in Corner::CYCLE {
+                let want = (
+                    if c.state_at_max() { 20 } else { 16 },
+                    if c.input_at_max() { 14 } else { 10 },
+                );
+                let samples = v.iter().filter(|&&p| p == want).count();
+                let count = order.iter().filter(|&&o| o == c).count();
+                assert_eq!(samples, hold * count * cycles, "{c:?} in {order:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn square_profile_is_the_same_for_every_seed_and_stays_in_its_bounds() {
+        let config = square(5, &Corner::CYCLE);
+        let reference = pairs(&config, (0, 0), 2000);
+        for seeds in [(1, 2), (42, 43), (u64::MAX, 7), (1001, 1001)] {
+            assert_eq!(pairs(&config, seeds, 2000), reference, "seeds {seeds:?}");
+        }
+        for &(t1, t2) in &reference {
+            assert!((16..=20).contains(&t1) && (10..=14).contains(&t2));
+        }
+        // Only the bounds themselves are ever used (a square wave has no interior values).
+        assert!(
+            reference
+                .iter()
+                .all(|&(t1, t2)| (t1 == 16 || t1 == 20) && (t2 == 10 || t2 == 14))
+        );
+    }
+
+    #[test]
+    fn declared_corner_square_visits_the_four_corners_of_the_declared_box() {
+        let declared = DelayConfig {
+            state_min: 3,
+            state_max: 9,
+            input_min: 2,
+            input_max: 4,
+            profile: DelayProfile::RandomWalk(Hold { hold_steps: 50 }),
+            state_history: Some(vec![1.0, 2.0]),
+            ..DelayConfig::default()
+        };
+        let sq = declared_corner_square(&declared, 11);
+        sq.check(2, 2).unwrap();
+        assert_eq!(sq.state_history, declared.state_history);
+        let v = pairs(&sq, (5, 6), 44);
+        assert_eq!(
+            [v[0], v[11], v[22], v[33]],
+            [(3, 2), (3, 4), (9, 4), (9, 2)],
+            "the order of Corner::CYCLE"
+        );
+        assert!(v.chunks(11).all(|c| c.iter().all(|&p| p == c[0])));
+    }
+
+    #[test]
+    fn bad_square_settings_name_their_key() {
+        let msg = |c: DelayConfig| c.check(2, 2).unwrap_err().to_string();
+        let m = msg(square(0, &Corner::CYCLE));
+        assert!(
+            m.contains("plant.delay.profile.hold_steps") && m.contains("≥ 1"),
+            "{m}"
+        );
+        let m = msg(square(5, &[]));
+        assert!(
+            m.contains("plant.delay.profile.order") && m.contains("1 ..= 16"),
+            "{m}"
+        );
+        let m = msg(square(5, &[Corner::MinMax; MAX_SQUARE_CORNERS + 1]));
+        assert!(
+            m.contains("plant.delay.profile.order") && m.contains("17"),
+            "{m}"
+        );
     }
 
     #[test]

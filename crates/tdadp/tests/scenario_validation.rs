@@ -98,6 +98,50 @@ fn every_out_of_range_or_mistyped_value_names_its_key() {
 }
 
 #[test]
+fn bad_square_delay_profiles_name_their_key() {
+    // (profile, key the message must name, text it must contain)
+    let cases: &[(&str, &str, &str)] = &[
+        (
+            "{ kind = \"square\", hold_steps = 0 }",
+            "plant.delay.profile.hold_steps",
+            "≥ 1",
+        ),
+        (
+            "{ kind = \"square\", order = [] }",
+            "plant.delay.profile.order",
+            "1 ..= 16",
+        ),
+        (
+            "{ kind = \"square\", order = [\"min-max\", \"mid-max\"] }",
+            "plant.delay.profile.order",
+            "mid-max",
+        ),
+        (
+            "{ kind = \"square\", period_steps = 5 }",
+            "plant.delay.profile",
+            "period_steps",
+        ),
+    ];
+    for (profile, key, hint) in cases {
+        let msg = error_with(&paper(), "plant.delay.profile", profile);
+        assert!(
+            msg.contains(key) && msg.contains(hint) && !msg.contains('\n'),
+            "{profile}: {msg}"
+        );
+    }
+    // The declared delays of [tuning] are checked the same way, under their own key.
+    let msg = error_with(
+        &paper(),
+        "tuning.declared_delay",
+        "{ state_min = 16, state_max = 20, input_min = 10, input_max = 14, profile = { kind = \"square\", hold_steps = 0 } }",
+    );
+    assert!(
+        msg.contains("tuning.declared_delay.profile.hold_steps"),
+        "{msg}"
+    );
+}
+
+#[test]
 fn constant_delay_profile_needs_equal_bounds() {
     let msg = error_with(&paper(), "plant.delay.profile", "\"constant\"");
     assert!(

@@ -103,6 +103,7 @@ impl TuningConfig {
                     ));
                 }
             }
+            d.profile.check("tuning.declared_delay")?;
         }
         Ok(())
     }
