@@ -26,6 +26,8 @@ pub struct Settings {
     pub variants: Option<Vec<String>>,
     /// The delay-margin curves.
     pub delay_margin: bool,
+    /// The `-dob` baselines on a scenario whose controller is not the servo.
+    pub observer_baselines: bool,
     /// Steps of the evaluation runs.
     pub steps: Option<usize>,
 }
@@ -70,6 +72,7 @@ pub fn compare(
         corners: settings.corners,
         only: settings.variants,
         delay_margin: settings.delay_margin,
+        observer_baselines: settings.observer_baselines,
         steps: settings.steps,
         ..CompareOptions::default()
     };

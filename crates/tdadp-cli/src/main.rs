@@ -119,6 +119,10 @@ enum Command {
         /// δ = −4 … 4): a table in compare.md and delay_margin.png.
         #[arg(long)]
         delay_margin: bool,
+        /// Also tune and run the `-dob` baselines (the servo's disturbance observer and lug
+        /// model: its same-knowledge counterparts; always in on a servo scenario).
+        #[arg(long)]
+        observer_baselines: bool,
         /// Steps of every evaluation run (default: the scenario's; the baselines are tuned
         /// on the scenario's own length).
         #[arg(long, value_name = "N")]
@@ -346,6 +350,7 @@ fn main() -> ExitCode {
             no_corners,
             variants,
             delay_margin,
+            observer_baselines,
             steps,
             force,
         } => compare::compare(
@@ -359,6 +364,7 @@ fn main() -> ExitCode {
                 corners: !no_corners,
                 variants,
                 delay_margin,
+                observer_baselines,
                 steps,
             },
             force,

@@ -91,7 +91,9 @@ against `adp-servo-frozen`. `pid` / `pid-preview` the PID with nominal feedforwa
 previewing the reference by T̂2); `smith-pi` the Smith-predictor PI; `lqi` the LQ servo;
 `smith-pi-dob` / `lqi-dob` the same with the servo's disturbance observer (bias and lug ripple
 with preview, the same settings), tuned by the same protocol: the baselines with the servo's
-disturbance knowledge; `feedforward-only` the nominal feedforward without feedback.
+disturbance knowledge, in the tables of the servo presets (`paper-servo`; elsewhere
+`tdadp compare NAME --observer-baselines`); `feedforward-only` the nominal feedforward without
+feedback.
 ";
 
 /// One scenario's comparison with the line that reproduces it.

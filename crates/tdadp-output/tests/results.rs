@@ -150,3 +150,54 @@ fn tuned_baselines_stay_within_twice_their_headline_at_every_constant_delay_of_p
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// The tuned `lqi` and `lqi-dob` of `paper-servo` (stored tunings; `paper`'s bench) on
+/// `paper`'s plant with the lug ripple as it is (A_RC = 0.01) or switched off: tail RMS
+/// [e_v, e_ω] per variant.
+fn lqi_with_and_without_the_observer(ripple: &str) -> Vec<(String, [f64; 2])> {
+    let (_, _, steps) = printed("paper-servo");
+    let c = compared("paper-servo", 1, steps, vec!["lqi".into(), "lqi-dob".into()]);
+    let base = presets::load("paper").unwrap();
+    c.tuning
+        .iter()
+        .map(|record| {
+            let t = &record.tuned;
+            let table = Bench::new(&t.protocol, &base).controller_table(&t.family, t.a, t.rho);
+            let mut s = base.clone();
+            s.steps = steps.unwrap_or(base.steps);
+            let checked = s
+                .with_overrides(&[
+                    ("controller".into(), table),
+                    (
+                        "plant.soil.lug_ripple".into(),
+                        tdadp::scenario::parse_override_value(ripple),
+                    ),
+                ])
+                .and_then(|s| s.check())
+                .unwrap();
+            let out = run(&checked, &ControllerSource::Scenario, &RunOptions::default()).unwrap();
+            let tail = |ch: usize| out.summary.tail_rms[ch].expect("diverged");
+            (t.name.clone(), [tail(0), tail(1)])
+        })
+        .collect()
+}
+
+/// The fair-tables issue's check of the shared observer: with the ripple off, `lqi-dob`'s ω is
+/// within 2× of `lqi`'s (the observer costs little when there is nothing to observe); with the
+/// ripple on, at most 0.1× (told N and the lug phases, it cancels the ripple `lqi` cannot see).
+#[test]
+fn the_observer_costs_little_without_a_ripple_and_cancels_it_when_there_is_one() {
+    let omega = |rows: &[(String, [f64; 2])], name: &str| {
+        rows.iter().find(|r| r.0 == name).unwrap().1[1]
+    };
+    let off = lqi_with_and_without_the_observer("0.0");
+    assert!(
+        omega(&off, "lqi-dob") <= 2.0 * omega(&off, "lqi"),
+        "ripple off: {off:?}"
+    );
+    let on = lqi_with_and_without_the_observer("0.01");
+    assert!(
+        omega(&on, "lqi-dob") <= 0.1 * omega(&on, "lqi"),
+        "ripple on: {on:?}"
+    );
+}

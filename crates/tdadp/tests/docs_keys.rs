@@ -83,3 +83,41 @@ fn every_key_of_the_wmr_baselines_is_documented() {
         }
     }
 }
+
+#[test]
+fn every_key_of_the_disturbance_observer_is_documented() {
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/scenario.md"
+    ))
+    .unwrap();
+    let heading = "## `[controller.disturbance_observer]`";
+    let start = doc.find(heading).expect("the observer's section");
+    let section = &doc[start..];
+    let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
+    for kind in ["pid", "smith-pi", "lqi"] {
+        let controller = format!(
+            "{{ kind = \"{kind}\", disturbance_observer = {{ identifier_delay_uncertainty = 2, saturation_holdoff = 34 }} }}"
+        );
+        let s = presets::find("paper-pid")
+            .unwrap()
+            .load_with(&[(
+                "controller".to_string(),
+                tdadp::scenario::parse_override_value(&controller),
+            )])
+            .unwrap();
+        let table: toml::Table = s.to_toml().parse().unwrap();
+        let observer = table["controller"]["disturbance_observer"]
+            .as_table()
+            .unwrap();
+        let mut keys = Vec::new();
+        leaf_keys(observer, &mut keys);
+        assert!(keys.len() > 10, "{kind}: {keys:?}");
+        for k in keys {
+            assert!(
+                section.contains(&format!("| `{k}` |")),
+                "{kind}: observer key `{k}` is not in docs/scenario.md's observer section"
+            );
+        }
+    }
+}

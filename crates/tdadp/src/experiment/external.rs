@@ -48,8 +48,10 @@ pub fn plan(
 ) -> Result<EvaluationPlan, ConfigError> {
     let s = checked.scenario();
     let seeds = compare::evaluation_seeds(s, seeds)?;
-    let corners = if corners {
-        Bench::new(&Protocol::default(), s).corners()
+    // As the comparison has them: none when the true delays lie outside the declared set.
+    let bench = Bench::new(&Protocol::default(), s);
+    let corners = if corners && crate::experiment::tuning::inside(&s.delay, bench.declared()) {
+        bench.corners()
     } else {
         Vec::new()
     };

@@ -240,6 +240,10 @@ pub fn conditions(declared: &DelayConfig) -> Vec<Condition> {
     out
 }
 
+/// Samples the square declared condition holds each corner (0.5 s at 1 kHz: after each jump
+/// the loop has time to settle, and a 25 s tail sees 12 cycles).
+pub const SQUARE_HOLD_STEPS: usize = 500;
+
 /// Whether the true delays `truth` lie inside the declared bounds `declared` (both delays,
 /// every value they can take).
 pub fn inside(truth: &DelayConfig, declared: &DelayConfig) -> bool {
@@ -410,13 +414,26 @@ impl Bench {
         self.runs.iter().map(Vec::len).sum()
     }
 
-    /// The constant-delay corners among the conditions (the profile left out).
+    /// The declared conditions a comparison evaluates beside the scenario's own delays: the
+    /// constant-delay corners among the objective's conditions (the profile left out) and,
+    /// where a bound varies, the square profile that switches between the four corners every
+    /// [`SQUARE_HOLD_STEPS`] samples (a predictor's hardest member of the declared set: the
+    /// largest delay jumps it allows). The tuning's objective keeps the corners and the profile.
     pub fn corners(&self) -> Vec<Condition> {
-        self.conditions
+        let mut out: Vec<Condition> = self
+            .conditions
             .iter()
             .filter(|c| matches!(c.delay.profile, DelayProfile::Constant(_)))
             .cloned()
-            .collect()
+            .collect();
+        let d = &self.declared;
+        if d.state_min != d.state_max || d.input_min != d.input_max {
+            out.push(Condition {
+                label: format!("square every {SQUARE_HOLD_STEPS} samples"),
+                delay: crate::delay::declared_corner_square(d, SQUARE_HOLD_STEPS),
+            });
+        }
+        out
     }
 
     /// The `[controller]` table of `family` at (a, ρ), with the scenario's nominal model.

@@ -206,8 +206,9 @@ pub(super) const BASELINES: [&str; 7] = [
     "feedforward-only",
 ];
 
-/// The catalogue for `scenario`.
-pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
+/// The catalogue for `scenario`; the `-dob` baselines with `observer_baselines` or when the
+/// scenario's controller is the servo (its same-knowledge counterparts).
+pub(super) fn catalogue(scenario: &Scenario, observer_baselines: bool) -> Catalogue {
     let (n, _) = scenario.plant.dims();
     let mut c = Catalogue {
         adp: Vec::new(),
@@ -268,7 +269,13 @@ pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
     let declared = scenario.tuning.declared(&scenario.delay);
     let estimate = (declared.input_min + declared.input_max) / 2;
     let observer = same_observer(scenario, &declared);
-    let tuned = vec![
+    let observer_baselines = observer_baselines
+        || scenario
+            .controller
+            .as_any()
+            .downcast_ref::<ServoConfig>()
+            .is_some();
+    let mut tuned = vec![
         ("pid".into(), Family::Pid { preview_steps: 0 }),
         (
             "pid-preview".into(),
@@ -290,21 +297,23 @@ pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
                 observer: None,
             },
         ),
-        (
+    ];
+    if observer_baselines {
+        tuned.push((
             "smith-pi-dob".into(),
             Family::SmithPi {
                 input_delay_estimate: estimate,
                 observer: Some(observer.clone()),
             },
-        ),
-        (
+        ));
+        tuned.push((
             "lqi-dob".into(),
             Family::Lqi {
                 input_delay_estimate: estimate,
                 observer: Some(observer),
             },
-        ),
-    ];
+        ));
+    }
     // A registry without a baseline's kind (a custom registry) skips that baseline.
     for (name, family) in tuned {
         if scenario.registry.controller(family.kind()).is_some() {

@@ -203,6 +203,10 @@ pub struct CompareOptions {
     pub only: Option<Vec<String>>,
     /// Also run the delay-margin curves ([`margin`]).
     pub delay_margin: bool,
+    /// Add the `-dob` baselines (`smith-pi-dob`, `lqi-dob`: the servo's disturbance observer
+    /// and lug model) to a scenario whose controller is not the servo (on a servo scenario they
+    /// are always in).
+    pub observer_baselines: bool,
     /// Steps of every evaluation run (None: the scenario's); the tuning keeps the scenario's
     /// own length (its stored tunings stay valid), so longer evaluations score the same gains.
     pub steps: Option<usize>,
@@ -219,6 +223,7 @@ impl Default for CompareOptions {
             corners: true,
             only: None,
             delay_margin: false,
+            observer_baselines: false,
             steps: None,
         }
     }
@@ -502,7 +507,7 @@ pub fn compare_with_progress(
 ) -> Result<Comparison, ConfigError> {
     let scenario = checked.scenario();
     let seeds = evaluation_seeds(scenario, options.seeds)?;
-    let cat = catalogue::catalogue(scenario);
+    let cat = catalogue::catalogue(scenario, options.observer_baselines);
     let bench = Bench::new(&Protocol::default(), scenario);
     let families: Vec<(String, Family)> = cat
         .tuned

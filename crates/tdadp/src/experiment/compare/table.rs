@@ -370,3 +370,102 @@ impl Comparison {
         md
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::ModelKnowledge;
+    use crate::experiment::RunSummary;
+    use crate::sim::Termination;
+
+    fn summary(v: Real) -> RunSummary {
+        RunSummary {
+            termination: Termination::Completed { steps: 10 },
+            channels: vec!["v".into()],
+            tail_rms: vec![Some(v)],
+            tail_max: vec![Some(v)],
+            rms: vec![v],
+            iae: vec![v],
+            peak_input: 1.0,
+            rms_input: 1.0,
+        }
+    }
+
+    fn variant(name: &str, tails: &[Real]) -> VariantResult {
+        VariantResult {
+            name: name.into(),
+            family: "baseline".into(),
+            learning: "–".into(),
+            knowledge: ModelKnowledge::Nominal,
+            lug_model: None,
+            runs: tails.iter().map(|&v| summary(v)).collect(),
+            corner_runs: Vec::new(),
+            recorded: Vec::new(),
+        }
+    }
+
+    fn comparison(variants: Vec<VariantResult>) -> Comparison {
+        Comparison {
+            scenario: "s".into(),
+            steps: 10,
+            seeds: vec![1, 2, 3],
+            tuning_seeds: Vec::new(),
+            declared: String::new(),
+            corners: Vec::new(),
+            outside_declared: false,
+            channels: vec!["v".into()],
+            units: vec!["m/s".into()],
+            input_unit: "N·m".into(),
+            variants,
+            skipped: Vec::new(),
+            tuning: Vec::new(),
+            delay_margin: None,
+        }
+    }
+
+    #[test]
+    fn the_interval_is_students_t() {
+        // [1, 2, 3]: mean 2, s = 1, t_{0.975, 2} = 4.303: half-width 4.303 / √3.
+        let s = super::super::Stat::of([1.0, 2.0, 3.0].into_iter().map(Some));
+        assert_eq!(s.n, 3);
+        assert!((s.ci95.unwrap() - 4.303 / 3f64.sqrt()).abs() < 1e-12);
+        // One value: no interval, the value alone.
+        let one = super::super::Stat::of([5.0].into_iter().map(Some));
+        assert_eq!((one.ci95, one.text()), (None, "5.00e0".to_string()));
+        // Beyond the table the expansion continues it: t_{0.975, 30} = 2.042, t_∞ = 1.960.
+        let t = super::super::student_t95;
+        assert!((t(31) - 2.040).abs() < 2e-3 && t(31) < t(30));
+        assert!((t(100_000) - 1.960).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_winner_only_where_the_intervals_do_not_overlap() {
+        // a: 1.0 ± 0.25; b: 1.5 ± 0.25 (t 4.303 · 0.1 / √3 each): clear of each other.
+        let clear = comparison(vec![
+            variant("b", &[1.4, 1.5, 1.6]),
+            variant("a", &[0.9, 1.0, 1.1]),
+        ]);
+        match clear.channel_verdict(0) {
+            Verdict::Winner { name, second, .. } => {
+                assert_eq!(name, "a");
+                assert_eq!(second.unwrap().0, "b");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(clear.verdict().contains("`a` wins"), "{}", clear.verdict());
+        // b: 1.2 ± 0.25 overlaps a's interval: a tie, however far apart the means.
+        let close = comparison(vec![
+            variant("a", &[0.9, 1.0, 1.1]),
+            variant("b", &[1.1, 1.2, 1.3]),
+            variant("c", &[5.0, 5.0, 5.0]),
+        ]);
+        match close.channel_verdict(0) {
+            Verdict::Tie { names } => {
+                let who: Vec<&str> = names.iter().map(|n| n.0.as_str()).collect();
+                assert_eq!(who, ["a", "b"]);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(close.verdict().contains("tie"), "{}", close.verdict());
+    }
+}
