@@ -3,12 +3,15 @@
 //! Per wheel side i (1 = left, 2 = right), with the smooth sign `sgn_ε(x) = tanh(x / ε)`:
 //!
 //! ```text
-//! T_De,i = r_s · F_N,i · [ R_C0 + k_RC · s_i + A_RC · cos(N_lug (ϑ_i − ξ0,i)) ] · sgn_ε(v_i)
+//! T_De,i = r_s · F_N,i · [ R_C0 + k_RC · s_i + A_RC · L(N_lug (ϑ_i − ξ0,i)) ] · sgn_ε(v_i)
+//! L(φ)   = cos φ + Σ_{n=2}^{1+H} a_n cos(n φ)
 //! F_N,i  = m g cos θ / 2,        v_1,2 = v ∓ d ω
 //! ```
 //!
 //! `R_C(s) = R_C0 + k_RC s` is a dimensionless resistance coefficient, linear in the slip s;
-//! the cosine is the ripple each time a lug enters the soil. The paper prints the coefficient
+//! L is the ripple each time a lug enters the soil: the paper's cosine, plus optional higher
+//! harmonics of the lug-passing frequency with relative amplitudes a_2, a_3, …
+//! (`lug_harmonics`, none by default, so that L = cos φ as in the paper). The paper prints the coefficient
 //! without a sign; the smooth sign makes the resistance oppose each side's motion and vanish at
 //! rest, so that a resting robot is not pushed backwards by the soil (see `docs/model.md`).
 
@@ -29,6 +32,11 @@ pub struct Soil {
     pub lug_ripple: Real,
     /// N_lug: number of lugs per wheel (default 15).
     pub lug_count: u32,
+    /// a_2, a_3, …: amplitudes of the 2nd, 3rd, … harmonics of the lug ripple relative to
+    /// A_RC (each in [−1, 1], at most [`MAX_LUG_HARMONICS`]; default none: the paper's pure
+    /// cosine). Left out of the resolved scenario when empty.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub lug_harmonics: Vec<Real>,
     /// ξ0,i: lug phase offset of the left and right wheel, rad (default [0, π/15]).
     pub lug_phase_offset_rad: [Real; 2],
     /// How the lug phase ϑ_i advances: `paper` (ϑ = kT, the paper's Section V) or `wheel`
@@ -45,6 +53,9 @@ pub struct Soil {
     )]
     pub change: Option<SoilChange>,
 }
+
+/// The most higher harmonics `lug_harmonics` may list (the 2nd to the 9th).
+pub const MAX_LUG_HARMONICS: usize = 8;
 
 /// `[plant.soil.change]`: from `time_s` on, k_RC is `k_rc`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -63,6 +74,7 @@ impl Default for Soil {
             k_rc: 0.064,
             lug_ripple: 0.01,
             lug_count: 15,
+            lug_harmonics: Vec::new(),
             lug_phase_offset_rad: [0.0, std::f64::consts::PI / 15.0],
             lug_phase: LugPhase::Paper,
             slip: 0.1,
@@ -97,6 +109,24 @@ impl Soil {
         non_negative(&key("rc0"), self.rc0)?;
         non_negative(&key("k_rc"), self.k_rc)?;
         non_negative(&key("lug_ripple"), self.lug_ripple)?;
+        if self.lug_harmonics.len() > MAX_LUG_HARMONICS {
+            return Err(ConfigError::invalid(
+                key("lug_harmonics"),
+                format!("{} values", self.lug_harmonics.len()),
+                format!("at most {MAX_LUG_HARMONICS} (the 2nd to the 9th harmonic)"),
+            ));
+        }
+        for (i, &a) in self.lug_harmonics.iter().enumerate() {
+            let k = format!("{prefix}.lug_harmonics[{i}]");
+            finite(&k, a)?;
+            if a.abs() > 1.0 {
+                return Err(ConfigError::invalid(
+                    k,
+                    a,
+                    "a relative amplitude in [−1, 1] (a fraction of lug_ripple)",
+                ));
+            }
+        }
         all_finite(&key("lug_phase_offset_rad"), &self.lug_phase_offset_rad)?;
         non_negative(&key("slip"), self.slip)?;
         if self.slip >= 1.0 {
@@ -114,13 +144,16 @@ impl Soil {
         Ok(())
     }
 
-    /// The resistance coefficient R_C0 + k_RC s + A_RC cos(N_lug (ϑ − ξ0)) at time `t_s` for
-    /// wheel side `side` (0 or 1) with lug phase `lug_phase_rad`.
+    /// The resistance coefficient R_C0 + k_RC s + A_RC L(N_lug (ϑ − ξ0)) at time `t_s` for
+    /// wheel side `side` (0 or 1) with lug phase `lug_phase_rad` (the module's equation; with
+    /// no `lug_harmonics` L is the cosine alone, computed exactly as the paper's term).
     pub fn coefficient(&self, t_s: Real, side: usize, lug_phase_rad: Real) -> Real {
-        let ripple = self.lug_ripple
-            * (Real::from(self.lug_count) * (lug_phase_rad - self.lug_phase_offset_rad[side]))
-                .cos();
-        self.rc0 + self.k_rc_at(t_s) * self.slip + ripple
+        let phase = Real::from(self.lug_count) * (lug_phase_rad - self.lug_phase_offset_rad[side]);
+        let mut shape = phase.cos();
+        for (i, &a) in self.lug_harmonics.iter().enumerate() {
+            shape += a * ((i + 2) as Real * phase).cos();
+        }
+        self.rc0 + self.k_rc_at(t_s) * self.slip + self.lug_ripple * shape
     }
 
     /// The smooth sign `tanh(v / ε)` applied to a wheel-side speed.
