@@ -464,6 +464,7 @@ fn compare_writes_a_table_with_every_variant() {
         "adp-identifier-only",
         "adp-no-delay-comp",
         "adp-servo",
+        "adp-servo-observer",
         "adp-servo-frozen",
         "pid",
         "pid-preview",
@@ -475,7 +476,7 @@ fn compare_writes_a_table_with_every_variant() {
     }
     for needle in [
         "**Verdict.**",
-        "worst corner e_v",
+        "worst declared e_v",
         "Ranking by mean tail RMS",
         "tuned now",
     ] {
@@ -486,9 +487,11 @@ fn compare_writes_a_table_with_every_variant() {
     )
     .unwrap();
     assert_eq!(doc["comparison"]["seeds"].as_array().unwrap().len(), 2);
-    // 9 tracker variants, the servo learning and frozen, 4 tuned baselines, the feedforward.
-    assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 16);
-    assert_eq!(doc["comparison"]["corners"].as_array().unwrap().len(), 4);
+    // 9 tracker variants, the servo's three twins, 4 tuned baselines (the `-dob` ones are for
+    // servo scenarios), the feedforward.
+    assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 17);
+    // The four constant corners and the square profile between them.
+    assert_eq!(doc["comparison"]["corners"].as_array().unwrap().len(), 5);
     assert!(doc["schema_version"].is_number());
     for f in [
         "compare.md",

@@ -202,7 +202,8 @@ def test_evaluate_puts_a_python_policy_into_the_table_of_compare():
     runs = c.runs()
     assert runs["mine"] == runs["adp"]
     assert c.corner_runs()["mine"] == c.corner_runs()["adp"]
-    assert len(c.corner_runs()["mine"]) == 4
+    # The four constant corners and the square profile between them.
+    assert len(c.corner_runs()["mine"]) == 5
     assert "mine" in c.markdown()
 
 
