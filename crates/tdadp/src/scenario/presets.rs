@@ -25,7 +25,17 @@ pub enum Source {
         /// The robustness preset whose overrides it takes.
         of: &'static str,
     },
+    /// The same as [`Source::Servo`] with the physical lug phase (`plant.soil.lug_phase =
+    /// "wheel"`, the integrated rolling angle) instead of the paper's clock kT.
+    ServoWheel {
+        /// The robustness preset whose overrides it takes.
+        of: &'static str,
+    },
 }
+
+/// What the `-servo-wheel` presets change on `paper-servo` besides their robustness
+/// preset's overrides.
+const WHEEL: &[(&str, &str)] = &[("plant.soil.lug_phase", "\"wheel\"")];
 
 /// A built-in scenario.
 #[derive(Debug, Clone, Copy)]
@@ -281,6 +291,91 @@ pub const PRESETS: &[Preset] = &[
         source: Source::Servo { of: "paper-noise" },
     },
     Preset {
+        name: "paper-servo-wheel",
+        summary: "paper-servo with the physical lug phase (lug_phase = \"wheel\": the integrated rolling angle, not the clock kT): the headline",
+        source: Source::ServoWheel { of: "paper" },
+    },
+    Preset {
+        name: "paper-servo-wheel-harmonics",
+        summary: "paper-servo-wheel with a non-sinusoidal lug ripple: 2nd and 3rd harmonics at 0.3 and 0.15 of the first, which the servo's ripple model does not have",
+        source: Source::Derived {
+            base: "paper-servo",
+            overrides: &[
+                ("name", "\"paper-servo-wheel-harmonics\""),
+                ("plant.soil.lug_phase", "\"wheel\""),
+                // A lug bites fast and releases slowly: between a sawtooth's 1/n (0.5, 0.33)
+                // and a smooth pulse's 1/n² (0.25, 0.11); docs/model.md §3.
+                ("plant.soil.lug_harmonics", "[0.3, 0.15]"),
+            ],
+        },
+    },
+    Preset {
+        name: "paper-mismatch-servo-wheel",
+        summary: "paper-mismatch-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel {
+            of: "paper-mismatch",
+        },
+    },
+    Preset {
+        name: "paper-fast-delays-servo-wheel",
+        summary: "paper-fast-delays-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel {
+            of: "paper-fast-delays",
+        },
+    },
+    Preset {
+        name: "paper-hill-servo-wheel",
+        summary: "paper-hill-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel { of: "paper-hill" },
+    },
+    Preset {
+        name: "paper-soil-change-servo-wheel",
+        summary: "paper-soil-change-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel {
+            of: "paper-soil-change",
+        },
+    },
+    Preset {
+        name: "paper-2x-delays-servo-wheel",
+        summary: "paper-2x-delays-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel {
+            of: "paper-2x-delays",
+        },
+    },
+    Preset {
+        name: "paper-3x-delays-servo-wheel",
+        summary: "paper-3x-delays-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel {
+            of: "paper-3x-delays",
+        },
+    },
+    Preset {
+        name: "paper-model-error-servo-wheel",
+        summary: "paper-model-error-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel {
+            of: "paper-model-error",
+        },
+    },
+    Preset {
+        name: "paper-delay-over-servo-wheel",
+        summary: "paper-delay-over-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel {
+            of: "paper-delay-over",
+        },
+    },
+    Preset {
+        name: "paper-delay-under-servo-wheel",
+        summary: "paper-delay-under-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel {
+            of: "paper-delay-under",
+        },
+    },
+    Preset {
+        name: "paper-noise-servo-wheel",
+        summary: "paper-noise-servo with the physical lug phase (lug_phase = \"wheel\")",
+        source: Source::ServoWheel { of: "paper-noise" },
+    },
+    Preset {
         name: "open-loop",
         summary: "Model validation: the WMR under a torque schedule, no feedback",
         source: Source::File(include_str!("../../presets/open-loop.toml")),
@@ -324,6 +419,14 @@ pub fn servo_variant(name: &str) -> Option<&'static Preset> {
         .find(|p| matches!(p.source, Source::Servo { of } if of == name))
 }
 
+/// The `-servo-wheel` variant (the servo under the physical lug phase) of the robustness
+/// preset (or `paper`) called `name`.
+pub fn servo_wheel_variant(name: &str) -> Option<&'static Preset> {
+    PRESETS
+        .iter()
+        .find(|p| matches!(p.source, Source::ServoWheel { of } if of == name))
+}
+
 /// The preset called `name`.
 pub fn find(name: &str) -> Option<&'static Preset> {
     PRESETS.iter().find(|p| p.name == name)
@@ -333,12 +436,18 @@ impl Preset {
     /// The overrides of a derived preset, parsed.
     fn overrides(&self) -> Vec<(String, toml::Value)> {
         let mut out = parse_overrides(self.override_text());
-        if let Source::Servo { .. } = self.source {
-            for (k, v) in &mut out {
-                if k == "name" {
-                    *v = toml::Value::String(self.name.to_string());
-                }
-            }
+        if let Source::Servo { .. } | Source::ServoWheel { .. } = self.source {
+            out.retain(|(k, _)| k != "name");
+            out.insert(
+                0,
+                (
+                    "name".to_string(),
+                    toml::Value::String(self.name.to_string()),
+                ),
+            );
+        }
+        if let Source::ServoWheel { .. } = self.source {
+            out.extend(parse_overrides(WHEEL));
         }
         out
     }
@@ -348,7 +457,7 @@ impl Preset {
         match self.source {
             Source::File(_) => &[],
             Source::Derived { overrides, .. } => overrides,
-            Source::Servo { of } => find(of)
+            Source::Servo { of } | Source::ServoWheel { of } => find(of)
                 .expect("a servo variant follows a built-in preset")
                 .override_text(),
         }
@@ -359,7 +468,7 @@ impl Preset {
         match self.source {
             Source::File(_) => None,
             Source::Derived { base, .. } => Some(base),
-            Source::Servo { .. } => Some(SERVO_BASE),
+            Source::Servo { .. } | Source::ServoWheel { .. } => Some(SERVO_BASE),
         }
     }
 
@@ -369,16 +478,24 @@ impl Preset {
     pub fn text(&self) -> String {
         match self.source {
             Source::File(t) => t.to_string(),
-            Source::Derived { .. } | Source::Servo { .. } => {
+            Source::Derived { .. } | Source::Servo { .. } | Source::ServoWheel { .. } => {
                 let base = self.base().unwrap_or_default();
                 let mut head = match self.source {
                     Source::Servo { of } => format!(
                         "# {}: the `{base}` preset with the overrides of `{of}`\n",
                         self.name
                     ),
+                    Source::ServoWheel { of } => format!(
+                        "# {}: the `{base}` preset with the overrides of `{of}` and\n",
+                        self.name
+                    ),
                     _ => format!("# {}: the `{base}` preset with\n", self.name),
                 };
-                for (k, v) in self.override_text() {
+                let wheel = match self.source {
+                    Source::ServoWheel { .. } => WHEEL,
+                    _ => &[],
+                };
+                for (k, v) in self.override_text().iter().chain(wheel) {
                     head.push_str(&format!("#   {k} = {v}\n"));
                 }
                 let s = self.load().expect("built-in presets parse");
@@ -469,6 +586,65 @@ mod tests {
                 p.name
             );
             s.check().unwrap_or_else(|e| panic!("{}: {e}", p.name));
+        }
+    }
+
+    #[test]
+    fn every_servo_preset_has_a_wheel_variant_that_changes_only_the_lug_phase() {
+        for name in std::iter::once(&"paper").chain(ROBUSTNESS) {
+            let servo = servo_variant(name).unwrap().load().unwrap();
+            let p = servo_wheel_variant(name)
+                .unwrap_or_else(|| panic!("no servo-wheel variant of {name}"));
+            assert_eq!(p.name, format!("{}-wheel", servo.name));
+            let mut wheel = p.load().unwrap();
+            assert_eq!(wheel.name, p.name);
+            let soil = |s: &Scenario| s.plant.to_table()["soil"]["lug_phase"].clone();
+            assert_eq!(soil(&servo).as_str(), Some("paper"), "{name}");
+            assert_eq!(soil(&wheel).as_str(), Some("wheel"), "{name}");
+            // Put the paper phase back (and the name): nothing else may differ.
+            wheel = p
+                .load_with(&[
+                    ("name".into(), toml::Value::String(servo.name.clone())),
+                    (
+                        "plant.soil.lug_phase".into(),
+                        toml::Value::String("paper".into()),
+                    ),
+                ])
+                .unwrap();
+            assert_eq!(wheel, servo, "{name}");
+        }
+    }
+
+    #[test]
+    fn the_harmonics_preset_is_paper_servo_wheel_with_two_harmonics() {
+        let wheel = load("paper-servo-wheel").unwrap();
+        let harmonics = load("paper-servo-wheel-harmonics").unwrap();
+        assert_eq!(
+            harmonics.plant.to_table()["soil"]["lug_harmonics"],
+            toml::Value::try_from([0.3, 0.15]).unwrap()
+        );
+        let back = find("paper-servo-wheel-harmonics")
+            .unwrap()
+            .load_with(&[
+                ("name".into(), toml::Value::String(wheel.name.clone())),
+                (
+                    "plant.soil.lug_harmonics".into(),
+                    toml::Value::Array(vec![]),
+                ),
+            ])
+            .unwrap();
+        assert_eq!(back, wheel);
+    }
+
+    #[test]
+    fn no_preset_without_harmonics_prints_the_key() {
+        // Tuning fingerprints hash the resolved scenario: an empty list must leave it as it was.
+        for p in PRESETS
+            .iter()
+            .filter(|p| p.name != "paper-servo-wheel-harmonics")
+        {
+            let text = load(p.name).unwrap().to_toml();
+            assert!(!text.contains("lug_harmonics"), "{}", p.name);
         }
     }
 
