@@ -113,12 +113,15 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "paper-soil-change",
-        summary: "paper with the soil changing at t = 10 s: k_RC 0.064 → 0.2",
+        summary: "paper run for 100 s with the soil changing inside the tail, at t = 80 s: k_RC 0.064 → 0.2",
         source: Source::Derived {
             base: "paper",
             overrides: &[
                 ("name", "\"paper-soil-change\""),
-                ("plant.soil.change.time_s", "10.0"),
+                // The tail is the last 25 % (75–100 s): the change lands 5 s into it, so the
+                // tail holds the transient and 20 s of the new soil, not only its aftermath.
+                ("steps", "100000"),
+                ("plant.soil.change.time_s", "80.0"),
                 ("plant.soil.change.k_rc", "0.2"),
             ],
         },
@@ -245,7 +248,7 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "paper-soil-change-servo",
-        summary: "paper-soil-change under the ADP servo: k_RC 0.064 → 0.2 at t = 10 s",
+        summary: "paper-soil-change under the ADP servo: 100 s, k_RC 0.064 → 0.2 at t = 80 s (inside the tail)",
         source: Source::Servo {
             of: "paper-soil-change",
         },
@@ -645,6 +648,26 @@ mod tests {
         {
             let text = load(p.name).unwrap().to_toml();
             assert!(!text.contains("lug_harmonics"), "{}", p.name);
+        }
+    }
+
+    #[test]
+    fn the_soil_changes_inside_the_tail_of_the_soil_change_presets() {
+        for name in [
+            "paper-soil-change",
+            "paper-soil-change-servo",
+            "paper-soil-change-servo-wheel",
+        ] {
+            let s = load(name).unwrap();
+            let soil = s.plant.to_table()["soil"].clone();
+            let change = soil["change"]["time_s"].as_float().unwrap();
+            let length = s.steps as f64 * s.dt_s;
+            // The tail of the run metrics (the last 25 %), as the metrics compute it.
+            let tail_start = crate::metrics::tail_start(s.steps) as f64 * s.dt_s;
+            assert!(
+                change > tail_start && change < length,
+                "{name}: the change at {change} s is outside the tail [{tail_start}, {length}] s"
+            );
         }
     }
 
