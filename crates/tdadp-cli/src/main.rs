@@ -52,6 +52,7 @@ mod plot;
 mod progress;
 mod results;
 mod run;
+mod soil;
 mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -180,6 +181,11 @@ enum Command {
         #[command(subcommand)]
         action: ScenarioAction,
     },
+    /// The field plant's wheel–soil contact (Wong–Reece terramechanics).
+    Soil {
+        #[command(subcommand)]
+        action: SoilAction,
+    },
     /// Redraw the figures of a finished run from its files, or draw a sweep's metrics against
     /// its swept keys.
     Plot {
@@ -188,6 +194,46 @@ enum Command {
         /// Also write SVG figures.
         #[arg(long)]
         svg: bool,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum SoilAction {
+    /// Write the wheel–soil curve of a built-in soil (sinkage, DP/W, T/(W r_s) and the
+    /// resistance coefficient against slip 0…0.9) as soil_curve.csv and a figure.
+    Curve {
+        /// The soil: toyoura-sand, lunar, dry-sand or mars-regolith.
+        soil: String,
+        /// Wheel radius r, m.
+        #[arg(long, default_value_t = 0.09)]
+        radius_m: f64,
+        /// Wheel width b, m.
+        #[arg(long, default_value_t = 0.11)]
+        width_m: f64,
+        /// Vertical load per wheel W, N.
+        #[arg(long, default_value_t = 64.7)]
+        load_n: f64,
+        /// Lug height h, m (shearing radius r + λ_s h).
+        #[arg(long, default_value_t = 0.01)]
+        lug_height_m: f64,
+        /// Lug effectiveness λ_s.
+        #[arg(long, default_value_t = 0.5)]
+        lug_ratio: f64,
+        /// Gravity, m/s² (the Reece form's ρ g).
+        #[arg(long, default_value_t = 9.81)]
+        gravity_m_s2: f64,
+        /// Slips from 0 to 0.9.
+        #[arg(long, default_value_t = 91)]
+        points: usize,
+        /// Output folder (default: runs/soil-SOIL).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also write an SVG figure.
+        #[arg(long)]
+        svg: bool,
+        /// Replace the output folder if it exists.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -372,6 +418,36 @@ fn main() -> ExitCode {
             action: ScenarioAction::Upgrade { file },
         } => load::upgrade(&file),
         Command::Plot { dir, svg } => plot::plot(&dir, svg),
+        Command::Soil {
+            action:
+                SoilAction::Curve {
+                    soil,
+                    radius_m,
+                    width_m,
+                    load_n,
+                    lug_height_m,
+                    lug_ratio,
+                    gravity_m_s2,
+                    points,
+                    out,
+                    svg,
+                    force,
+                },
+        } => soil::curve(
+            &tdadp::plant::terramechanics::CurveSettings {
+                soil,
+                radius_m,
+                width_m,
+                load_n,
+                lug_height_m,
+                lug_ratio,
+                gravity_m_s2,
+                points,
+            },
+            out,
+            svg,
+            force,
+        ),
     };
     let failed = STDOUT_FAILED.load(std::sync::atomic::Ordering::SeqCst);
     match result {

@@ -10,7 +10,8 @@
 //!   overlays);
 //! - [`sweep`]: a sweep's folder (progress files appended and resumed, shards, merge);
 //! - [`tunings`]: stored tunings of the baselines, reused by later comparisons;
-//! - [`results`]: docs/results.md, every comparison of the built-in scenarios.
+//! - [`results`]: docs/results.md, every comparison of the built-in scenarios;
+//! - [`soil`]: a wheel–soil curve of the field plant's terramechanics (`tdadp soil curve`).
 //!
 //! Every JSON and CSV file carries [`SCHEMA_VERSION`] (the CSV files in `manifest.json`).
 //!
@@ -29,6 +30,7 @@ pub mod figures;
 pub mod folder;
 pub mod results;
 pub mod run;
+pub mod soil;
 pub mod sweep;
 pub mod trajectory;
 pub mod tunings;

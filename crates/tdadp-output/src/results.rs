@@ -19,6 +19,10 @@ pub const SCENARIOS: &[&str] = &[
     "paper-noise",
     "paper-delay-over",
     "paper-delay-under",
+    "field-sand",
+    "field-lunar",
+    "field-slope",
+    "field-soil-change",
 ];
 
 /// Variants whose rows are the headline of a section (those the test reruns).
@@ -45,7 +49,9 @@ declared corners, on the evaluation seeds.
 **Model knowledge** (the `model` column): *none* — no model of the plant; *g only* — the
 input gain alone; *nominal model* — the scenario's `[controller.model]` (by default the paper's
 table on flat ground, which stays fixed when the true plant changes: a slope, a soil change or
-`paper-model-error`'s wrong mass and friction are not in it); *exact* — the true plant.
+`paper-model-error`'s wrong mass and friction are not in it); *exact* — the true plant. On the
+`field-*` scenarios the true plant is `wmr-terra` (wheel spin on Wong–Reece terramechanics,
+docs/model.md §8) and every controller's *nominal model* is still the seed's two-state WMR.
 
 **Reading guide.** `adp` is the paper's tracker as configured; `adp-ls` its least-squares
 critic; `adp-frozen` no learning; `adp-identifier-only` only the identifier learns;

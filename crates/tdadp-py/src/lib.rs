@@ -237,6 +237,51 @@ fn preset_show(name: &str) -> PyResult<String> {
     })
 }
 
+/// The wheel–soil curve of a built-in soil (Wong–Reece, direct quadrature) over slip 0…0.9:
+/// a dict of NumPy arrays `slip`, `sinkage_m`, `drawbar_per_load`, `torque_per_load_radius`,
+/// `resistance_coefficient`, as `tdadp soil curve` writes them. Bad arguments raise
+/// `ScenarioError` naming the argument.
+#[pyfunction]
+#[pyo3(signature = (soil, *, radius_m = 0.09, width_m = 0.11, load_n = 64.7, lug_height_m = 0.01, lug_ratio = 0.5, gravity_m_s2 = 9.81, points = 91))]
+#[allow(clippy::too_many_arguments)]
+fn soil_curve<'py>(
+    py: Python<'py>,
+    soil: &str,
+    radius_m: f64,
+    width_m: f64,
+    load_n: f64,
+    lug_height_m: f64,
+    lug_ratio: f64,
+    gravity_m_s2: f64,
+    points: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let settings = tdadp::plant::terramechanics::CurveSettings {
+        soil: soil.to_string(),
+        radius_m,
+        width_m,
+        load_n,
+        lug_height_m,
+        lug_ratio,
+        gravity_m_s2,
+        points,
+    };
+    let curve = py.detach(|| settings.curve()).map_err(scenario_error)?;
+    let out = PyDict::new(py);
+    type Field = fn(&tdadp::plant::terramechanics::CurvePoint) -> f64;
+    let fields: [(&str, Field); 5] = [
+        ("slip", |p| p.slip),
+        ("sinkage_m", |p| p.sinkage_m),
+        ("drawbar_per_load", |p| p.drawbar_per_load),
+        ("torque_per_load_radius", |p| p.torque_per_load_radius),
+        ("resistance_coefficient", |p| p.resistance_coefficient),
+    ];
+    for (name, f) in fields {
+        let column: Vec<f64> = curve.iter().map(f).collect();
+        out.set_item(name, numpy::PyArray1::from_vec(py, column))?;
+    }
+    Ok(out)
+}
+
 /// Progress printed to standard error as `label: done/total`, at most every percent.
 pub(crate) struct Printed {
     label: String,
@@ -292,6 +337,7 @@ fn _tdadp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add_function(wrap_pyfunction!(preset_list, m)?)?;
     m.add_function(wrap_pyfunction!(preset_show, m)?)?;
+    m.add_function(wrap_pyfunction!(soil_curve, m)?)?;
     results::register(m)?;
     env::register(m)?;
     let names: Vec<&str> = presets::PRESETS.iter().map(|p| p.name).collect();

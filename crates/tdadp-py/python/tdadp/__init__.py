@@ -7,6 +7,8 @@ The library (Rust) runs everything; this package is a thin layer over it:
   ``value_matrix`` P and ``gain`` K);
 - ``tdadp.compare(...)`` -> :class:`Comparison`, ``tdadp.sweep(...)`` -> :class:`SweepResult`;
 - ``tdadp.scenario.list()`` / ``tdadp.scenario.show(name)``, :class:`Scenario`;
+- ``tdadp.soil_curve(soil, radius_m=..., width_m=..., load_n=...)``: the field plant's
+  wheel–soil curve (sinkage, DP/W, T/(W r_s), R_C against slip) as a dict of NumPy arrays;
 - the Gymnasium environment ``tdadp/WMR-v0`` (:class:`tdadp.envs.WMREnv`), the vector
   environment stepped in Rust (:class:`tdadp.envs.WMRVectorEnv`), built-in controllers as
   policies (:func:`tdadp.policies.builtin`), and ``tdadp.evaluate(policy, scenario, seeds)``
@@ -28,6 +30,7 @@ from ._tdadp import (
     ScenarioError,
     SweepResult,
     __version__,
+    soil_curve,
 )
 from . import scenario
 from .evaluate import evaluate
@@ -42,6 +45,7 @@ __all__ = [
     "evaluate",
     "run",
     "scenario",
+    "soil_curve",
     "sweep",
     "to_pandas",
     "__version__",

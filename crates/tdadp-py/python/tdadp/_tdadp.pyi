@@ -109,6 +109,17 @@ def compare(
 def sweep(definition: str, *, jobs: int = 0, progress: bool = True) -> SweepResult: ...
 def preset_list() -> List[Tuple[str, str]]: ...
 def preset_show(name: str) -> str: ...
+def soil_curve(
+    soil: str,
+    *,
+    radius_m: float = 0.09,
+    width_m: float = 0.11,
+    load_n: float = 64.7,
+    lug_height_m: float = 0.01,
+    lug_ratio: float = 0.5,
+    gravity_m_s2: float = 9.81,
+    points: int = 91,
+) -> Dict[str, Any]: ...
 
 class Env:
     def __init__(

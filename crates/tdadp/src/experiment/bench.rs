@@ -38,6 +38,14 @@ pub const CASES: &[BenchCase] = &[
         )],
     },
     BenchCase {
+        label: "plant only (field-sand wmr-terra, delays, 1.5 N·m)",
+        preset: "field-sand",
+        overrides: &[(
+            "controller",
+            "{ kind = \"open-loop\", times_s = [0.0], torques = [[1.5, 1.5]] }",
+        )],
+    },
+    BenchCase {
         label: "paper preset: adp-tracker, law (53)",
         preset: "paper",
         overrides: &[],

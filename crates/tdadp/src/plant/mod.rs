@@ -7,6 +7,8 @@
 //! - [`wmr::Wmr`]: the wheeled mobile robot on deformable soil of the seed paper's Section V,
 //!   eq. (70)–(73).
 //! - [`linear::LinearPlant`]: `x(k+1) = A x(k − T1) + B u(k − T2)` of any size.
+//! - [`wmr_terra::WmrTerra`]: the same robot with wheel-spin dynamics on Wong–Reece
+//!   terramechanics ([`terramechanics`]), a truth plant the seed's model does not contain.
 //!
 //! Each kind of plant is one module holding its settings (the `[plant]` section of a scenario,
 //! checked there), its builder and its nominal [`Model`] (what a controller may know of it);
@@ -14,7 +16,9 @@
 
 pub mod linear;
 pub mod terrain;
+pub mod terramechanics;
 pub mod wmr;
+pub mod wmr_terra;
 
 use crate::Real;
 use crate::error::{ConfigError, Warning};
@@ -22,7 +26,7 @@ use crate::reference::ReferenceConfig;
 use nalgebra::DMatrix;
 
 /// Every kind of plant a scenario can name (`[plant] kind = …`).
-pub const PLANTS: &[PlantKind] = &[wmr::KIND, linear::KIND];
+pub const PLANTS: &[PlantKind] = &[wmr::KIND, linear::KIND, wmr_terra::KIND];
 
 /// A kind of plant: its name in a scenario and how its settings are read.
 #[derive(Debug, Clone, Copy)]

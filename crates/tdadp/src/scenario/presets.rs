@@ -291,10 +291,60 @@ pub const PRESETS: &[Preset] = &[
         source: Source::File(include_str!("../../presets/figure-eight.toml")),
     },
     Preset {
+        name: "field-sand",
+        summary: "The field plant wmr-terra (wheel spin on Wong–Reece terramechanics) on a Toyoura-like sand, the seed's two-state model as every controller's nominal model",
+        source: Source::File(include_str!("../../presets/field-sand.toml")),
+    },
+    Preset {
+        name: "field-lunar",
+        summary: "field-sand on the Moon: lunar soil, g = 1.62 m/s² (the controllers' nominal model keeps the seed's sand and 9.81)",
+        source: Source::Derived {
+            base: "field-sand",
+            overrides: &[
+                ("name", "\"field-lunar\""),
+                ("plant.gravity_m_s2", "1.62"),
+                ("plant.soil", "{ preset = \"lunar\" }"),
+            ],
+        },
+    },
+    Preset {
+        name: "field-slope",
+        summary: "field-sand up a constant 10° slope (not in the controllers' nominal model)",
+        source: Source::Derived {
+            base: "field-sand",
+            overrides: &[
+                ("name", "\"field-slope\""),
+                ("plant.slope", "{ kind = \"constant\", angle_deg = 10.0 }"),
+            ],
+        },
+    },
+    Preset {
+        name: "field-soil-change",
+        summary: "field-sand with the soil changing inside the tail window: Toyoura-like sand → dry sand at t = 17 s",
+        source: Source::Derived {
+            base: "field-sand",
+            overrides: &[
+                ("name", "\"field-soil-change\""),
+                (
+                    "plant.soil_change",
+                    "{ time_s = 17.0, soil = { preset = \"dry-sand\" } }",
+                ),
+            ],
+        },
+    },
+    Preset {
         name: "lq-check",
         summary: "ADP core sanity case: the Section III learners find the LQR of a double integrator online",
         source: Source::File(include_str!("../../presets/lq-check.toml")),
     },
+];
+
+/// The field presets (the `wmr-terra` truth plant under the seed's nominal model).
+pub const FIELD: &[&str] = &[
+    "field-sand",
+    "field-lunar",
+    "field-slope",
+    "field-soil-change",
 ];
 
 /// The names of the robustness presets (derived from `paper`).

@@ -198,7 +198,8 @@ pub(super) fn catalogue(scenario: &Scenario) -> Catalogue {
             ),
         });
     }
-    if scenario.plant.kind() != "wmr" {
+    // `wmr-terra` (the field plant) declares the WMR's state, measurements and nominal model.
+    if !matches!(scenario.plant.kind(), "wmr" | "wmr-terra") {
         for name in SERVO {
             c.skipped.push(Skipped {
                 name: name.into(),

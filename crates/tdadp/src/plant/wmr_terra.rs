@@ -1,0 +1,652 @@
+//! `wmr-terra`: the seed's wheeled mobile robot with wheel-spin dynamics on Wong–Reece
+//! terramechanics, a truth plant that the controllers' two-state nominal model does not
+//! contain (docs/model.md, "The field plant").
+//!
+//! The body is the seed's (eq. (70), β̇ = 0, the Euler step of eq. (72)); the soil term
+//! `B T_De` of eq. (70) is replaced by the drawbar pull of the wheels, and each side gets one
+//! spin state ω_w,i (both wheels of a side turn together, skid steering):
+//!
+//! ```text
+//! m cos β v̇ = F_1 + F_2 − c_v v − m g sin θ cos ψ − m d2 ω ω(t − μ1)
+//! I ω̇       = d (F_2 − F_1) − c_ω ω
+//! I_w ω̇_w,i = τ_i(t − μ2) − T_i
+//! F_i = n_w W · sgn_ε(x_i) · DP/W (s_i^dir)           x_i = r_s ω_w,i + v_i,  v_1,2 = v ∓ d ω
+//! T_i = n_w W r_s · sgn_ε(x_i) · T/(W r_s)(s_i^dir) + n_w W r_s A_lug cos(N_lug (ϑ_i − ξ0,i))
+//! W   = m g cos θ / (2 n_w)                          load per wheel
+//! s_i = (r_s ω_w,i − v_i) / √(max(|r_s ω_w,i|, |v_i|)² + ε²),  clipped to [−1, 1]
+//! ```
+//!
+//! `sgn_ε(x) = tanh(x / 2ε)`, and `s^dir = s` when x ≥ 0, `−s` when the wheel runs backwards
+//! (the forces are odd in the direction of travel). Away from rest the slip is the textbook
+//! one: driving `1 − v/(r_s ω_w)`, braking `r_s ω_w / v − 1`; ε keeps it finite at rest, and
+//! sgn_ε lets the soil forces vanish there (a resting wheel is not pushed by rolling
+//! resistance). DP/W and T/(W r_s) are read from a [`ForceTable`] of the Wong–Reece
+//! integrals ([`super::terramechanics`]). The spin is advanced linearly implicitly,
+//! `ω_w⁺ = ω_w + T_s (τ − T) / (I_w + T_s ∂T/∂ω_w)`, the change limited to half the wheel's
+//! speed scale (|ω_w| + |v_i|/r_s)/2 + ε/r_s per step, so that a small I_w (a stiff wheel)
+//! stays stable at the 1 ms sample.
+//!
+//! With `fixed_slip = s0` the spin is not simulated: the wheels are massless and held at slip
+//! s0, and `F_i = τ_i / r_s − n_w W R_C(s0) sgn_ε(v_i)` with the Wong–Reece
+//! `R_C = T/(W r_s) − DP/W` — the seed's eq. (70) with its linear `R_C0 + k_RC s` replaced by
+//! the soil's own coefficient (the limit the issue names: I_w → 0, slip fixed).
+
+use super::terrain::Slope;
+use super::terramechanics::{Contact, ForceTable, SinksThrough, TerraSoil, read_soil};
+use super::wmr::WmrModelConfig;
+use super::{ModelSettings, Plant, PlantInput, PlantKind, PlantSettings};
+use crate::Real;
+use crate::config::{all_finite, check_vector, finite, from_value, non_negative, positive};
+use crate::error::{ConfigError, Warning};
+use crate::reference::ReferenceConfig;
+use serde::{Deserialize, Serialize};
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// `[plant.soil_change]`: from `time_s` on, the wheels are on `soil`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerraSoilChange {
+    /// When the soil changes, s (≥ 0).
+    pub time_s: Real,
+    /// The soil from then on (a table, optionally starting from `preset = "NAME"`).
+    #[serde(deserialize_with = "crate::config::table")]
+    pub soil: TerraSoil,
+}
+
+/// Physical parameters of the field robot (SI units). The body's defaults are the seed's
+/// parameter table; the wheel is 0.09 m × 0.11 m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WmrTerraParams {
+    /// m: total mass, kg (default 26.4).
+    pub mass_kg: Real,
+    /// I: yaw moment of inertia, kg·m² (default 1.0).
+    pub inertia_kg_m2: Real,
+    /// r: wheel radius, m (default 0.09).
+    pub wheel_radius_m: Real,
+    /// b: wheel width, m (default 0.11).
+    pub wheel_width_m: Real,
+    /// h: lug height, m (default 0.01).
+    pub lug_height_m: Real,
+    /// λ_s: lug effectiveness in the shearing radius r_s = r + λ_s h (default 0.5).
+    pub lug_ratio: Real,
+    /// d: half track, m (default 0.20).
+    pub half_track_m: Real,
+    /// d2: offset of the centre of mass from the axle, m (default 0.05).
+    pub com_offset_m: Real,
+    /// g, m/s² (default 9.81).
+    pub gravity_m_s2: Real,
+    /// β: body pitch, degrees (default 0).
+    pub body_pitch_deg: Real,
+    /// c_v: viscous loss on v, N·s/m (default 0.5).
+    pub viscous_v_n_s_m: Real,
+    /// c_ω: viscous loss on ω, N·m·s (default 0.05).
+    pub viscous_omega_n_m_s: Real,
+    /// n_w: wheels per side, turning together (default 2: four wheels, 64.7 N each).
+    pub wheels_per_side: u32,
+    /// I_w: spin inertia of one side (its wheels and the drive reflected to them), kg·m²
+    /// (default 0.05).
+    pub wheel_inertia_kg_m2: Real,
+    /// ε of the slip's regularization and of sgn_ε, m/s (default 0.01).
+    pub speed_epsilon_m_s: Real,
+    /// A_lug: amplitude of the lug ripple on the wheel torque, as a fraction of W r_s
+    /// (default 0.01, the seed's A_RC).
+    pub lug_ripple: Real,
+    /// N_lug: lugs per wheel (default 15).
+    pub lug_count: u32,
+    /// ξ0,i: lug phase offsets of the left and right wheels, rad (default [0, π/15]).
+    pub lug_phase_offset_rad: [Real; 2],
+    /// s0: hold the slip at s0 with massless wheels instead of simulating the spin (the
+    /// seed's structure with the Wong–Reece R_C(s0)); absent: the spin is simulated.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fixed_slip: Option<Real>,
+    /// The soil.
+    #[serde(deserialize_with = "crate::config::table")]
+    pub soil: TerraSoil,
+    /// A change of soil during the run, if any.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::config::optional_table"
+    )]
+    pub soil_change: Option<TerraSoilChange>,
+    /// The slope profile (as the `wmr` plant's).
+    pub slope: Slope,
+}
+
+impl Default for WmrTerraParams {
+    fn default() -> Self {
+        WmrTerraParams {
+            mass_kg: 26.4,
+            inertia_kg_m2: 1.0,
+            wheel_radius_m: 0.09,
+            wheel_width_m: 0.11,
+            lug_height_m: 0.01,
+            lug_ratio: 0.5,
+            half_track_m: 0.20,
+            com_offset_m: 0.05,
+            gravity_m_s2: 9.81,
+            body_pitch_deg: 0.0,
+            viscous_v_n_s_m: 0.5,
+            viscous_omega_n_m_s: 0.05,
+            wheels_per_side: 2,
+            wheel_inertia_kg_m2: 0.05,
+            speed_epsilon_m_s: 0.01,
+            lug_ripple: 0.01,
+            lug_count: 15,
+            lug_phase_offset_rad: [0.0, std::f64::consts::PI / 15.0],
+            fixed_slip: None,
+            soil: TerraSoil::default(),
+            soil_change: None,
+            slope: Slope::default(),
+        }
+    }
+}
+
+/// The largest spacing of a table's loads, as a fraction of the flat-ground load (the
+/// spacing at which the table's error bound is tested).
+pub const LOAD_SPACING: Real = 0.025;
+
+impl WmrTerraParams {
+    /// r_s = r + λ_s h, m.
+    pub fn shear_radius_m(&self) -> Real {
+        self.wheel_radius_m + self.lug_ratio * self.lug_height_m
+    }
+
+    /// The flat-ground load per wheel W0 = m g / (2 n_w), N.
+    pub fn wheel_load_n(&self) -> Real {
+        self.mass_kg * self.gravity_m_s2 / (2.0 * Real::from(self.wheels_per_side))
+    }
+
+    /// The wheel on `soil`.
+    pub fn contact(&self, soil: &TerraSoil) -> Contact {
+        Contact {
+            soil: soil.clone(),
+            radius_m: self.wheel_radius_m,
+            width_m: self.wheel_width_m,
+            shear_radius_m: self.shear_radius_m(),
+            gravity_m_s2: self.gravity_m_s2,
+        }
+    }
+
+    /// The range of the load per wheel over the slope profile, N.
+    fn load_range_n(&self) -> (Real, Real) {
+        let w0 = self.wheel_load_n();
+        let worst = match &self.slope {
+            Slope::Flat(_) => 0.0,
+            Slope::Constant(c) => c.angle_deg.to_radians(),
+            Slope::Sine(s) => s.amplitude_deg.to_radians().abs(),
+        };
+        match self.slope {
+            Slope::Sine(_) => (w0 * worst.cos(), w0),
+            _ => (w0 * worst.cos(), w0 * worst.cos()),
+        }
+    }
+
+    /// The force table of `soil` over this robot's load range (cached: the same wheel, soil
+    /// and loads give the same table, built once per process).
+    pub fn table(&self, soil: &TerraSoil) -> Result<Arc<ForceTable>, SinksThrough> {
+        let (lo, hi) = self.load_range_n();
+        let nodes = 1 + ((hi - lo) / (LOAD_SPACING * self.wheel_load_n())).ceil() as usize;
+        cached_table(&self.contact(soil), lo, hi, nodes)
+    }
+
+    /// Checks every parameter (`prefix`: the plant's dotted key); a soil that cannot carry
+    /// the wheel is an error saying so.
+    pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        positive(&key("mass_kg"), self.mass_kg)?;
+        positive(&key("inertia_kg_m2"), self.inertia_kg_m2)?;
+        positive(&key("wheel_radius_m"), self.wheel_radius_m)?;
+        positive(&key("wheel_width_m"), self.wheel_width_m)?;
+        non_negative(&key("lug_height_m"), self.lug_height_m)?;
+        non_negative(&key("lug_ratio"), self.lug_ratio)?;
+        positive(&key("half_track_m"), self.half_track_m)?;
+        finite(&key("com_offset_m"), self.com_offset_m)?;
+        positive(&key("gravity_m_s2"), self.gravity_m_s2)?;
+        finite(&key("body_pitch_deg"), self.body_pitch_deg)?;
+        if self.body_pitch_deg.abs() >= 90.0 {
+            return Err(ConfigError::invalid(
+                key("body_pitch_deg"),
+                self.body_pitch_deg,
+                "|β| < 90",
+            ));
+        }
+        non_negative(&key("viscous_v_n_s_m"), self.viscous_v_n_s_m)?;
+        non_negative(&key("viscous_omega_n_m_s"), self.viscous_omega_n_m_s)?;
+        if self.wheels_per_side == 0 {
+            return Err(ConfigError::invalid(
+                key("wheels_per_side"),
+                self.wheels_per_side,
+                "an integer ≥ 1",
+            ));
+        }
+        positive(&key("wheel_inertia_kg_m2"), self.wheel_inertia_kg_m2)?;
+        positive(&key("speed_epsilon_m_s"), self.speed_epsilon_m_s)?;
+        non_negative(&key("lug_ripple"), self.lug_ripple)?;
+        all_finite(&key("lug_phase_offset_rad"), &self.lug_phase_offset_rad)?;
+        if let Some(s) = self.fixed_slip {
+            finite(&key("fixed_slip"), s)?;
+            if !(-1.0..1.0).contains(&s) {
+                return Err(ConfigError::invalid(key("fixed_slip"), s, "−1 ≤ s0 < 1"));
+            }
+        }
+        self.slope.check(&key("slope"))?;
+        let mut soils = vec![(key("soil"), &self.soil)];
+        if let Some(c) = &self.soil_change {
+            non_negative(&key("soil_change.time_s"), c.time_s)?;
+            soils.push((key("soil_change.soil"), &c.soil));
+        }
+        for (k, soil) in soils {
+            soil.check(&k)?;
+            if let Err(e) = self.table(soil) {
+                return Err(ConfigError::invalid(
+                    k,
+                    format!("a soil carrying at most {:.3} N per wheel", e.capacity_n),
+                    format!(
+                        "a soil that carries the wheel: at {:.3} N per wheel and slip {:.3} the wheel sinks through (z = r)",
+                        self.load_range_n().1,
+                        e.slip
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+type TableCache = Mutex<Vec<(String, Arc<ForceTable>)>>;
+
+/// The process-wide table cache (tables are pure functions of their inputs).
+fn cached_table(
+    contact: &Contact,
+    lo: Real,
+    hi: Real,
+    nodes: usize,
+) -> Result<Arc<ForceTable>, SinksThrough> {
+    static CACHE: OnceLock<TableCache> = OnceLock::new();
+    let key = format!("{contact:?} {lo:e} {hi:e} {nodes}");
+    let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
+    if let Some((_, t)) = cache
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .iter()
+        .find(|(k, _)| *k == key)
+    {
+        return Ok(t.clone());
+    }
+    let table = Arc::new(ForceTable::build(contact, lo, hi, nodes)?);
+    let mut guard = cache.lock().unwrap_or_else(|p| p.into_inner());
+    if guard.len() >= 64 {
+        guard.remove(0);
+    }
+    guard.push((key, table.clone()));
+    Ok(table)
+}
+
+/// The `wmr-terra` plant: the parameters, their force tables and the sampling period.
+#[derive(Debug, Clone)]
+pub struct WmrTerra {
+    /// Physical parameters.
+    pub params: WmrTerraParams,
+    /// T, s.
+    pub dt_s: Real,
+    /// ξ(0) = [v, ω].
+    pub initial_state: [Real; 2],
+    /// The first soil's table, and the changed soil's (if any).
+    tables: [Arc<ForceTable>; 2],
+}
+
+/// What one side's wheel does at one step.
+#[derive(Debug, Clone, Copy, Default)]
+struct SideForces {
+    slip: Real,
+    sinkage_m: Real,
+    /// F_i on the body, N.
+    force_n: Real,
+    /// T_i on the wheel, N·m.
+    torque_nm: Real,
+    /// ∂T_i/∂ω_w,i, N·m·s (≥ 0).
+    torque_stiffness: Real,
+}
+
+impl WmrTerra {
+    /// The signals this plant reports, in [`Plant::signal_names`] order.
+    pub const SIGNALS: [&'static str; 9] = [
+        "resistance_1_nm",
+        "resistance_2_nm",
+        "slope_rad",
+        "slip_1",
+        "slip_2",
+        "sinkage_1_m",
+        "sinkage_2_m",
+        "wheel_speed_1_rad_s",
+        "wheel_speed_2_rad_s",
+    ];
+
+    /// The plant, its tables built (or taken from the cache).
+    pub fn new(
+        params: WmrTerraParams,
+        dt_s: Real,
+        initial_state: [Real; 2],
+    ) -> Result<WmrTerra, SinksThrough> {
+        let first = params.table(&params.soil)?;
+        let second = match &params.soil_change {
+            Some(c) => params.table(&c.soil)?,
+            None => first.clone(),
+        };
+        Ok(WmrTerra {
+            params,
+            dt_s,
+            initial_state,
+            tables: [first, second],
+        })
+    }
+
+    /// The slip (clipped to [−1, 1]) of a wheel whose rim speed is `rim` = r_s ω_w and whose
+    /// ground speed is `ground`, and ∂s/∂rim.
+    #[inline]
+    pub fn slip(&self, rim: Real, ground: Real) -> (Real, Real) {
+        let eps = self.params.speed_epsilon_m_s;
+        let big = rim.abs().max(ground.abs());
+        let denom = (big * big + eps * eps).sqrt();
+        let s = (rim - ground) / denom;
+        // The slope of the unclipped slip even where it is clipped: the spin update's
+        // stiffness must not vanish at full slip (a Newton step would run away there).
+        let ds = if rim.abs() >= ground.abs() {
+            1.0 / denom - (rim - ground) * rim / (denom * denom * denom)
+        } else {
+            1.0 / denom
+        };
+        (s.clamp(-1.0, 1.0), ds.max(0.0))
+    }
+
+    /// One side's forces with the spin simulated.
+    #[inline]
+    fn free_side(
+        &self,
+        table: &ForceTable,
+        load: Real,
+        wheel_speed: Real,
+        ground: Real,
+    ) -> SideForces {
+        let p = &self.params;
+        let rs = p.shear_radius_m();
+        let eps = p.speed_epsilon_m_s;
+        let rim = rs * wheel_speed;
+        let (s, ds_drim) = self.slip(rim, ground);
+        let travel = rim + ground;
+        let dir = if travel >= 0.0 { 1.0 } else { -1.0 };
+        let sgn = (travel / (2.0 * eps)).tanh();
+        let dsgn_drim = (1.0 - sgn * sgn) / (2.0 * eps);
+        let reading = table.read(dir * s, load);
+        let side_load = Real::from(p.wheels_per_side) * load;
+        let torque = side_load * rs * sgn * reading.torque_per_load_radius;
+        let stiffness = side_load
+            * rs
+            * rs
+            * (sgn * reading.torque_slope * dir * ds_drim
+                + reading.torque_per_load_radius * dsgn_drim);
+        SideForces {
+            slip: s,
+            sinkage_m: reading.sinkage_m,
+            force_n: side_load * sgn * reading.drawbar_per_load,
+            torque_nm: torque,
+            torque_stiffness: stiffness.max(0.0),
+        }
+    }
+
+    /// One side's forces with the slip held at `slip` (massless wheels).
+    #[inline]
+    fn fixed_side(
+        &self,
+        table: &ForceTable,
+        load: Real,
+        slip: Real,
+        tau: Real,
+        ground: Real,
+    ) -> SideForces {
+        let p = &self.params;
+        let rs = p.shear_radius_m();
+        let reading = table.read(slip, load);
+        let side_load = Real::from(p.wheels_per_side) * load;
+        let sgn = (ground / p.speed_epsilon_m_s).tanh();
+        let resistance =
+            rs * side_load * super::terramechanics::resistance_coefficient(&reading) * sgn;
+        SideForces {
+            slip,
+            sinkage_m: reading.sinkage_m,
+            force_n: (tau - resistance) / rs,
+            torque_nm: resistance,
+            torque_stiffness: 0.0,
+        }
+    }
+}
+
+impl Plant for WmrTerra {
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn input_dim(&self) -> usize {
+        2
+    }
+    fn dt_s(&self) -> Real {
+        self.dt_s
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["v".into(), "omega".into()]
+    }
+    fn state_units(&self) -> Vec<String> {
+        vec!["m/s".into(), "rad/s".into()]
+    }
+    fn input_unit(&self) -> String {
+        "N·m".into()
+    }
+    fn initial_state(&self) -> Vec<Real> {
+        self.initial_state.to_vec()
+    }
+    /// [ϑ_1, ϑ_2, ω_w,1, ω_w,2]: the wheel angles (rad) and spins (rad/s).
+    fn aux_dim(&self) -> usize {
+        4
+    }
+    /// The wheels start rolling without slip at the initial speed.
+    fn initial_aux(&self) -> Vec<Real> {
+        let [v, w] = self.initial_state;
+        let rs = self.params.shear_radius_m();
+        let d = self.params.half_track_m;
+        vec![0.0, 0.0, (v - d * w) / rs, (v + d * w) / rs]
+    }
+    fn signal_names(&self) -> Vec<String> {
+        Self::SIGNALS.iter().map(|s| s.to_string()).collect()
+    }
+    /// The wheel angles ϑ_1, ϑ_2 as the encoders give them, rad (the lug phases the `wmr`
+    /// plant declares, so that every controller runs on both).
+    fn measurement_names(&self) -> Vec<String> {
+        vec!["lug_phase_1_rad".into(), "lug_phase_2_rad".into()]
+    }
+    fn measure(&self, _step: usize, _state: &[Real], aux: &[Real], out: &mut [Real]) {
+        out.copy_from_slice(&aux[..2]);
+    }
+
+    fn step(
+        &self,
+        input: &PlantInput<'_>,
+        aux: &mut [Real],
+        next: &mut [Real],
+        signals: &mut [Real],
+    ) {
+        let p = &self.params;
+        let dt = self.dt_s;
+        let t = input.step as Real * dt;
+        let (v, w) = (input.state[0], input.state[1]);
+        let w_delayed = input.delayed_state[1];
+        let tau = [input.applied_input[0], input.applied_input[1]];
+        let theta = p.slope.angle_rad(t);
+        let load = p.wheel_load_n() * theta.cos();
+        let table = match &p.soil_change {
+            Some(c) if t >= c.time_s => &self.tables[1],
+            _ => &self.tables[0],
+        };
+        let rs = p.shear_radius_m();
+        let ground = [v - p.half_track_m * w, v + p.half_track_m * w];
+        let ripple_scale = Real::from(p.wheels_per_side) * load * rs * p.lug_ripple;
+        let mut sides = [SideForces::default(); 2];
+        for i in 0..2 {
+            let ripple = ripple_scale
+                * (Real::from(p.lug_count) * (aux[i] - p.lug_phase_offset_rad[i])).cos();
+            sides[i] = match p.fixed_slip {
+                Some(s0) => {
+                    let mut f = self.fixed_side(table, load, s0, tau[i], ground[i]);
+                    let sgn = (ground[i] / p.speed_epsilon_m_s).tanh();
+                    f.force_n -= ripple * sgn / rs;
+                    f.torque_nm += ripple * sgn;
+                    f
+                }
+                None => {
+                    let mut f = self.free_side(table, load, aux[2 + i], ground[i]);
+                    f.torque_nm += ripple * (rs * aux[2 + i] + ground[i]).signum().min(1.0);
+                    f
+                }
+            };
+        }
+        // The body: eq. (70) with B T_De replaced by the drawbar pull of each side.
+        let mass = p.mass_kg * p.body_pitch_deg.to_radians().cos();
+        let gravity = p.mass_kg * p.gravity_m_s2 * theta.sin() * p.slope.heading_rad().cos();
+        let coupling = p.mass_kg * p.com_offset_m * w * w_delayed;
+        let v_rate =
+            (sides[0].force_n + sides[1].force_n - p.viscous_v_n_s_m * v - gravity - coupling)
+                / mass;
+        let w_rate = (p.half_track_m * (sides[1].force_n - sides[0].force_n)
+            - p.viscous_omega_n_m_s * w)
+            / p.inertia_kg_m2;
+        next[0] = v + dt * v_rate;
+        next[1] = w + dt * w_rate;
+        for i in 0..2 {
+            let spin = aux[2 + i];
+            match p.fixed_slip {
+                Some(s0) => {
+                    // Massless wheels held at s0: the spin follows the ground speed.
+                    let spin_now = ground[i] / (rs * (1.0 - s0));
+                    aux[i] += dt * spin_now;
+                    aux[2 + i] = spin_now;
+                }
+                None => {
+                    aux[i] += dt * spin;
+                    // A trust region for the stiff limit: one step changes the rim speed by
+                    // at most half the wheel's speed scale (plus ε), so the Newton-like step
+                    // of a nearly massless wheel cannot jump across the sgn_ε switch at rest.
+                    let limit =
+                        0.5 * (spin.abs() + ground[i].abs() / rs) + p.speed_epsilon_m_s / rs;
+                    let change = dt * (tau[i] - sides[i].torque_nm)
+                        / (p.wheel_inertia_kg_m2 + dt * sides[i].torque_stiffness);
+                    aux[2 + i] = spin + change.clamp(-limit, limit);
+                }
+            }
+        }
+        signals[0] = sides[0].torque_nm;
+        signals[1] = sides[1].torque_nm;
+        signals[2] = theta;
+        signals[3] = sides[0].slip;
+        signals[4] = sides[1].slip;
+        signals[5] = sides[0].sinkage_m;
+        signals[6] = sides[1].sinkage_m;
+        signals[7] = aux[2];
+        signals[8] = aux[3];
+    }
+}
+
+/// The `wmr-terra` plant kind.
+pub const KIND: PlantKind = PlantKind {
+    name: "wmr-terra",
+    summary: "the WMR with wheel-spin dynamics on Wong–Reece terramechanics (a truth plant the seed's model does not contain)",
+    read: read_wmr_terra,
+};
+
+fn read_wmr_terra(value: toml::Value, path: &str) -> Result<Box<dyn PlantSettings>, ConfigError> {
+    let toml::Value::Table(mut t) = value else {
+        return Err(ConfigError::Parse {
+            message: format!("`{path}`: expected a table"),
+        });
+    };
+    let mut config = WmrTerraConfig::default();
+    if let Some(v) = t.remove("initial_state") {
+        config.initial_state = from_value(v, &format!("{path}.initial_state"))?;
+    }
+    // A soil may start from a preset (`preset = "NAME"`): resolve it to every key.
+    let resolve = |v: toml::Value, key: &str| -> Result<toml::Value, ConfigError> {
+        let soil = read_soil(v, key)?;
+        Ok(toml::Value::try_from(&soil).expect("a soil serializes"))
+    };
+    if let Some(v) = t.remove("soil") {
+        t.insert("soil".into(), resolve(v, &format!("{path}.soil"))?);
+    }
+    if let Some(toml::Value::Table(change)) = t.get_mut("soil_change") {
+        if let Some(v) = change.remove("soil") {
+            let key = format!("{path}.soil_change.soil");
+            change.insert("soil".into(), resolve(v, &key)?);
+        }
+    }
+    config.params = from_value(toml::Value::Table(t), path)?;
+    Ok(Box::new(config))
+}
+
+/// `[plant]` with `kind = "wmr-terra"`: the initial state and the robot's parameters, soil
+/// and slope.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WmrTerraConfig {
+    /// ξ(0) = [v, ω], [m/s, rad/s] (default [0, 0]).
+    pub initial_state: [Real; 2],
+    /// Physical parameters, soil and slope.
+    pub params: WmrTerraParams,
+}
+
+impl PlantSettings for WmrTerraConfig {
+    fn kind(&self) -> &'static str {
+        "wmr-terra"
+    }
+    fn to_table(&self) -> toml::Table {
+        let mut t = toml::Table::new();
+        t.insert(
+            "initial_state".into(),
+            toml::Value::try_from(self.initial_state).expect("numbers serialize"),
+        );
+        if let Ok(toml::Value::Table(params)) = toml::Value::try_from(&self.params) {
+            t.extend(params);
+        }
+        t
+    }
+    fn clone_box(&self) -> Box<dyn PlantSettings> {
+        Box::new(self.clone())
+    }
+    fn dims(&self) -> (usize, usize) {
+        (2, 2)
+    }
+    fn check(&self) -> Result<Vec<Warning>, ConfigError> {
+        self.params.check("plant")?;
+        check_vector("plant.initial_state", &self.initial_state, 2)?;
+        Ok(Vec::new())
+    }
+    fn build(&self, dt_s: Real) -> Box<dyn Plant> {
+        Box::new(
+            WmrTerra::new(self.params.clone(), dt_s, self.initial_state)
+                .expect("check() found that the soil carries the wheel"),
+        )
+    }
+    fn default_reference(&self) -> ReferenceConfig {
+        ReferenceConfig::Paper(Default::default())
+    }
+    fn planar_pose(&self) -> bool {
+        true
+    }
+    /// The controllers' model is the seed's two-state WMR (its parameter table, linear soil
+    /// `R_C0 + k_RC s` at s = 0.1), whatever the field plant: the truth is not in it.
+    fn read_model(
+        &self,
+        value: Option<toml::Value>,
+        path: &str,
+    ) -> Result<Box<dyn ModelSettings>, ConfigError> {
+        Ok(Box::new(match value {
+            Some(v) => from_value::<WmrModelConfig>(v, path)?,
+            None => WmrModelConfig::default(),
+        }))
+    }
+}
