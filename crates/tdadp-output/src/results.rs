@@ -79,7 +79,9 @@ input gain alone; *nominal model* — the scenario's `[controller.model]` (by de
 table on flat ground, which stays fixed when the true plant changes: a slope, a soil change or
 `paper-model-error`'s wrong mass and friction are not in it); *exact* — the true plant;
 *+ lug model (N = 15)* — also told the lug count and given the wheel encoders' lug phases (the
-ripple's form), which only the servo and the `-dob` baselines are.
+ripple's form), which only the servo and the `-dob` baselines are. On the `field-*` scenarios
+the true plant is `wmr-terra` (wheel spin on Wong–Reece terramechanics, docs/model.md §8) and
+every controller's *nominal model* is still the seed's two-state WMR.
 
 **Reading guide.** `adp` is the paper's tracker as configured; `adp-ls` its least-squares
 critic; `adp-frozen` no learning; `adp-identifier-only` only the identifier learns;
