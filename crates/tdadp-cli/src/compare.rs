@@ -9,9 +9,6 @@ use std::path::PathBuf;
 use tdadp::experiment::compare::{self, CompareOptions};
 use tdadp::experiment::tuning::SearchSpace;
 
-/// The most seeds a comparison may ask for (every variant runs on each).
-pub const MAX_SEEDS: usize = 1000;
-
 /// The command's settings beyond the scenario and the output folder.
 pub struct Settings {
     /// Evaluation seeds.
@@ -35,18 +32,12 @@ pub fn compare(
     force: bool,
 ) -> Result<u8, Failure> {
     let seeds = settings.seeds;
-    if seeds == 0 || seeds > MAX_SEEDS {
-        return Err(Failure::input(anyhow!(
-            "--seeds {seeds}: an integer in 1 ..= {MAX_SEEDS}"
-        )));
-    }
+    // The library's budget (it checks again); here so that no file is read first.
+    tdadp::budget::check_seeds("--seeds", seeds, 0).map_err(Failure::input)?;
     let loaded = load::load(what, set, None)?;
     let scenario = loaded.checked.scenario();
+    tdadp::budget::check_seeds("--seeds", seeds, scenario.seed).map_err(Failure::input)?;
     let target = out_dir(out, &format!("compare-{}", scenario.name), force)?;
-    let known = match &settings.tunings {
-        Some(dir) => tdadp_output::tunings::read_tunings(dir).map_err(Failure::input)?,
-        None => Vec::new(),
-    };
     let options = CompareOptions {
         seeds,
         search: if settings.quick {
@@ -54,7 +45,7 @@ pub fn compare(
         } else {
             SearchSpace::default()
         },
-        known,
+        lookup: settings.tunings.as_deref().map(tdadp_output::tunings::lookup),
         corners: settings.corners,
         only: settings.variants,
         ..CompareOptions::default()
@@ -67,15 +58,21 @@ pub fn compare(
     let comparison =
         compare::compare_with_progress(&loaded.checked, &options, &bar).map_err(Failure::input)?;
     bar.finish();
-    if let Some(dir) = &settings.tunings {
-        for r in comparison.tuning.iter().filter(|r| !r.reused) {
-            tdadp_output::tunings::write_tuning(dir, &r.tuned).map_err(Failure::other)?;
-        }
-    }
+    // The comparison first: a tunings folder that cannot be written does not lose it.
     let written =
         tdadp_output::compare::write_comparison(&target, &loaded.checked, &comparison, force)
             .map_err(Failure::other)?;
     say_text!("{}", comparison.markdown());
     say!("wrote {}", written.display());
+    if let Some(dir) = &settings.tunings {
+        for r in comparison.tuning.iter().filter(|r| !r.reused) {
+            tdadp_output::tunings::write_tuning(dir, &r.tuned).map_err(|e| {
+                Failure::other(anyhow!(
+                    "the comparison is in {}, but its tunings could not be stored: {e}",
+                    written.display()
+                ))
+            })?;
+        }
+    }
     Ok(0)
 }

@@ -3,16 +3,15 @@
 
 use crate::Failure;
 use anyhow::anyhow;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use tdadp::config::parse_override_value;
 use tdadp::control::Weights;
 use tdadp::scenario::{CheckedScenario, Scenario, presets};
 
 /// The largest scenario or sweep file read (a scenario of a 64-state plant is about 100 kB).
-pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
+pub const MAX_SCENARIO_BYTES: u64 = tdadp::budget::SCENARIO_FILE_BYTES;
 /// The largest `weights.json` read.
-pub const MAX_WEIGHTS_BYTES: u64 = 64 << 20;
+pub const MAX_WEIGHTS_BYTES: u64 = tdadp::budget::WEIGHTS_FILE_BYTES;
 
 /// The error for an unknown preset name.
 pub fn unknown_preset(name: &str) -> anyhow::Error {
@@ -25,37 +24,9 @@ pub fn unknown_preset(name: &str) -> anyhow::Error {
 }
 
 /// Reads a regular file of at most `max` bytes as text (a directory, a device or a huge file
-/// is an error naming it).
+/// is an error naming it): the library's one reader, [`tdadp::budget::read_file`].
 pub fn read_text(path: &Path, max: u64) -> Result<String, Failure> {
-    let shown = path.display();
-    let meta =
-        std::fs::metadata(path).map_err(|e| Failure::input(anyhow!("cannot read {shown}: {e}")))?;
-    if meta.is_dir() {
-        return Err(Failure::input(anyhow!(
-            "cannot read {shown}: it is a directory"
-        )));
-    }
-    if !meta.is_file() {
-        return Err(Failure::input(anyhow!(
-            "cannot read {shown}: not a regular file"
-        )));
-    }
-    if meta.len() > max {
-        return Err(Failure::input(anyhow!(
-            "cannot read {shown}: {} bytes, more than the {max} allowed",
-            meta.len()
-        )));
-    }
-    let mut text = String::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(max + 1).read_to_string(&mut text))
-        .map_err(|e| Failure::input(anyhow!("cannot read {shown}: {e}")))?;
-    if text.len() as u64 > max {
-        return Err(Failure::input(anyhow!(
-            "cannot read {shown}: more than the {max} bytes allowed"
-        )));
-    }
-    Ok(text)
+    tdadp::budget::read_file(path, max).map_err(Failure::input)
 }
 
 /// Parses `KEY=VALUE` overrides.
@@ -119,13 +90,7 @@ pub fn load(what: &str, set: &[String], seed: Option<u64>) -> Result<Loaded, Fai
             let text = read_text(&path, MAX_WEIGHTS_BYTES).map_err(|f| {
                 Failure::input(anyhow!("`controller.initial_weights`: {}", f.error))
             })?;
-            let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
-                Failure::input(anyhow!(
-                    "`controller.initial_weights`: {} is not JSON: {e}",
-                    path.display()
-                ))
-            })?;
-            let weights = Weights::from_json(&value).map_err(|e| {
+            let weights = Weights::from_json_text(&text).map_err(|e| {
                 Failure::input(anyhow!(
                     "`controller.initial_weights`: {} is not a weights file: {e}",
                     path.display()
@@ -184,7 +149,8 @@ pub fn upgrade(file: &Path) -> Result<u8, Failure> {
         file.extension()
             .map_or("v1".to_string(), |e| format!("{}.v1", e.to_string_lossy())),
     );
-    if backup.exists() {
+    // Whatever is at the backup's name — a file, a link, a dangling link — stays untouched.
+    if std::fs::symlink_metadata(&backup).is_ok() {
         return Err(Failure::input(anyhow!(
             "{} exists: move it away before upgrading {} again",
             backup.display(),
@@ -197,7 +163,9 @@ pub fn upgrade(file: &Path) -> Result<u8, Failure> {
         backup.display(),
         toml::to_string(&upgraded).map_err(Failure::other)?
     );
-    std::fs::copy(file, &backup).map_err(Failure::other)?;
+    // The backup holds exactly the text that was read, in a file created exclusively
+    // (`O_EXCL`: a link planted meanwhile is not followed).
+    tdadp_output::folder::write_new(&backup, text.as_bytes()).map_err(Failure::other)?;
     tdadp_output::folder::write_atomic(file, out.as_bytes()).map_err(Failure::other)?;
     say!(
         "upgraded {} ({}, version {}); the original is {}",

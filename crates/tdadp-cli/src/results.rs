@@ -3,26 +3,19 @@
 
 use crate::progress::Bar;
 use crate::{Failure, load};
-use anyhow::anyhow;
 use std::path::Path;
 use tdadp::experiment::compare::{self, CompareOptions};
 use tdadp_output::results::{SCENARIOS, Section, document};
 
 /// `tdadp results`.
 pub fn results(out: &Path, tunings: &Path, seeds: usize) -> Result<u8, Failure> {
-    if seeds == 0 || seeds > crate::compare::MAX_SEEDS {
-        return Err(Failure::input(anyhow!(
-            "--seeds {seeds}: an integer in 1 ..= {}",
-            crate::compare::MAX_SEEDS
-        )));
-    }
+    tdadp::budget::check_seeds("--seeds", seeds, 0).map_err(Failure::input)?;
     let mut comparisons = Vec::new();
     for name in SCENARIOS {
         let loaded = load::load(name, &[], None)?;
-        let known = tdadp_output::tunings::read_tunings(tunings).map_err(Failure::input)?;
         let options = CompareOptions {
             seeds,
-            known,
+            lookup: Some(tdadp_output::tunings::lookup(tunings)),
             ..CompareOptions::default()
         };
         tell!("comparing controllers on {name}…");

@@ -12,9 +12,6 @@ use std::path::{Path, PathBuf};
 use tdadp::experiment::Progress;
 use tdadp::experiment::sweep::{Sweep, aggregate};
 
-/// The most worker threads `--jobs` may ask for.
-pub const MAX_JOBS: usize = 256;
-
 /// The shard of this process: `--shard I/N`, else SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT,
 /// else 0/1.
 pub fn shard_of(arg: Option<&str>) -> Result<(usize, usize), Failure> {
@@ -72,11 +69,7 @@ pub struct SweepArgs<'a> {
 /// `tdadp sweep`.
 pub fn sweep(args: SweepArgs<'_>) -> Result<u8, Failure> {
     let jobs = args.jobs.unwrap_or(0);
-    if jobs > MAX_JOBS {
-        return Err(Failure::input(anyhow!(
-            "--jobs {jobs}: at most {MAX_JOBS} worker threads"
-        )));
-    }
+    tdadp::budget::check_jobs("--jobs", jobs).map_err(Failure::input)?;
     let text = load::read_text(args.file, load::MAX_SCENARIO_BYTES)?;
     let dir = args.file.parent().unwrap_or(Path::new("."));
     let origin = args.file.display().to_string();
@@ -112,6 +105,9 @@ pub fn sweep(args: SweepArgs<'_>) -> Result<u8, Failure> {
     if args.slurm {
         return write_sbatch(args.file, &out_dir, sweep.total(), args.runs_per_task).map(|()| 0);
     }
+    // Held until the shard's files are written (to the end of this function).
+    let _lock =
+        tdadp_output::sweep::FolderLock::acquire(&out_dir, shard).map_err(Failure::input)?;
     let (progress, done) =
         tdadp_output::sweep::ProgressFile::open(&out_dir, shard, &sweep).map_err(Failure::input)?;
     let todo: Vec<usize> = range.clone().filter(|i| !done.contains_key(i)).collect();
@@ -164,6 +160,22 @@ pub fn sweep(args: SweepArgs<'_>) -> Result<u8, Failure> {
     Ok(0)
 }
 
+/// `path` as one word of a POSIX shell, in single quotes (a `'` inside as `'\''`): nothing in
+/// it is expanded or run. A path that is not UTF-8 or holds a control character (a newline
+/// would end the comment or directive it is written in) is refused.
+pub fn shell_quoted(path: &Path) -> Result<String, Failure> {
+    let text = path
+        .to_str()
+        .filter(|t| !t.chars().any(char::is_control))
+        .ok_or_else(|| {
+            Failure::input(anyhow!(
+                "{}: a path for a generated script must be UTF-8 text without control characters",
+                tdadp::config::truncated(&path.display().to_string())
+            ))
+        })?;
+    Ok(format!("'{}'", text.replace('\'', "'\\''")))
+}
+
 fn write_sbatch(
     file: &Path,
     out_dir: &Path,
@@ -174,14 +186,16 @@ fn write_sbatch(
     let tasks = total.div_ceil(per).max(1);
     let exe = std::env::current_exe().map_err(Failure::other)?;
     let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let out = abs(out_dir);
     let script = format!(
-        "#!/bin/bash\n# tdadp sweep as a Slurm job array: {total} runs in {tasks} tasks of up to {per} runs each.\n# Submit: sbatch {script_path}   Then join: tdadp merge {out}\n#SBATCH --job-name=tdadp-sweep\n#SBATCH --array=0-{last}\n#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n#SBATCH --output={out}/slurm-%A_%a.out\nset -euo pipefail\ncd {cwd}\n# Each task runs shard $SLURM_ARRAY_TASK_ID of $SLURM_ARRAY_TASK_COUNT (read by tdadp itself).\nexec {exe} sweep {file} --out {out} --jobs 1\n",
-        script_path = abs(out_dir).join("sweep.sbatch").display(),
+        "#!/bin/bash\n# tdadp sweep as a Slurm job array: {total} runs in {tasks} tasks of up to {per} runs each.\n# Submit: sbatch {script_path}   Then join: tdadp merge {out_q}\n#SBATCH --job-name=tdadp-sweep\n#SBATCH --array=0-{last}\n#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n#SBATCH --output={log}\nset -euo pipefail\ncd {cwd}\n# Each task runs shard $SLURM_ARRAY_TASK_ID of $SLURM_ARRAY_TASK_COUNT (read by tdadp itself).\nexec {exe} sweep {file} --out {out_q} --jobs 1\n",
+        script_path = shell_quoted(&out.join("sweep.sbatch"))?,
         last = tasks - 1,
-        out = abs(out_dir).display(),
-        cwd = std::env::current_dir().map_err(Failure::other)?.display(),
-        exe = exe.display(),
-        file = abs(file).display(),
+        out_q = shell_quoted(&out)?,
+        log = shell_quoted(&out.join("slurm-%A_%a.out"))?,
+        cwd = shell_quoted(&std::env::current_dir().map_err(Failure::other)?)?,
+        exe = shell_quoted(&exe)?,
+        file = shell_quoted(&abs(file))?,
     );
     let path = out_dir.join("sweep.sbatch");
     tdadp_output::folder::write_atomic(&path, script.as_bytes()).map_err(Failure::other)?;
@@ -204,4 +218,28 @@ pub fn merge(dirs: &[PathBuf]) -> Result<u8, Failure> {
         dirs[0].join("results.csv").display()
     );
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 21: `--out 'o$(touch INJECTED)'` ran the command when the generated script
+    /// ran. A quoted path is one word that the shell gives back unchanged, whatever it holds.
+    #[test]
+    fn a_quoted_path_is_one_shell_word_that_runs_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        for raw in ["o$(touch INJECTED)", "it's `touch INJECTED` ; x", "a b\\c\"d"] {
+            let quoted = shell_quoted(Path::new(raw)).unwrap();
+            let out = std::process::Command::new("bash")
+                .current_dir(dir.path())
+                .arg("-c")
+                .arg(format!("printf '%s' {quoted}"))
+                .output()
+                .unwrap();
+            assert_eq!(String::from_utf8_lossy(&out.stdout), raw);
+            assert!(!dir.path().join("INJECTED").exists(), "{quoted} ran a command");
+        }
+        assert!(shell_quoted(Path::new("a\nb")).is_err());
+    }
 }

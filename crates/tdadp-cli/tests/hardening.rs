@@ -275,3 +275,127 @@ fn a_run_without_a_trajectory_keeps_the_metrics_and_the_default_stays_out_of_the
     let resolved = std::fs::read_to_string(dir.path().join("full/scenario.toml")).unwrap();
     assert!(!resolved.contains("trajectory"), "{resolved}");
 }
+
+// Issue 21 (hardening II).
+
+/// Defect 4: documented servo keys that `check` accepted panicked (exit 101 with a
+/// backtrace) around steps 2,500–3,000; now `check` refuses them: exit 2, one line, the key.
+#[test]
+fn servo_keys_that_panicked_exit_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    for (set, key) in [
+        ("controller.ripple_prior_std=1000", "controller.ripple_prior_std"),
+        ("controller.bias_jump_sigmas=1e-100", "controller.bias_jump_sigmas"),
+    ] {
+        let o = tdadp(
+            &["run", "paper-servo", "--out", "o", "--set", "steps=3000", "--set", set],
+            dir.path(),
+        );
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{e}");
+        assert!(e.contains(key) && e.trim().lines().count() == 1, "{e}");
+        assert!(!dir.path().join("o").exists());
+    }
+}
+
+/// Medium defect: `scenario upgrade` wrote the backup through a dangling symlink planted
+/// at `FILE.v1` (a file outside the folder was created).
+#[test]
+fn upgrade_never_writes_through_a_link_at_the_backup_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let old = include_str!("../../tdadp/tests/fixtures/v1/paper-pid.toml");
+    std::fs::write(dir.path().join("s.toml"), old).unwrap();
+    let outside = dir.path().join("outside.txt");
+    std::os::unix::fs::symlink(&outside, dir.path().join("s.toml.v1")).unwrap();
+    let o = tdadp(&["scenario", "upgrade", "s.toml"], dir.path());
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("s.toml.v1"), "{}", stderr(&o));
+    assert!(!outside.exists(), "the link was followed");
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("s.toml")).unwrap(),
+        old
+    );
+}
+
+/// Medium defect: `--out 'o$(touch INJECTED)'` ran the command when the generated
+/// `sweep.sbatch` ran. The script's command line, run with `printf` in place of `exec`,
+/// gives back every path unchanged and runs nothing.
+#[test]
+fn the_generated_sbatch_quotes_every_path() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "base = \"open-loop\"\n[parameters]\nseed = [1, 2]\n",
+    )
+    .unwrap();
+    let out = "o$(touch INJECTED)";
+    let o = tdadp(&["sweep", "s.toml", "--slurm", "--out", out], dir.path());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let script = std::fs::read_to_string(dir.path().join(out).join("sweep.sbatch")).unwrap();
+    let cd = script.lines().find(|l| l.starts_with("cd ")).unwrap();
+    let exec = script.lines().find(|l| l.starts_with("exec ")).unwrap();
+    let probe = format!("{cd}\nprintf '%s\\n' {}", &exec["exec ".len()..]);
+    let run = Command::new("bash")
+        .arg("-c")
+        .arg(&probe)
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", stderr(&run));
+    let words = String::from_utf8_lossy(&run.stdout).into_owned();
+    assert!(
+        words.lines().any(|w| w.ends_with("/o$(touch INJECTED)")),
+        "{words}"
+    );
+    assert!(!dir.path().join("INJECTED").exists(), "{script}");
+}
+
+/// Medium defect: two sweeps into one folder at once — the first reported `results.csv`
+/// with 37 of 40 rows. The second is now refused while the first holds the folder's lock.
+#[test]
+fn a_second_sweep_into_a_folder_being_written_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "base = \"paper\"\n[parameters]\nsteps = [200000]\nseed = { range = [0, 4] }\n",
+    )
+    .unwrap();
+    let mut first = Command::new(env!("CARGO_BIN_EXE_tdadp"))
+        .args(["sweep", "s.toml", "--out", "sw", "--jobs", "1"])
+        .current_dir(dir.path())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let progress = dir.path().join("sw/progress-0-of-1.csv");
+    let start = Instant::now();
+    while !progress.exists() && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let o = tdadp(&["sweep", "s.toml", "--out", "sw", "--jobs", "1"], dir.path());
+    let still_running = first.try_wait().unwrap().is_none();
+    let _ = first.kill();
+    let _ = first.wait();
+    assert!(still_running, "the first sweep ended before the second started");
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("another tdadp process"), "{}", stderr(&o));
+}
+
+/// Medium defect: a tunings folder that cannot be written threw the finished comparison
+/// away. The comparison is written first; the failure to store the tunings is exit 1
+/// naming where the comparison is.
+#[test]
+fn an_unwritable_tunings_folder_keeps_the_comparison() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("tuned"), "a file, not a folder").unwrap();
+    let o = tdadp(
+        &[
+            "compare", "paper", "--out", "cmp", "--set", "steps=1500", "--quick", "--variants",
+            "pid", "--no-corners", "--tunings", "tuned",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the comparison is in"), "{}", stderr(&o));
+    assert!(dir.path().join("cmp/compare.md").is_file());
+}

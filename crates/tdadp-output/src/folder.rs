@@ -88,9 +88,19 @@ pub fn occupant(path: &Path) -> Occupant {
     }
 }
 
+/// Whether `dir` is a sweep folder of tdadp's (its marker says so): its progress files are
+/// results that a `--force` of a run or a comparison must not delete.
+fn is_sweep_folder(dir: &Path) -> bool {
+    tdadp::budget::read_file(&dir.join(MARKER), 4096)
+        .is_ok_and(|t| t.contains("\"kind\": \"sweep\""))
+}
+
 /// Checks that results may be written to `target` (`force`: replacing a folder tdadp wrote).
 pub fn check_target(target: &Path, force: bool) -> Result<(), FolderError> {
     let reason = match (occupant(target), force) {
+        (Occupant::Ours, true) if is_sweep_folder(target) => {
+            "a sweep folder (its progress would be lost): it is never replaced (choose another --out)"
+        }
         (Occupant::Nothing | Occupant::EmptyFolder, _) | (Occupant::Ours, true) => return Ok(()),
         (Occupant::Ours, false) => "the folder exists (use --force to replace it)",
         (Occupant::Foreign, _) if target.is_dir() => {
@@ -197,7 +207,7 @@ impl Staging {
                 // rename(2) replaces an empty folder atomically.
                 fs::rename(&self.staging, &self.target).map_err(|_| kept(&self))
             }
-            Occupant::Ours if replace => self.replace_ours(),
+            Occupant::Ours if replace && !is_sweep_folder(&self.target) => self.replace_ours(),
             _ => Err(kept(&self)),
         };
         // Whatever happened, the staging folder now holds nothing to clean up, or results the
@@ -236,23 +246,49 @@ impl Drop for Staging {
 }
 
 /// Writes `text` to `path` through a temporary sibling renamed into place (never half
-/// written).
+/// written). The temporary file is created exclusively (`O_EXCL`, so nothing already on disk
+/// — a file, a planted symlink — is opened or followed) under a random name in `path`'s
+/// folder, and renamed over `path`: a symlink at `path` is replaced, never written through.
 pub fn write_atomic(path: &Path, text: &[u8]) -> Result<(), FolderError> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp-{}",
-        path.extension()
-            .map_or(String::new(), |e| e.to_string_lossy().into_owned()),
-        std::process::id()
-    ));
-    fs::write(&tmp, text).map_err(io_error("cannot write", &tmp))?;
-    fs::rename(&tmp, path).map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        FolderError::Io {
-            what: "cannot write",
-            path: path.display().to_string(),
-            source: e,
-        }
-    })
+    use std::io::Write;
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let prefix = format!(
+        ".{}.",
+        path.file_name()
+            .map_or(String::from("out"), |n| n.to_string_lossy().into_owned())
+    );
+    let mut tmp = tempfile::Builder::new()
+        .prefix(&prefix)
+        .suffix(".tmp")
+        .tempfile_in(parent)
+        .map_err(io_error("cannot create a temporary file in", parent))?;
+    tmp.write_all(text)
+        .and_then(|()| tmp.as_file().sync_data())
+        .map_err(io_error("cannot write", tmp.path()))?;
+    // On failure the temporary file is removed when `persist`'s error is dropped.
+    tmp.persist(path).map_err(|e| FolderError::Io {
+        what: "cannot write",
+        path: path.display().to_string(),
+        source: e.error,
+    })?;
+    Ok(())
+}
+
+/// Writes `text` to a new file at `path`, created exclusively (`O_EXCL`): if anything is
+/// already there — a file, a link, a dangling link — nothing is written and the error says so.
+pub fn write_new(path: &Path, text: &[u8]) -> Result<(), FolderError> {
+    use std::io::Write;
+    let mut f = fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(io_error("cannot create", path))?;
+    f.write_all(text)
+        .and_then(|()| f.sync_data())
+        .map_err(io_error("cannot write", path))
 }
 
 #[cfg(test)]
@@ -285,6 +321,47 @@ mod tests {
         fs::write(s.path().join("new.txt"), "new").unwrap();
         s.commit(true).unwrap();
         assert!(ours.join("new.txt").is_file());
+    }
+
+    /// Issue 21, defect 5: the temporary name was `FILE.tmp-PID`, and a symlink planted
+    /// there was followed (a file outside the folder was overwritten). Now the name is
+    /// random and created exclusively: whatever is planted at the old name stays untouched,
+    /// and a symlink at the target itself is replaced, not written through.
+    #[test]
+    fn an_atomic_write_follows_no_planted_symlink() {
+        let dir = tempfile::tempdir().unwrap();
+        let outside = dir.path().join("outside.txt");
+        fs::write(&outside, "precious").unwrap();
+        let folder = dir.path().join("f");
+        fs::create_dir(&folder).unwrap();
+        let target = folder.join("t.json");
+        let planted = folder.join(format!("t.json.tmp-{}", std::process::id()));
+        std::os::unix::fs::symlink(&outside, &planted).unwrap();
+        write_atomic(&target, b"new").unwrap();
+        assert_eq!(fs::read_to_string(&outside).unwrap(), "precious");
+        assert_eq!(fs::read_to_string(&target).unwrap(), "new");
+        let link = folder.join("l.json");
+        std::os::unix::fs::symlink(&outside, &link).unwrap();
+        write_atomic(&link, b"other").unwrap();
+        assert_eq!(fs::read_to_string(&outside).unwrap(), "precious");
+        assert!(!fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        // Nothing of ours is left behind but the two files (and the planted link).
+        let left: Vec<_> = fs::read_dir(&folder).unwrap().collect();
+        assert_eq!(left.len(), 3, "{left:?}");
+    }
+
+    /// Issue 21: `--force` of a run onto a sweep folder deleted its progress.
+    #[test]
+    fn force_never_replaces_a_sweep_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let sweep = dir.path().join("sw");
+        fs::create_dir(&sweep).unwrap();
+        fs::write(sweep.join(MARKER), "{\"tool\": \"tdadp\", \"kind\": \"sweep\"}\n").unwrap();
+        fs::write(sweep.join("progress-0-of-1.csv"), "run\n0\n").unwrap();
+        let e = check_target(&sweep, true).unwrap_err().to_string();
+        assert!(e.contains("sweep folder"), "{e}");
+        assert!(Staging::new(&sweep, "run").unwrap().commit(true).is_err());
+        assert!(sweep.join("progress-0-of-1.csv").is_file());
     }
 
     #[test]

@@ -23,12 +23,24 @@ fn io(what: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> OutputE
     move |source| OutputError::Folder(FolderError::Io { what, path, source })
 }
 
+/// A sweep file read back: None if nothing is at `path`; an error if something is there but
+/// is not a regular file within [`tdadp::budget::SWEEP_FILE_BYTES`] (a link to a device, a
+/// folder, a huge file).
+fn read_sweep_file(path: &Path) -> Result<Option<String>, OutputError> {
+    match fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        _ => tdadp::budget::read_file(path, tdadp::budget::SWEEP_FILE_BYTES)
+            .map(Some)
+            .map_err(|e| OutputError::Invalid(e.to_string())),
+    }
+}
+
 /// Creates the sweep's folder, or checks that an existing one holds the same sweep; writes
 /// `manifest.json` and tdadp's marker.
 pub fn prepare_folder(dir: &Path, sweep: &Sweep) -> Result<(), OutputError> {
     let manifest = dir.join("manifest.json");
-    match fs::read_to_string(&manifest) {
-        Ok(text) => {
+    match read_sweep_file(&manifest)? {
+        Some(text) => {
             let old: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
             if old["fingerprint"].as_str() != Some(sweep.fingerprint()) {
                 return Err(OutputError::Invalid(format!(
@@ -38,7 +50,7 @@ pub fn prepare_folder(dir: &Path, sweep: &Sweep) -> Result<(), OutputError> {
             }
             Ok(())
         }
-        Err(_) => {
+        None => {
             if crate::folder::occupant(dir) == crate::folder::Occupant::Foreign {
                 return Err(OutputError::Invalid(format!(
                     "{}: a folder tdadp did not write (choose another --out)",
@@ -64,6 +76,41 @@ pub fn prepare_folder(dir: &Path, sweep: &Sweep) -> Result<(), OutputError> {
     }
 }
 
+/// An exclusive lock on a shard of a sweep folder while it is written (an advisory lock on
+/// its `.lock-I-of-N` file, released when this is dropped or the process ends): a second
+/// process writing the same shard into the same folder is refused at once instead of
+/// interleaving its rows with the first (the shards of a sweep array lock one each).
+pub struct FolderLock {
+    _file: fd_lock::RwLock<File>,
+}
+
+impl FolderLock {
+    /// Locks shard `shard` of `dir` (which exists), or says that another process holds it.
+    pub fn acquire(dir: &Path, shard: (usize, usize)) -> Result<Self, OutputError> {
+        let path = dir.join(format!(".lock-{}-of-{}", shard.0, shard.1));
+        let file = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(io("cannot open", &path))?;
+        let mut lock = fd_lock::RwLock::new(file);
+        match lock.try_write() {
+            // The lock lives as long as the file is open: the guard is not needed.
+            Ok(guard) => std::mem::forget(guard),
+            Err(_) => {
+                return Err(OutputError::Invalid(format!(
+                    "{}: another tdadp process is writing shard {}/{} of this sweep folder (wait for it, or choose another --out)",
+                    dir.display(),
+                    shard.0,
+                    shard.1
+                )));
+            }
+        }
+        Ok(FolderLock { _file: lock })
+    }
+}
+
 /// The progress file of a shard, open for appending.
 pub struct ProgressFile {
     path: PathBuf,
@@ -80,14 +127,14 @@ impl ProgressFile {
     ) -> Result<(Self, BTreeMap<usize, SweepRow>), OutputError> {
         let path = dir.join(format!("progress-{}-of-{}.csv", shard.0, shard.1));
         let header = sweep.header();
-        let rows = match fs::read_to_string(&path) {
-            Ok(text) => {
+        let rows = match read_sweep_file(&path)? {
+            Some(text) => {
                 let (rows, _) = sweep
                     .parse_rows(&text)
                     .map_err(|e| OutputError::Invalid(format!("{}: {e}", path.display())))?;
                 rows
             }
-            Err(_) => BTreeMap::new(),
+            None => BTreeMap::new(),
         };
         write_rows(&path, &header, rows.values())?;
         let file = OpenOptions::new()
@@ -151,8 +198,7 @@ pub fn write_run_trajectory(
 
 /// The manifest of a sweep folder.
 fn manifest(dir: &Path) -> Result<serde_json::Value, OutputError> {
-    fs::read_to_string(dir.join("manifest.json"))
-        .ok()
+    read_sweep_file(&dir.join("manifest.json"))?
         .and_then(|t| serde_json::from_str(&t).ok())
         .ok_or_else(|| {
             OutputError::Invalid(format!(
@@ -197,7 +243,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(String, BTreeMap<usize, SweepRow>), Ou
             .collect();
         shards.sort();
         for s in shards {
-            let text = fs::read_to_string(&s).map_err(io("cannot read", &s))?;
+            let text = read_sweep_file(&s)?.unwrap_or_default();
             let mut lines = text.lines();
             if lines.next() != Some(header.as_str()) {
                 return Err(OutputError::Invalid(format!(

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use tdadp::experiment::tuning::Tuned;
 
 /// The largest tuning file read (a record is a few kB).
-const MAX_BYTES: u64 = 1 << 20;
+const MAX_BYTES: u64 = tdadp::budget::TUNING_FILE_BYTES;
 /// The most files a tunings folder may hold.
 const MAX_FILES: usize = 10_000;
 
@@ -41,28 +41,66 @@ pub fn read_tunings(dir: &Path) -> Result<Vec<Tuned>, OutputError> {
     paths.iter().map(|p| read_one(p)).collect()
 }
 
+/// A stored tuning's file, typed: nothing but the record is kept (no generic JSON value).
+#[derive(serde::Deserialize)]
+struct Document {
+    schema_version: u32,
+    tuning: Tuned,
+}
+
 fn read_one(path: &Path) -> Result<Tuned, OutputError> {
-    let meta = std::fs::metadata(path).map_err(|e| invalid(path, e))?;
-    if !meta.is_file() || meta.len() > MAX_BYTES {
-        return Err(invalid(
-            path,
-            format!("not a tuning record (a file of at most {MAX_BYTES} bytes)"),
-        ));
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| invalid(path, e))?;
-    let doc: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| invalid(path, format!("not JSON: {e}")))?;
-    if doc["schema_version"] != SCHEMA_VERSION {
+    let text = tdadp::budget::read_file(path, MAX_BYTES)
+        .map_err(|e| OutputError::Invalid(e.to_string()))?;
+    let doc: Document = serde_json::from_str(&text)
+        .map_err(|e| invalid(path, format!("not a tuning record: {e}")))?;
+    if doc.schema_version != SCHEMA_VERSION {
         return Err(invalid(
             path,
             format!(
                 "schema_version {} (this tdadp reads {SCHEMA_VERSION})",
-                doc["schema_version"]
+                doc.schema_version
             ),
         ));
     }
-    serde_json::from_value(doc["tuning"].clone())
-        .map_err(|e| invalid(path, format!("not a tuning record: {e}")))
+    Ok(doc.tuning)
+}
+
+/// The stored tuning of `name` with `fingerprint` in `dir`: only its file,
+/// `NAME-FINGERPRINT.json`, is read (None if there is none). A file there that is not that
+/// tuning record is an error naming it.
+pub fn find_tuning(dir: &Path, name: &str, fingerprint: &str) -> Result<Option<Tuned>, OutputError> {
+    let safe = |s: &str| {
+        !s.is_empty()
+            && s
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    };
+    if !safe(name) || !safe(fingerprint) {
+        return Ok(None);
+    }
+    let path = dir.join(format!("{name}-{fingerprint}.json"));
+    match std::fs::symlink_metadata(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        _ => {}
+    }
+    let t = read_one(&path)?;
+    if t.name != name || t.fingerprint != fingerprint {
+        return Err(invalid(
+            &path,
+            format!("holds the tuning {}-{}, not its name's", t.name, t.fingerprint),
+        ));
+    }
+    Ok(Some(t))
+}
+
+/// A look-up of the stored tunings in `dir` for [`tdadp::experiment::compare::CompareOptions`]:
+/// each (name, fingerprint) reads that one file ([`find_tuning`]); a missing or unusable
+/// file is no tuning (the baseline is tuned again and its file rewritten).
+pub fn lookup(dir: &Path) -> std::sync::Arc<dyn Fn(&str, &str) -> Option<Tuned> + Send + Sync> {
+    let dir = dir.to_path_buf();
+    std::sync::Arc::new(move |name, fingerprint| {
+        find_tuning(&dir, name, fingerprint).ok().flatten()
+    })
 }
 
 /// Writes `t` into `dir` (created if needed) atomically; returns the file.

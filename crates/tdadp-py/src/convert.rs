@@ -27,6 +27,9 @@ fn key_of(e: &ConfigError) -> Option<String> {
 
 /// A library configuration error as a Python `ScenarioError` with `.key`.
 pub fn scenario_error(e: ConfigError) -> PyErr {
+    if e == ConfigError::Interrupted {
+        return pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string());
+    }
     let key = key_of(&e);
     let err = ScenarioError::new_err(e.to_string());
     Python::attach(|py| {
@@ -41,13 +44,44 @@ pub fn error_for(key: &str, message: impl Into<String>) -> PyErr {
     scenario_error(ConfigError::invalid(key, message.into(), "see the message"))
 }
 
-/// A Python value (dict, list, tuple, bool, int, float, str) as TOML.
+/// A `seed=` argument: None, or an int in 0 ..= 2^63 − 1 (the seeds a scenario may have);
+/// anything else is a `ScenarioError` about `seed` (not an `OverflowError` or `TypeError`).
+pub fn seed_arg(v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u64>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else {
+        return Ok(None);
+    };
+    match v.extract::<i64>() {
+        Ok(s) if s >= 0 && !v.is_instance_of::<PyBool>() => Ok(Some(s as u64)),
+        _ => Err(error_for("seed", "an int in 0 ..= 2^63 − 1, or None")),
+    }
+}
+
+/// A Python value (dict, list, tuple, bool, int, float, str) as TOML. Nesting deeper than
+/// [`tdadp::budget::MAX_NESTING`] — a self-referencing dict or list is infinitely deep — is
+/// refused before the converter's own recursion could exhaust the stack.
 pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
+    to_toml_at(v, path, 0)
+}
+
+fn to_toml_at(v: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<Value> {
+    if depth > tdadp::budget::MAX_NESTING {
+        return Err(error_for(
+            if path.is_empty() { "scenario" } else { path },
+            format!(
+                "nested more than {} levels deep (or a dict or list that contains itself)",
+                tdadp::budget::MAX_NESTING
+            ),
+        ));
+    }
+    let depth = depth + 1;
     if v.is_instance_of::<PyBool>() {
         return Ok(Value::Boolean(v.extract()?));
     }
     if v.is_instance_of::<PyInt>() {
-        return Ok(Value::Integer(v.extract()?));
+        return v
+            .extract::<i64>()
+            .map(Value::Integer)
+            .map_err(|_| error_for(path, "an integer in −2^63 ..= 2^63 − 1"));
     }
     if v.is_instance_of::<PyFloat>() {
         return Ok(Value::Float(v.extract()?));
@@ -66,7 +100,7 @@ pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
             } else {
                 format!("{path}.{k}")
             };
-            t.insert(k, to_toml(&item, &sub)?);
+            t.insert(k, to_toml_at(&item, &sub, depth)?);
         }
         return Ok(Value::Table(t));
     }
@@ -75,13 +109,13 @@ pub fn to_toml(v: &Bound<'_, PyAny>, path: &str) -> PyResult<Value> {
         let items = items
             .iter()
             .enumerate()
-            .map(|(i, x)| to_toml(x, &format!("{path}[{i}]")))
+            .map(|(i, x)| to_toml_at(x, &format!("{path}[{i}]"), depth))
             .collect::<PyResult<Vec<_>>>()?;
         return Ok(Value::Array(items));
     }
     // A numpy array or scalar: its Python equivalent.
     if v.hasattr("tolist")? {
-        return to_toml(&v.call_method0("tolist")?, path);
+        return to_toml_at(&v.call_method0("tolist")?, path, depth);
     }
     if let Ok(f) = v.extract::<f64>() {
         return Ok(Value::Float(f));

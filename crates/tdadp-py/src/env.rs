@@ -137,8 +137,9 @@ impl Env {
     fn reset<'py>(
         &self,
         py: Python<'py>,
-        seed: Option<u64>,
+        seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
+        let seed = crate::convert::seed_arg(seed)?;
         let mut guard = lock(&self.inner)?;
         let s = &mut *guard;
         s.env.reset(seed, &mut s.obs).map_err(scenario_error)?;
@@ -513,7 +514,12 @@ impl BuiltinPolicy {
     /// scenario's seed).
     #[new]
     #[pyo3(signature = (env, controller=None, *, seed=None))]
-    fn new(env: &Env, controller: Option<&Bound<'_, PyAny>>, seed: Option<u64>) -> PyResult<Self> {
+    fn new(
+        env: &Env,
+        controller: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let seed = crate::convert::seed_arg(seed)?;
         let table = match controller {
             None => None,
             Some(c) if c.is_none() => None,
@@ -554,7 +560,8 @@ impl BuiltinPolicy {
 
     /// A fresh controller for a new episode (with `seed`: seeded so).
     #[pyo3(signature = (seed=None))]
-    fn reset(&self, seed: Option<u64>) -> PyResult<()> {
+    fn reset(&self, seed: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let seed = crate::convert::seed_arg(seed)?;
         lock(&self.inner)?.0.reset(seed).map_err(scenario_error)
     }
 

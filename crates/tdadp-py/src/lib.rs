@@ -33,13 +33,15 @@ pub struct Scenario {
 }
 
 fn check(s: Result<LibScenario, ConfigError>) -> PyResult<CheckedScenario> {
-    s.and_then(LibScenario::check).map_err(scenario_error)
+    s.and_then(LibScenario::check)
+        .and_then(|c| c.cold_start_only("Python").map(|()| c))
+        .map_err(scenario_error)
 }
 
 /// Reads a scenario file (a version-2 TOML scenario).
 fn read_file(path: &Path, o: &[(String, Value)]) -> PyResult<CheckedScenario> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| error_for("scenario", format!("cannot read {}: {e}", path.display())))?;
+    let text = tdadp::budget::read_file(path, tdadp::budget::SCENARIO_FILE_BYTES)
+        .map_err(|e| error_for("scenario", e.to_string()))?;
     check(LibScenario::from_toml(
         &text,
         &path.display().to_string(),
@@ -134,8 +136,9 @@ impl Scenario {
     fn with_overrides(
         slf: &Bound<'_, Self>,
         overrides: Option<&Bound<'_, PyDict>>,
-        seed: Option<u64>,
+        seed: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let seed = convert::seed_arg(seed)?;
         Ok(Scenario {
             checked: resolve(Some(slf.as_any()), seed, overrides)?,
         })
@@ -234,6 +237,61 @@ fn preset_show(name: &str) -> PyResult<String> {
         from_name(name, &[])
             .err()
             .unwrap_or_else(|| error_for("scenario", name))
+    })
+}
+
+/// How often the calling thread checks for a signal while work runs: Ctrl-C is answered
+/// within this and the executors' polling interval (a few milliseconds), well inside 0.2 s.
+const SIGNAL_CHECK: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// Runs `work` on a worker thread while the calling thread (Python's main thread, where
+/// signal handlers run) checks for signals every [`SIGNAL_CHECK`] with the interpreter
+/// detached in between. On a signal whose handler raises (Ctrl-C: `KeyboardInterrupt`), the
+/// library's executors are told to stop (`tdadp::experiment::cancel`), the worker is joined
+/// (it returns within milliseconds, and nothing it made is kept), and the exception is
+/// raised.
+pub(crate) fn interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce() -> T + Send,
+) -> PyResult<T> {
+    use std::sync::atomic::AtomicBool;
+    let _scope = tdadp::experiment::cancel::Scope::enter();
+    let done = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let handle = std::thread::Builder::new()
+            .name("tdadp-work".into())
+            // As much stack as a main thread: the work ran there before.
+            .stack_size(8 << 20)
+            .spawn_scoped(s, || {
+                let out = work();
+                done.store(true, Ordering::SeqCst);
+                out
+            })
+            .map_err(|e| {
+                pyo3::exceptions::PyRuntimeError::new_err(format!(
+                    "cannot start a worker thread: {e}"
+                ))
+            })?;
+        loop {
+            py.detach(|| {
+                let start = std::time::Instant::now();
+                while !done.load(Ordering::SeqCst) && start.elapsed() < SIGNAL_CHECK {
+                    std::thread::sleep(std::time::Duration::from_millis(1));
+                }
+            });
+            if handle.is_finished() {
+                break;
+            }
+            if let Err(e) = py.check_signals() {
+                tdadp::experiment::cancel::request();
+                // The worker needs no interpreter; it stops within milliseconds.
+                let _ = handle.join();
+                return Err(e);
+            }
+        }
+        handle
+            .join()
+            .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("the worker thread panicked"))
     })
 }
 

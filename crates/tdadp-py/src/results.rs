@@ -228,22 +228,21 @@ impl RunResult {
 fn run(
     py: Python<'_>,
     scenario: Option<&Bound<'_, PyAny>>,
-    seed: Option<u64>,
+    seed: Option<&Bound<'_, PyAny>>,
     overrides: Option<&Bound<'_, PyDict>>,
     record: bool,
     progress: bool,
 ) -> PyResult<RunResult> {
-    let checked = resolve(scenario, seed, overrides)?;
+    let checked = resolve(scenario, crate::convert::seed_arg(seed)?, overrides)?;
     let options = RunOptions {
         record,
         weights: None,
     };
     let printed = Printed::new(&format!("run {}", checked.scenario().name), progress);
-    let out = py
-        .detach(|| {
-            experiment::run_with_progress(&checked, &ControllerSource::Scenario, &options, &printed)
-        })
-        .map_err(scenario_error)?;
+    let out = crate::interruptible(py, || {
+        experiment::run_with_progress(&checked, &ControllerSource::Scenario, &options, &printed)
+    })?
+    .map_err(scenario_error)?;
     Ok(RunResult::new(checked, out.result))
 }
 
@@ -367,12 +366,12 @@ fn compare(
     seeds: usize,
     variants: Option<Vec<String>>,
     corners: bool,
-    seed: Option<u64>,
+    seed: Option<&Bound<'_, PyAny>>,
     overrides: Option<&Bound<'_, PyDict>>,
     record_every: usize,
     progress: bool,
 ) -> PyResult<Comparison> {
-    let checked = resolve(scenario, seed, overrides)?;
+    let checked = resolve(scenario, crate::convert::seed_arg(seed)?, overrides)?;
     let options = CompareOptions {
         seeds,
         only: variants,
@@ -381,9 +380,10 @@ fn compare(
         ..CompareOptions::default()
     };
     let printed = Printed::new(&format!("compare {}", checked.scenario().name), progress);
-    let comparison = py
-        .detach(|| lib_compare::compare_with_progress(&checked, &options, &printed))
-        .map_err(scenario_error)?;
+    let comparison = crate::interruptible(py, || {
+        lib_compare::compare_with_progress(&checked, &options, &printed)
+    })?
+    .map_err(scenario_error)?;
     Ok(Comparison {
         checked,
         comparison,
@@ -451,8 +451,13 @@ impl SweepResult {
 #[pyfunction]
 #[pyo3(signature = (definition, *, jobs=0, progress=true))]
 fn sweep(py: Python<'_>, definition: &str, jobs: usize, progress: bool) -> PyResult<SweepResult> {
+    tdadp::budget::check_jobs("jobs", jobs).map_err(scenario_error)?;
     let (text, origin, dir) = if Path::new(definition).is_file() {
-        let text = std::fs::read_to_string(definition).map_err(os_error)?;
+        let text = tdadp::budget::read_file(
+            Path::new(definition),
+            tdadp::budget::SCENARIO_FILE_BYTES,
+        )
+        .map_err(os_error)?;
         let dir = Path::new(definition)
             .parent()
             .map(Path::to_path_buf)
@@ -470,13 +475,15 @@ fn sweep(py: Python<'_>, definition: &str, jobs: usize, progress: bool) -> PyRes
             return p.load();
         }
         let path = dir.join(name);
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            tdadp::error::ConfigError::invalid(
-                "base",
-                name,
-                format!("a preset or a readable file ({e})"),
-            )
-        })?;
+        let text = tdadp::budget::read_file(&path, tdadp::budget::SCENARIO_FILE_BYTES).map_err(
+            |e| {
+                tdadp::error::ConfigError::invalid(
+                    "base",
+                    name,
+                    format!("a preset or a readable file ({})", e.reason),
+                )
+            },
+        )?;
         LibScenario::from_toml(&text, &path.display().to_string(), &[])
     };
     let sweep = Sweep::from_toml(&text, &origin, &load).map_err(scenario_error)?;
@@ -486,13 +493,13 @@ fn sweep(py: Python<'_>, definition: &str, jobs: usize, progress: bool) -> PyRes
     printed.start(total as u64);
     let rows = Mutex::new(Vec::with_capacity(total));
     let runs: Vec<usize> = (0..total).collect();
-    py.detach(|| {
+    crate::interruptible(py, || {
         sweep.execute(&runs, jobs, &|row, _traj| {
             rows.lock().map_err(|e| e.to_string())?.push(row);
             printed.advance(1);
             Ok(())
         })
-    })
+    })?
     .map_err(|e| error_for("sweep", e))?;
     let mut rows = rows.into_inner().unwrap_or_default();
     rows.sort_by_key(|r| r.run);

@@ -24,6 +24,10 @@ pub enum ConfigError {
         /// What is allowed, e.g. `a finite number > 0`.
         allowed: String,
     },
+    /// The work was cancelled ([`crate::experiment::cancel`], Ctrl-C in Python) before it
+    /// finished; nothing of it is kept.
+    #[error("interrupted before the work finished")]
+    Interrupted,
 }
 
 impl ConfigError {
@@ -68,6 +72,7 @@ impl ConfigError {
             ConfigError::Parse { message } => ConfigError::Parse {
                 message: format!("{name}: {message}"),
             },
+            ConfigError::Interrupted => ConfigError::Interrupted,
         }
     }
 
@@ -75,7 +80,7 @@ impl ConfigError {
     pub fn key(&self) -> Option<&str> {
         match self {
             ConfigError::Invalid { key, .. } => Some(key),
-            ConfigError::Parse { .. } => None,
+            ConfigError::Parse { .. } | ConfigError::Interrupted => None,
         }
     }
 }

@@ -44,6 +44,8 @@ const VALUES: &[&str] = &[
     "1e6",
     "1e9",
     "2.64e-5",
+    "1e-100",
+    "1000",
     "0.5",
     "3",
     "23",
@@ -284,6 +286,8 @@ fn preset_text(u: &mut Unstructured<'_>) -> String {
         "figure-eight",
         "paper",
         "paper-literal",
+        // The servo's keys (issue 21: two of them passed `check` and panicked).
+        "paper-servo",
     ];
     let name: &&str = pick(u, &names[..]);
     presets::find(name).unwrap().text()

@@ -143,6 +143,45 @@ impl Weights {
         };
         serde_json::from_value(map.clone()).map_err(|e| e.to_string())
     }
+
+    /// The most weight vectors a `weights.json` may hold (networks × channels: a handful).
+    pub const MAX_VECTORS: usize = 10_000;
+
+    /// Reads the text of a `weights.json` straight into the typed map (no generic JSON value
+    /// first: a document costs about the memory of its numbers), either form of
+    /// [`Weights::from_json`]. Before parsing, the arrays are counted on the text (each
+    /// vector is one `[`): more than [`Weights::MAX_VECTORS`] + 1 per network is refused,
+    /// so that a file of empty arrays cannot cost 24 bytes of vector per 2 bytes of text.
+    pub fn from_json_text(text: &str) -> Result<Self, String> {
+        let arrays = text.bytes().filter(|b| *b == b'[').count();
+        if arrays > 2 * Self::MAX_VECTORS {
+            return Err(format!(
+                "{arrays} arrays: a weights file holds at most {} weight vectors",
+                Self::MAX_VECTORS
+            ));
+        }
+        /// The version-2 document; other fields are skipped without being kept.
+        #[derive(Deserialize)]
+        struct Document {
+            schema_version: Option<serde::de::IgnoredAny>,
+            weights: Option<Weights>,
+        }
+        let doc: Document = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let weights = match (doc.schema_version, doc.weights) {
+            (Some(_), Some(w)) => w,
+            (Some(_), None) => return Err("no `weights` in the document".into()),
+            // Version 1: the bare map of networks.
+            (None, _) => serde_json::from_str(text).map_err(|e| e.to_string())?,
+        };
+        let vectors: usize = weights.0.values().map(Vec::len).sum();
+        if vectors > Self::MAX_VECTORS {
+            return Err(format!(
+                "{vectors} weight vectors, more than the {} allowed",
+                Self::MAX_VECTORS
+            ));
+        }
+        Ok(weights)
+    }
 }
 
 /// What a controller reports at the end of a run, besides its weights: value matrices, gains,

@@ -46,6 +46,7 @@ pub fn plan(
     corners: bool,
     record_every: usize,
 ) -> Result<EvaluationPlan, ConfigError> {
+    checked.cold_start_only("an evaluation")?;
     let s = checked.scenario();
     let seeds = compare::evaluation_seeds(s, seeds)?;
     let corners = if corners {

@@ -51,6 +51,60 @@ pub trait Progress: Sync {
     fn advance(&self, _n: u64) {}
 }
 
+/// Cancellation of long work: a flag every executor polls (before each run is built and
+/// every [`PROGRESS_CHUNK`] steps of a run), so that runs, comparisons, tunings and sweeps
+/// stop within a few milliseconds of [`request`] and return [`ConfigError::Interrupted`].
+///
+/// The flag belongs to the process (as a signal does): [`Scope`]s count the work that may be
+/// cancelled, and the flag clears when the last scope ends, so that work started afterwards
+/// runs. Python sets it from its signal check (Ctrl-C); the command line exits on a signal
+/// instead and never sets it.
+pub mod cancel {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+    static REQUESTED: AtomicBool = AtomicBool::new(false);
+    static SCOPES: AtomicUsize = AtomicUsize::new(0);
+
+    /// Asks every running executor to stop.
+    pub fn request() {
+        REQUESTED.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether a stop was asked for (one relaxed load: cheap enough to poll anywhere).
+    pub fn requested() -> bool {
+        REQUESTED.load(Ordering::Relaxed)
+    }
+
+    /// `Err(Interrupted)` if a stop was asked for.
+    pub fn check() -> Result<(), crate::error::ConfigError> {
+        if requested() {
+            Err(crate::error::ConfigError::Interrupted)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Work that may be cancelled; when the last scope ends, a request is forgotten.
+    #[derive(Debug)]
+    pub struct Scope(());
+
+    impl Scope {
+        /// Enters a scope.
+        pub fn enter() -> Self {
+            SCOPES.fetch_add(1, Ordering::SeqCst);
+            Scope(())
+        }
+    }
+
+    impl Drop for Scope {
+        fn drop(&mut self) {
+            if SCOPES.fetch_sub(1, Ordering::SeqCst) == 1 {
+                REQUESTED.store(false, Ordering::SeqCst);
+            }
+        }
+    }
+}
+
 /// No progress reporting.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NoProgress;
@@ -149,6 +203,7 @@ pub fn run_with_progress(
     options: &RunOptions,
     progress: &dyn Progress,
 ) -> Result<RunOutput, ConfigError> {
+    cancel::check()?;
     let mut sim = match source {
         ControllerSource::Scenario => {
             checked.build_with_weights(options.record, options.weights.as_ref())?
@@ -160,6 +215,7 @@ pub fn run_with_progress(
     progress.start(sim.steps_planned() as u64);
     while !sim.is_finished() {
         let before = sim.steps_done();
+        cancel::check()?;
         sim.run_for(PROGRESS_CHUNK);
         progress.advance((sim.steps_done() - before) as u64);
         if sim.steps_done() == before {

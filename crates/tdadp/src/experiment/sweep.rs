@@ -117,10 +117,18 @@ fn read_axis(key: &str, value: &Value) -> Result<Option<Axis>, ConfigError> {
             if name == "uniform" {
                 Axis::Uniform(a, b)
             } else {
-                if a.fract() != 0.0 || b.fract() != 0.0 || b - a > 1e6 {
+                // Integers beyond 2^53 are not exact in the file's numbers (and beyond i64
+                // the range was cut to nothing: an empty sweep).
+                const EXACT: f64 = (1u64 << 53) as f64;
+                if a.fract() != 0.0
+                    || b.fract() != 0.0
+                    || b - a > 1e6
+                    || a.abs() > EXACT
+                    || b.abs() > EXACT
+                {
                     return Err(bad(
                         key,
-                        "range = [a, b] with integers a < b (b excluded), at most 1e6 values",
+                        "range = [a, b] with integers a < b (b excluded) within ±2^53, at most 1e6 values",
                     ));
                 }
                 Axis::Grid((a as i64..b as i64).map(Value::Integer).collect())
@@ -325,6 +333,12 @@ impl Sweep {
         }
         let controllers = read_controllers(t.remove("controllers"), &base, load)?;
         let (axis_keys, axes): (Vec<Vec<String>>, Vec<Axis>) = axes.into_iter().unzip();
+        // A key on two axes ([parameters] and a zip, or two zips) would be set twice per run
+        // and labelled by the one that lost.
+        let mut seen = std::collections::BTreeSet::new();
+        if let Some(k) = axis_keys.iter().flatten().find(|k| !seen.insert(k.as_str())) {
+            return Err(bad(k, "swept on two axes ([parameters] and a [zip.*], or two zips)"));
+        }
         let fingerprint = format!(
             "{:016x}",
             fnv1a(
@@ -419,7 +433,9 @@ impl Sweep {
         let (c, values) = self.point(i);
         let mut overrides = vec![("controller".to_string(), self.controllers[c].1.clone())];
         overrides.extend(self.keys().into_iter().zip(values));
-        self.base.with_overrides(&overrides)?.check()
+        let checked = self.base.with_overrides(&overrides)?.check()?;
+        checked.cold_start_only("a sweep")?;
+        Ok(checked)
     }
 
     /// Builds and checks every run of `runs` before any runs: the first invalid one is an error
@@ -554,12 +570,14 @@ impl Sweep {
         done: &(dyn Fn(SweepRow, Option<Trajectory>) -> Result<(), String> + Sync),
     ) -> Result<(), String> {
         use rayon::prelude::*;
+        crate::budget::check_jobs("jobs", jobs).map_err(|e| e.to_string())?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(jobs)
             .build()
             .map_err(|e| e.to_string())?;
         pool.install(|| {
             runs.par_iter().try_for_each(|&i| {
+                super::cancel::check().map_err(|e| e.to_string())?;
                 let (row, traj) = self
                     .run(i)
                     .map_err(|e| format!("sweep run {i} ({}): {e}", self.describe(i)))?;

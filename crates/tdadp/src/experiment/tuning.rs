@@ -415,8 +415,8 @@ impl Bench {
         for scenarios in &self.runs {
             let mut sum = [0.0; 2];
             for s in scenarios {
-                let r = self
-                    .with_controller(s, family, a, rho)
+                let r = super::cancel::check()
+                    .and_then(|()| self.with_controller(s, family, a, rho))
                     .and_then(|c| {
                         super::run(&c, &ControllerSource::Scenario, &RunOptions::default())
                     })

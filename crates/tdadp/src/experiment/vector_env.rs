@@ -31,6 +31,8 @@ pub struct VectorOutputs<'a> {
 pub struct VectorEnv {
     envs: Vec<Env>,
     needs_reset: Vec<bool>,
+    /// `reset` was called (a step before it is an error, as in Gymnasium).
+    was_reset: bool,
     obs_len: usize,
     state_dim: usize,
     input_dim: usize,
@@ -46,10 +48,9 @@ impl VectorEnv {
         n: usize,
         options: &EnvOptions,
     ) -> Result<Self, ConfigError> {
-        if n == 0 {
-            return Err(ConfigError::invalid("num_envs", 0, "at least 1"));
-        }
+        crate::budget::check_vector_envs("num_envs", n, 0)?;
         let first = Env::new(checked, options)?;
+        crate::budget::check_vector_envs("num_envs", n, Self::bytes_per_env(checked, &first))?;
         let seed = checked.scenario().seed;
         let obs_len = first.layout().len();
         let (state_dim, input_dim) = (first.spec().state_dim, first.spec().input_dim);
@@ -63,11 +64,28 @@ impl VectorEnv {
         }
         Ok(VectorEnv {
             needs_reset: vec![true; n],
+            was_reset: false,
             envs,
             obs_len,
             state_dim,
             input_dim,
         })
+    }
+
+    /// An upper estimate of what one environment holds: its observation and output rows,
+    /// and the registers that the declared delay bounds size (the plant's input and state
+    /// registers, the controller's and the observer's copies of them: four of each, of
+    /// states and inputs), plus 64 kiB for everything of fixed size.
+    fn bytes_per_env(checked: &CheckedScenario, first: &Env) -> usize {
+        let d = &checked.scenario().delay;
+        let width = first.spec().state_dim + first.spec().input_dim;
+        let registers = (d.input_max + d.state_max + 2).saturating_mul(width);
+        let values = first
+            .layout()
+            .len()
+            .saturating_mul(4)
+            .saturating_add(registers.saturating_mul(4));
+        values.saturating_mul(8).saturating_add(64 << 10)
     }
 
     /// N.
@@ -123,6 +141,7 @@ impl VectorEnv {
                 Ok::<(), ConfigError>(())
             })?;
         self.needs_reset.fill(false);
+        self.was_reset = true;
         Ok(())
     }
 
@@ -140,6 +159,13 @@ impl VectorEnv {
     /// Steps every environment with its row of `actions` (N × m), autoresetting those whose
     /// episode ended at the previous step. Allocates nothing (except in autoresets).
     pub fn step(&mut self, actions: &[Real], out: VectorOutputs<'_>) -> Result<(), ConfigError> {
+        if !self.was_reset {
+            return Err(ConfigError::invalid(
+                "reset",
+                "step() before reset()",
+                "reset() before the first step() (as Gymnasium requires)",
+            ));
+        }
         let n = self.envs.len();
         let (d, e, m) = (self.obs_len, self.state_dim, self.input_dim);
         self.check(actions.len(), n * m, "actions")?;

@@ -716,6 +716,22 @@ impl CheckedScenario {
         Ok(sim.record(s.output.record_every, s.plant.planar_pose()))
     }
 
+    /// `Ok` unless the scenario names `controller.initial_weights`: for the callers that
+    /// start every run cold (`what`: a comparison, a sweep, Python), which would otherwise
+    /// accept it here and fail at the first build.
+    pub fn cold_start_only(&self, what: &str) -> Result<(), ConfigError> {
+        match self.scenario.controller.initial_weights() {
+            None => Ok(()),
+            Some(path) => Err(ConfigError::invalid(
+                "controller.initial_weights",
+                path,
+                format!(
+                    "none here: only `tdadp run` reads a weights file, {what} starts every run cold (remove the key)"
+                ),
+            )),
+        }
+    }
+
     /// Builds the simulation once without running it and checks what only a build knows (the
     /// recorded trajectory's size): [`Scenario::check`] does this for a scenario without
     /// `controller.initial_weights`; a caller that read that file passes its weights here.

@@ -103,6 +103,17 @@ impl TuningConfig {
                     ));
                 }
             }
+            // As `plant.delay.profile`: a hold (or period) of 0 samples is no schedule (the
+            // tuning's runs at it failed and the baselines kept their default gains).
+            let (shape, hold) = d.profile.shape();
+            if hold == 0 {
+                let key = if shape == crate::delay::DelayShape::Sine {
+                    "tuning.declared_delay.profile.period_steps"
+                } else {
+                    "tuning.declared_delay.profile.hold_steps"
+                };
+                return Err(ConfigError::invalid(key, 0, "≥ 1 sample"));
+            }
         }
         Ok(())
     }
@@ -111,6 +122,31 @@ impl TuningConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 21: `hold_steps = 0` in the declared profile passed `check`, and `compare`
+    /// reported untuned default gains as tuned.
+    #[test]
+    fn a_declared_profile_without_a_hold_is_refused() {
+        for (kind, key) in [
+            ("jump", "hold_steps"),
+            ("random-walk", "hold_steps"),
+            ("sine", "period_steps"),
+        ] {
+            let text = format!(
+                "state_min = 1\nstate_max = 3\ninput_min = 1\ninput_max = 3\n[profile]\nkind = \"{kind}\"\n{key} = 0\n"
+            );
+            let d: DeclaredDelay = toml::from_str(&text).unwrap();
+            let t = TuningConfig {
+                declared_delay: Some(d),
+                ..TuningConfig::default()
+            };
+            let e = t.check().unwrap_err();
+            assert_eq!(
+                e.key(),
+                Some(format!("tuning.declared_delay.profile.{key}").as_str())
+            );
+        }
+    }
 
     #[test]
     fn a_declaration_replaces_the_bounds_and_keeps_the_rest() {

@@ -985,6 +985,24 @@ impl ControllerSettings for TrackerConfig {
                 cost,
             },
         )?;
+        let learned_critic = weights
+            .and_then(|w| w.0.get("critic"))
+            .is_some_and(|c| c.iter().flatten().any(|x| *x != 0.0));
+        if learned_critic && self.learn_critic && self.learn_action {
+            // A loaded non-zero critic with its actor is the pair learned along the end of
+            // the earlier run (small errors about the reference), not an initial policy with
+            // the critic learned from it, which is where the convergence argument starts (a
+            // zero critic and an admissible actor, as an initial policy, are allowed). Both
+            // learning again from the start's errors diverged on the `paper` preset's own
+            // weights at step 372, whatever the seed. With one of the two frozen, the other
+            // learns against a fixed partner (the value of a fixed actor, or the actor's step
+            // on a fixed critic): that round trip runs.
+            return Err(ConfigError::invalid(
+                "controller.initial_weights",
+                self.initial_weights.as_deref().unwrap_or("(given)"),
+                "a warm start with learn_critic = false or learn_action = false: a loaded critic and actor that both learn again from the start's errors are not a sound start (on paper's own weights they diverged)",
+            ));
+        }
         if let Some(w) = weights {
             crate::control::Controller::load_weights(&mut tracker, w).map_err(|e| {
                 ConfigError::invalid(

@@ -269,7 +269,9 @@ pub struct ServoConfig {
     pub linear_prior_std: Real,
     /// κ_b: the bias gain is capped at min(0.5, κ_b / T̂2) (default 1.2).
     pub bias_gain_delay_product: Real,
-    /// An innovation beyond this many standard deviations is a bias jump (default 0: none).
+    /// An innovation beyond this many standard deviations is a bias jump: 0 (default: none)
+    /// or 1 ..= 1000 (below one standard deviation every ordinary innovation would be a
+    /// "jump" whose excess ν² − S is negative).
     pub bias_jump_sigmas: Real,
     /// Forgetting of the innovation statistics, per step, (0, 1] (default 1e-3).
     pub noise_smoothing: Real,
@@ -455,6 +457,37 @@ impl ServoConfig {
             (key("bias_jump_sigmas"), self.bias_jump_sigmas),
         ] {
             non_negative(&k, v)?;
+        }
+        let j = self.bias_jump_sigmas;
+        if j != 0.0 && !(1.0..=1000.0).contains(&j) {
+            return Err(ConfigError::invalid(
+                key("bias_jump_sigmas"),
+                j,
+                "0 (no jump test) or 1 ..= 1000 standard deviations",
+            ));
+        }
+        // The identifier's weights are in state units per step (m/s and rad/s per sample):
+        // a prior or drift standard deviation beyond 1 per step is no prior, and with the
+        // measurement variance near its floor (≈ 1e-12) a prior variance beyond 1 puts the
+        // Kalman update's P − PhhᵀP/s past the 1e-16 relative precision of a double.
+        for (k, v) in [
+            (key("bias_prior_std"), self.bias_prior_std),
+            (key("ripple_prior_std"), self.ripple_prior_std),
+            (key("linear_prior_std"), self.linear_prior_std),
+            (key("gain_prior_fraction"), self.gain_prior_fraction),
+            (key("ripple_drift_std"), self.ripple_drift_std),
+            (key("linear_drift_std"), self.linear_drift_std),
+            (key("gain_drift_fraction"), self.gain_drift_fraction),
+            (key("bias_drift_std[0]"), self.bias_drift_std[0]),
+            (key("bias_drift_std[1]"), self.bias_drift_std[1]),
+        ] {
+            if v > 1.0 {
+                return Err(ConfigError::invalid(
+                    k,
+                    v,
+                    "≤ 1 per step (a standard deviation of the identifier's weights)",
+                ));
+            }
         }
         let interval = |k: &str, v: Real, what: &str| {
             if v > 0.0 && v <= 1.0 {

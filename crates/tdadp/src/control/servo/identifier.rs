@@ -108,8 +108,10 @@ impl WeightFilter {
     /// jump of that weight, whose variance grows by the innovation's excess energy ν² − S
     /// (a random walk with occasional jumps: steps of the disturbance go into the bias instead
     /// of leaking into the slow weights).
+    /// A threshold below one standard deviation is not a jump test (the excess ν² − S would
+    /// be negative and shrink the variance): only `threshold ≥ 1` switches it on.
     pub fn with_jumps(mut self, index: usize, threshold: Real) -> Self {
-        if threshold > 0.0 {
+        if threshold >= 1.0 {
             self.jump = Some((index, threshold));
         }
         self
@@ -204,6 +206,12 @@ impl WeightFilter {
             return;
         }
         let s = hph + self.noise_var + extra_var;
+        if !(s.is_finite() && s > 0.0 && innovation.is_finite()) {
+            // The covariance lost its meaning (overflow, or rounding made hᵀPh + R ≤ 0):
+            // this step carries no information the filter can use. Skipped, the weights
+            // stay as they are (and `clamp` never sees a NaN bound).
+            return;
+        }
         let bound = 4.0 * s.sqrt();
         let nu = innovation.clamp(-bound, bound);
         let inv = 1.0 / s;

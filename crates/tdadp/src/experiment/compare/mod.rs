@@ -158,6 +158,10 @@ pub struct CompareOptions {
     /// Tunings done before (e.g. read from files): one whose fingerprint matches is reused
     /// instead of tuning again.
     pub known: Vec<Tuned>,
+    /// Tunings stored elsewhere, looked up by (name, fingerprint) when none of `known`
+    /// matches (e.g. one file of a tunings folder read on demand): nothing is read but what
+    /// this comparison would reuse.
+    pub lookup: Option<std::sync::Arc<dyn Fn(&str, &str) -> Option<Tuned> + Send + Sync>>,
     /// Also run every variant at the constant-delay corners of the declared uncertainty.
     pub corners: bool,
     /// Run only the variants of these names (None: every variant).
@@ -172,6 +176,7 @@ impl Default for CompareOptions {
             record_every: 10,
             search: SearchSpace::default(),
             known: Vec::new(),
+            lookup: None,
             corners: true,
             only: None,
         }
@@ -204,7 +209,8 @@ pub struct VariantResult {
     /// Per corner of the declared delays (in [`Comparison::corners`] order), one summary per
     /// evaluation seed.
     pub corner_runs: Vec<Vec<RunSummary>>,
-    /// The evaluation runs, recorded, in seed order (for the overlays; not serialized).
+    /// The evaluation runs of the first [`OVERLAY_SEEDS`] seeds, recorded, in seed order (for
+    /// the overlays; not serialized). The other runs keep only their row of metrics.
     #[serde(skip)]
     pub recorded: Vec<RunResult>,
 }
@@ -324,12 +330,8 @@ pub fn compare(
 
 /// The evaluation seeds, refused if they meet the tuning seeds.
 pub(crate) fn evaluation_seeds(scenario: &Scenario, n: usize) -> Result<Vec<u64>, ConfigError> {
-    if n == 0 {
-        return Err(ConfigError::invalid("seeds", 0, "at least one seed"));
-    }
-    let seeds: Vec<u64> = (0..n as u64)
-        .map(|s| scenario.seed.wrapping_add(s))
-        .collect();
+    crate::budget::check_seeds("seeds", n, scenario.seed)?;
+    let seeds: Vec<u64> = (0..n as u64).map(|s| scenario.seed + s).collect();
     if let Some(s) = seeds.iter().find(|s| scenario.tuning.seeds.contains(s)) {
         return Err(ConfigError::invalid(
             "seed",
@@ -375,11 +377,23 @@ fn tune_baselines(
     let planned = (options.search.planned_candidates() * bench.runs_per_score()) as u64;
     let found = |name: &String, family: &Family| {
         let fingerprint = bench.fingerprint(family, tuning::START, &options.search);
+        // A stored tuning is trusted only as far as its fingerprint goes: its name and
+        // family must be the ones tuned here, and its gains finite.
+        let fits = |t: &Tuned| {
+            t.fingerprint == fingerprint
+                && &t.name == name
+                && &t.family == family
+                && t.a.iter().chain(&t.rho).all(|x| x.is_finite())
+        };
         options
             .known
             .iter()
-            .find(|t| t.fingerprint == fingerprint && &t.name == name)
+            .find(|t| fits(t))
             .cloned()
+            .or_else(|| {
+                let lookup = options.lookup.as_ref()?;
+                lookup(name, &fingerprint).filter(|t| fits(t))
+            })
     };
     let todo = families
         .iter()
@@ -426,6 +440,7 @@ pub fn compare_with_progress(
     progress: &dyn Progress,
 ) -> Result<Comparison, ConfigError> {
     let scenario = checked.scenario();
+    checked.cold_start_only("a comparison")?;
     let seeds = evaluation_seeds(scenario, options.seeds)?;
     let cat = catalogue::catalogue(scenario);
     let bench = Bench::new(&Protocol::default(), scenario);
@@ -493,7 +508,14 @@ fn placeholder(name: &str) -> Variant {
     }
 }
 
-/// Runs every variant on every seed (recorded) and at every corner (not recorded).
+/// The evaluation seeds whose runs are recorded and kept for the overlay figures (the first
+/// ones): what a comparison holds in memory is then these recordings, each within
+/// [`crate::budget::RECORDING_BYTES`], and one row of metrics per other run, however many
+/// seeds.
+pub const OVERLAY_SEEDS: usize = 8;
+
+/// Runs every variant on every seed (the first [`OVERLAY_SEEDS`] recorded) and at every
+/// corner (not recorded); each run is reduced to its row as it finishes.
 fn evaluate(
     scenario: &Scenario,
     variants: &[Variant],
@@ -510,12 +532,15 @@ fn evaluate(
         .collect();
     progress.start(jobs.len() as u64);
     let record_every = Value::Integer(options.record_every.max(1) as i64);
-    let results: Vec<Result<RunResult, ConfigError>> = jobs
+    type Reduced = (RunSummary, Option<RunResult>);
+    let results: Vec<Result<Reduced, ConfigError>> = jobs
         .par_iter()
         .map(|&(i, c, s)| {
-            let out = run_one(scenario, &variants[i], corners, c, seeds[s], &record_every);
+            let keep = c == 0 && s < OVERLAY_SEEDS;
+            let out = run_one(scenario, &variants[i], corners, c, seeds[s], &record_every, keep);
             progress.advance(1);
-            out.map_err(|e| e.in_variant(&variants[i].name))
+            out.map(|r| (RunSummary::of(&r), keep.then_some(r)))
+                .map_err(|e| e.in_variant(&variants[i].name))
         })
         .collect();
     let mut rows: Vec<VariantResult> = variants
@@ -531,11 +556,10 @@ fn evaluate(
         })
         .collect();
     for ((i, c, _), result) in jobs.iter().zip(results) {
-        let result = result?;
-        let summary = RunSummary::of(&result);
+        let (summary, kept) = result?;
         if *c == 0 {
             rows[*i].runs.push(summary);
-            rows[*i].recorded.push(result);
+            rows[*i].recorded.extend(kept);
         } else {
             rows[*i].corner_runs[c - 1].push(summary);
         }
@@ -543,8 +567,8 @@ fn evaluate(
     Ok(rows)
 }
 
-/// One run of `variant`: under the scenario's delays (condition 0, recorded) or at corner
-/// `condition − 1`.
+/// One run of `variant`: under the scenario's delays (condition 0) or at corner
+/// `condition − 1`; recorded if `record`.
 fn run_one(
     scenario: &Scenario,
     variant: &Variant,
@@ -552,7 +576,9 @@ fn run_one(
     condition: usize,
     seed: u64,
     record_every: &Value,
+    record: bool,
 ) -> Result<RunResult, ConfigError> {
+    super::cancel::check()?;
     let mut o = match &variant.source {
         VariantSource::Overrides(o) => o.clone(),
         VariantSource::Controller(_) => Vec::new(),
@@ -569,7 +595,7 @@ fn run_one(
         VariantSource::Controller(source) => source.clone(),
     };
     let options = RunOptions {
-        record: condition == 0,
+        record,
         weights: None,
     };
     super::run(&c, &source, &options).map(|r| r.result)
