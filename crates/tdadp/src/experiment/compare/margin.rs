@@ -98,8 +98,8 @@ pub(super) fn delay_margin(
     let channels = scenario.plant.dims().0;
     // Per variant and condition: the summaries over the seeds.
     let mut runs: Vec<Vec<Vec<RunSummary>>> = vec![vec![Vec::new(); conditions.len()]; variants.len()];
-    for (i, c, _, r) in &results {
-        runs[*i][c - 1].push(RunSummary::of(r));
+    for (i, c, _, summary, _) in results {
+        runs[i][c - 1].push(summary);
     }
     let mean = |summaries: &[RunSummary]| -> Vec<Option<Real>> {
         (0..channels)

@@ -197,6 +197,10 @@ pub struct CompareOptions {
     /// Tunings done before (e.g. read from files): one whose fingerprint matches is reused
     /// instead of tuning again.
     pub known: Vec<Tuned>,
+    /// Tunings stored elsewhere, looked up by (name, fingerprint) when none of `known`
+    /// matches (e.g. one file of a tunings folder read on demand): nothing is read but what
+    /// this comparison would reuse.
+    pub lookup: Option<std::sync::Arc<dyn Fn(&str, &str) -> Option<Tuned> + Send + Sync>>,
     /// Also run every variant at the constant-delay corners of the declared uncertainty.
     pub corners: bool,
     /// Run only the variants of these names (None: every variant).
@@ -220,6 +224,7 @@ impl Default for CompareOptions {
             record_every: 10,
             search: SearchSpace::default(),
             known: Vec::new(),
+            lookup: None,
             corners: true,
             only: None,
             delay_margin: false,
@@ -257,7 +262,8 @@ pub struct VariantResult {
     /// Per corner of the declared delays (in [`Comparison::corners`] order), one summary per
     /// evaluation seed.
     pub corner_runs: Vec<Vec<RunSummary>>,
-    /// The evaluation runs, recorded, in seed order (for the overlays; not serialized).
+    /// The evaluation runs of the first [`OVERLAY_SEEDS`] seeds, recorded, in seed order (for
+    /// the overlays; not serialized). The other runs keep only their row of metrics.
     #[serde(skip)]
     pub recorded: Vec<RunResult>,
 }
@@ -404,12 +410,8 @@ pub fn compare(
 
 /// The evaluation seeds, refused if they meet the tuning seeds.
 pub(crate) fn evaluation_seeds(scenario: &Scenario, n: usize) -> Result<Vec<u64>, ConfigError> {
-    if n == 0 {
-        return Err(ConfigError::invalid("seeds", 0, "at least one seed"));
-    }
-    let seeds: Vec<u64> = (0..n as u64)
-        .map(|s| scenario.seed.wrapping_add(s))
-        .collect();
+    crate::budget::check_seeds("seeds", n, scenario.seed)?;
+    let seeds: Vec<u64> = (0..n as u64).map(|s| scenario.seed + s).collect();
     if let Some(s) = seeds.iter().find(|s| scenario.tuning.seeds.contains(s)) {
         return Err(ConfigError::invalid(
             "seed",
@@ -455,11 +457,23 @@ fn tune_baselines(
     let planned = (options.search.planned_candidates() * bench.runs_per_score()) as u64;
     let found = |name: &String, family: &Family| {
         let fingerprint = bench.fingerprint(family, tuning::START, &options.search);
+        // A stored tuning is trusted only as far as its fingerprint goes: its name and
+        // family must be the ones tuned here, and its gains finite.
+        let fits = |t: &Tuned| {
+            t.fingerprint == fingerprint
+                && &t.name == name
+                && &t.family == family
+                && t.a.iter().chain(&t.rho).all(|x| x.is_finite())
+        };
         options
             .known
             .iter()
-            .find(|t| t.fingerprint == fingerprint && &t.name == name)
+            .find(|t| fits(t))
             .cloned()
+            .or_else(|| {
+                let lookup = options.lookup.as_ref()?;
+                lookup(name, &fingerprint).filter(|t| fits(t))
+            })
     };
     let todo = families
         .iter()
@@ -506,6 +520,7 @@ pub fn compare_with_progress(
     progress: &dyn Progress,
 ) -> Result<Comparison, ConfigError> {
     let scenario = checked.scenario();
+    checked.cold_start_only("a comparison")?;
     let seeds = evaluation_seeds(scenario, options.seeds)?;
     let cat = catalogue::catalogue(scenario, options.observer_baselines);
     let bench = Bench::new(&Protocol::default(), scenario);
@@ -586,10 +601,21 @@ fn placeholder(name: &str) -> Variant {
     }
 }
 
-/// Runs every variant on every seed under the scenario's own delays (condition 0, recorded,
-/// if `own`) and under each of `corners` (condition c ≥ 1, not recorded): (variant,
-/// condition, seed, run), sorted. A (variant, condition) whose first two seeds give
-/// bit-identical runs has no randomness left: it runs once and is returned once.
+/// The evaluation seeds whose runs are recorded and kept for the overlay figures (the first
+/// ones): what a comparison holds in memory is then these recordings, each within
+/// [`crate::budget::RECORDING_BYTES`], and one row of metrics per other run, however many
+/// seeds.
+pub const OVERLAY_SEEDS: usize = 8;
+
+/// One finished run of a grid: (variant, condition, seed), its row of metrics, and the run
+/// itself if it is kept for the overlays.
+type GridRun = (usize, usize, usize, RunSummary, Option<RunResult>);
+
+/// Runs every variant on every seed under the scenario's own delays (condition 0, the first
+/// [`OVERLAY_SEEDS`] recorded and kept, if `own`) and under each of `corners` (condition
+/// c ≥ 1, not recorded); each run is reduced to its row as it finishes. Sorted by (variant,
+/// condition, seed). A (variant, condition) whose first two seeds give bit-identical runs has
+/// no randomness left: it runs once and is returned once.
 fn run_grid(
     scenario: &Scenario,
     variants: &[Variant],
@@ -598,7 +624,7 @@ fn run_grid(
     own: bool,
     options: &CompareOptions,
     progress: &dyn Progress,
-) -> Result<Vec<(usize, usize, usize, RunResult)>, ConfigError> {
+) -> Result<Vec<GridRun>, ConfigError> {
     // Job (variant, condition, seed); condition 0 is the scenario itself, c > 0 corner c − 1.
     let from = usize::from(!own);
     let pairs: Vec<(usize, usize)> = (0..variants.len())
@@ -607,6 +633,7 @@ fn run_grid(
     progress.start((pairs.len() * seeds.len()) as u64);
     let record_every = Value::Integer(options.record_every.max(1) as i64);
     let run = |&(i, c, s): &(usize, usize, usize)| {
+        let keep = own && c == 0 && s < OVERLAY_SEEDS;
         let out = run_one(
             scenario,
             &variants[i],
@@ -615,24 +642,26 @@ fn run_grid(
             seeds[s],
             &record_every,
             options.steps,
+            keep,
         );
         progress.advance(1);
-        out.map_err(|e| e.in_variant(&variants[i].name))
+        out.map(|r| (RunSummary::of(&r), keep.then_some(r)))
+            .map_err(|e| e.in_variant(&variants[i].name))
     };
     let first = seeds.len().min(2);
     let jobs: Vec<(usize, usize, usize)> = pairs
         .iter()
         .flat_map(|&(i, c)| (0..first).map(move |s| (i, c, s)))
         .collect();
-    let mut results: Vec<(usize, usize, usize, RunResult)> = Vec::with_capacity(jobs.len());
+    let mut results: Vec<GridRun> = Vec::with_capacity(jobs.len());
     for (job, r) in jobs.iter().zip(jobs.par_iter().map(run).collect::<Vec<_>>()) {
-        results.push((job.0, job.1, job.2, r?));
+        let (summary, kept) = r?;
+        results.push((job.0, job.1, job.2, summary, kept));
     }
     // The rest of the seeds, where the first two differ.
-    let summaries: Vec<RunSummary> = results.iter().map(|r| RunSummary::of(&r.3)).collect();
     let mut rest = Vec::new();
     for (p, &(i, c)) in pairs.iter().enumerate() {
-        let fixed = first == 2 && bit_identical(&summaries[2 * p], &summaries[2 * p + 1]);
+        let fixed = first == 2 && bit_identical(&results[2 * p].3, &results[2 * p + 1].3);
         if fixed {
             progress.advance((seeds.len() - first) as u64);
             // One run, not two: the second is the same run again.
@@ -642,7 +671,8 @@ fn run_grid(
         }
     }
     for (job, r) in rest.iter().zip(rest.par_iter().map(run).collect::<Vec<_>>()) {
-        results.push((job.0, job.1, job.2, r?));
+        let (summary, kept) = r?;
+        results.push((job.0, job.1, job.2, summary, kept));
     }
     results.retain(|r| r.2 != usize::MAX);
     results.sort_by_key(|r| (r.0, r.1, r.2));
@@ -683,11 +713,10 @@ fn evaluate(
             recorded: Vec::new(),
         })
         .collect();
-    for (i, c, _, result) in results {
-        let summary = RunSummary::of(&result);
+    for (i, c, _, summary, kept) in results {
         if c == 0 {
             rows[i].runs.push(summary);
-            rows[i].recorded.push(result);
+            rows[i].recorded.extend(kept);
         } else {
             rows[i].corner_runs[c - 1].push(summary);
         }
@@ -707,8 +736,8 @@ fn lug_model(scenario: &Scenario, variant: &Variant, seed: u64) -> Result<Option
     }
 }
 
-/// One run of `variant`: under the scenario's delays (condition 0, recorded) or at corner
-/// `condition − 1`.
+/// One run of `variant`: under the scenario's delays (condition 0) or at corner
+/// `condition − 1`; recorded if `record`.
 fn run_one(
     scenario: &Scenario,
     variant: &Variant,
@@ -717,7 +746,9 @@ fn run_one(
     seed: u64,
     record_every: &Value,
     steps: Option<usize>,
+    record: bool,
 ) -> Result<RunResult, ConfigError> {
+    super::cancel::check()?;
     let mut o = match &variant.source {
         VariantSource::Overrides(o) => o.clone(),
         VariantSource::Controller(_) => Vec::new(),
@@ -737,7 +768,7 @@ fn run_one(
         VariantSource::Controller(source) => source.clone(),
     };
     let options = RunOptions {
-        record: condition == 0,
+        record,
         weights: None,
     };
     super::run(&c, &source, &options).map(|r| r.result)
