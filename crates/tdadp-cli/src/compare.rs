@@ -59,7 +59,10 @@ pub fn compare(
         } else {
             SearchSpace::default()
         },
-        lookup: settings.tunings.as_deref().map(tdadp_output::tunings::lookup),
+        lookup: settings
+            .tunings
+            .as_deref()
+            .map(tdadp_output::tunings::lookup),
         corners: settings.corners,
         only: settings.variants,
         delay_margin: settings.delay_margin,

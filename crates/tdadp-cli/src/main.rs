@@ -144,6 +144,9 @@ enum Command {
         /// Evaluation seeds per scenario.
         #[arg(long, default_value_t = tdadp_output::results::SEEDS)]
         seeds: usize,
+        /// Steps of every evaluation run (the baselines are tuned on the presets' own length).
+        #[arg(long, default_value_t = tdadp_output::results::STEPS)]
+        steps: usize,
     },
     /// Measure closed-loop steps per second for the paper preset and each controller.
     Bench {
@@ -367,7 +370,8 @@ fn main() -> ExitCode {
             out,
             tunings,
             seeds,
-        } => results::results(&out, &tunings, seeds),
+            steps,
+        } => results::results(&out, &tunings, seeds, steps),
         Command::Sweep {
             file,
             out,

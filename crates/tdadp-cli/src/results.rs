@@ -5,17 +5,17 @@ use crate::progress::Bar;
 use crate::{Failure, load};
 use std::path::Path;
 use tdadp::experiment::compare::{self, CompareOptions};
-use tdadp_output::results::{DELAY_MARGIN, SCENARIOS, STEPS, Section, document};
+use tdadp_output::results::{DELAY_MARGIN, SCENARIOS, Section, document};
 
 /// `tdadp results`.
-pub fn results(out: &Path, tunings: &Path, seeds: usize) -> Result<u8, Failure> {
+pub fn results(out: &Path, tunings: &Path, seeds: usize, steps: usize) -> Result<u8, Failure> {
     tdadp::budget::check_seeds("--seeds", seeds, 0).map_err(Failure::input)?;
     let mut comparisons = Vec::new();
     for name in SCENARIOS {
         let loaded = load::load(name, &[], None)?;
         let options = CompareOptions {
             seeds,
-            steps: Some(STEPS),
+            steps: Some(steps),
             delay_margin: DELAY_MARGIN.contains(name),
             lookup: Some(tdadp_output::tunings::lookup(tunings)),
             ..CompareOptions::default()
@@ -36,7 +36,7 @@ pub fn results(out: &Path, tunings: &Path, seeds: usize) -> Result<u8, Failure> 
         .map(|(summary, c)| Section {
             summary,
             command: format!(
-                "tdadp compare {} --seeds {seeds} --steps {STEPS} --tunings {}{}",
+                "tdadp compare {} --seeds {seeds} --steps {steps} --tunings {}{}",
                 c.scenario,
                 tunings.display(),
                 if c.delay_margin.is_some() {

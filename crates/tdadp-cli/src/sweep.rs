@@ -229,7 +229,11 @@ mod tests {
     #[test]
     fn a_quoted_path_is_one_shell_word_that_runs_nothing() {
         let dir = tempfile::tempdir().unwrap();
-        for raw in ["o$(touch INJECTED)", "it's `touch INJECTED` ; x", "a b\\c\"d"] {
+        for raw in [
+            "o$(touch INJECTED)",
+            "it's `touch INJECTED` ; x",
+            "a b\\c\"d",
+        ] {
             let quoted = shell_quoted(Path::new(raw)).unwrap();
             let out = std::process::Command::new("bash")
                 .current_dir(dir.path())
@@ -238,7 +242,10 @@ mod tests {
                 .output()
                 .unwrap();
             assert_eq!(String::from_utf8_lossy(&out.stdout), raw);
-            assert!(!dir.path().join("INJECTED").exists(), "{quoted} ran a command");
+            assert!(
+                !dir.path().join("INJECTED").exists(),
+                "{quoted} ran a command"
+            );
         }
         assert!(shell_quoted(Path::new("a\nb")).is_err());
     }

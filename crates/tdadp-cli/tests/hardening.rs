@@ -284,11 +284,26 @@ fn a_run_without_a_trajectory_keeps_the_metrics_and_the_default_stays_out_of_the
 fn servo_keys_that_panicked_exit_2_naming_the_key() {
     let dir = tempfile::tempdir().unwrap();
     for (set, key) in [
-        ("controller.ripple_prior_std=1000", "controller.ripple_prior_std"),
-        ("controller.bias_jump_sigmas=1e-100", "controller.bias_jump_sigmas"),
+        (
+            "controller.ripple_prior_std=1000",
+            "controller.ripple_prior_std",
+        ),
+        (
+            "controller.bias_jump_sigmas=1e-100",
+            "controller.bias_jump_sigmas",
+        ),
     ] {
         let o = tdadp(
-            &["run", "paper-servo", "--out", "o", "--set", "steps=3000", "--set", set],
+            &[
+                "run",
+                "paper-servo",
+                "--out",
+                "o",
+                "--set",
+                "steps=3000",
+                "--set",
+                set,
+            ],
             dir.path(),
         );
         let e = stderr(&o);
@@ -372,13 +387,23 @@ fn a_second_sweep_into_a_folder_being_written_is_refused() {
     while !progress.exists() && start.elapsed() < Duration::from_secs(60) {
         std::thread::sleep(Duration::from_millis(20));
     }
-    let o = tdadp(&["sweep", "s.toml", "--out", "sw", "--jobs", "1"], dir.path());
+    let o = tdadp(
+        &["sweep", "s.toml", "--out", "sw", "--jobs", "1"],
+        dir.path(),
+    );
     let still_running = first.try_wait().unwrap().is_none();
     let _ = first.kill();
     let _ = first.wait();
-    assert!(still_running, "the first sweep ended before the second started");
+    assert!(
+        still_running,
+        "the first sweep ended before the second started"
+    );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("another tdadp process"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("another tdadp process"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// Medium defect: a tunings folder that cannot be written threw the finished comparison
@@ -390,12 +415,26 @@ fn an_unwritable_tunings_folder_keeps_the_comparison() {
     std::fs::write(dir.path().join("tuned"), "a file, not a folder").unwrap();
     let o = tdadp(
         &[
-            "compare", "paper", "--out", "cmp", "--set", "steps=1500", "--quick", "--variants",
-            "pid", "--no-corners", "--tunings", "tuned",
+            "compare",
+            "paper",
+            "--out",
+            "cmp",
+            "--set",
+            "steps=1500",
+            "--quick",
+            "--variants",
+            "pid",
+            "--no-corners",
+            "--tunings",
+            "tuned",
         ],
         dir.path(),
     );
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("the comparison is in"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the comparison is in"),
+        "{}",
+        stderr(&o)
+    );
     assert!(dir.path().join("cmp/compare.md").is_file());
 }

@@ -332,12 +332,7 @@ pub fn delay_margin_figure(c: &Comparison) -> Option<Figure> {
                         .filter(|p| p.1 > 0.0)
                         .collect()
                 };
-                series.push(Series::styled(
-                    "",
-                    points(&|_| true),
-                    color,
-                    Dash::Dotted,
-                ));
+                series.push(Series::styled("", points(&|_| true), color, Dash::Dotted));
                 series.push(Series::solid(
                     curve.name.clone(),
                     points(&|j| within[j]),

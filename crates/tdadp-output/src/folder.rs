@@ -344,7 +344,12 @@ mod tests {
         std::os::unix::fs::symlink(&outside, &link).unwrap();
         write_atomic(&link, b"other").unwrap();
         assert_eq!(fs::read_to_string(&outside).unwrap(), "precious");
-        assert!(!fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert!(
+            !fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
         // Nothing of ours is left behind but the two files (and the planted link).
         let left: Vec<_> = fs::read_dir(&folder).unwrap().collect();
         assert_eq!(left.len(), 3, "{left:?}");
@@ -356,7 +361,11 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let sweep = dir.path().join("sw");
         fs::create_dir(&sweep).unwrap();
-        fs::write(sweep.join(MARKER), "{\"tool\": \"tdadp\", \"kind\": \"sweep\"}\n").unwrap();
+        fs::write(
+            sweep.join(MARKER),
+            "{\"tool\": \"tdadp\", \"kind\": \"sweep\"}\n",
+        )
+        .unwrap();
         fs::write(sweep.join("progress-0-of-1.csv"), "run\n0\n").unwrap();
         let e = check_target(&sweep, true).unwrap_err().to_string();
         assert!(e.contains("sweep folder"), "{e}");

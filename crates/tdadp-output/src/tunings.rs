@@ -68,11 +68,14 @@ fn read_one(path: &Path) -> Result<Tuned, OutputError> {
 /// The stored tuning of `name` with `fingerprint` in `dir`: only its file,
 /// `NAME-FINGERPRINT.json`, is read (None if there is none). A file there that is not that
 /// tuning record is an error naming it.
-pub fn find_tuning(dir: &Path, name: &str, fingerprint: &str) -> Result<Option<Tuned>, OutputError> {
+pub fn find_tuning(
+    dir: &Path,
+    name: &str,
+    fingerprint: &str,
+) -> Result<Option<Tuned>, OutputError> {
     let safe = |s: &str| {
         !s.is_empty()
-            && s
-                .chars()
+            && s.chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
     };
     if !safe(name) || !safe(fingerprint) {
@@ -87,7 +90,10 @@ pub fn find_tuning(dir: &Path, name: &str, fingerprint: &str) -> Result<Option<T
     if t.name != name || t.fingerprint != fingerprint {
         return Err(invalid(
             &path,
-            format!("holds the tuning {}-{}, not its name's", t.name, t.fingerprint),
+            format!(
+                "holds the tuning {}-{}, not its name's",
+                t.name, t.fingerprint
+            ),
         ));
     }
     Ok(Some(t))

@@ -156,7 +156,12 @@ fn tuned_baselines_stay_within_twice_their_headline_at_every_constant_delay_of_p
 /// [e_v, e_ω] per variant.
 fn lqi_with_and_without_the_observer(ripple: &str) -> Vec<(String, [f64; 2])> {
     let (_, _, steps) = printed("paper-servo");
-    let c = compared("paper-servo", 1, steps, vec!["lqi".into(), "lqi-dob".into()]);
+    let c = compared(
+        "paper-servo",
+        1,
+        steps,
+        vec!["lqi".into(), "lqi-dob".into()],
+    );
     let base = presets::load("paper").unwrap();
     c.tuning
         .iter()
@@ -175,7 +180,12 @@ fn lqi_with_and_without_the_observer(ripple: &str) -> Vec<(String, [f64; 2])> {
                 ])
                 .and_then(|s| s.check())
                 .unwrap();
-            let out = run(&checked, &ControllerSource::Scenario, &RunOptions::default()).unwrap();
+            let out = run(
+                &checked,
+                &ControllerSource::Scenario,
+                &RunOptions::default(),
+            )
+            .unwrap();
             let tail = |ch: usize| out.summary.tail_rms[ch].expect("diverged");
             (t.name.clone(), [tail(0), tail(1)])
         })
@@ -187,9 +197,8 @@ fn lqi_with_and_without_the_observer(ripple: &str) -> Vec<(String, [f64; 2])> {
 /// ripple on, at most 0.1× (told N and the lug phases, it cancels the ripple `lqi` cannot see).
 #[test]
 fn the_observer_costs_little_without_a_ripple_and_cancels_it_when_there_is_one() {
-    let omega = |rows: &[(String, [f64; 2])], name: &str| {
-        rows.iter().find(|r| r.0 == name).unwrap().1[1]
-    };
+    let omega =
+        |rows: &[(String, [f64; 2])], name: &str| rows.iter().find(|r| r.0 == name).unwrap().1[1];
     let off = lqi_with_and_without_the_observer("0.0");
     assert!(
         omega(&off, "lqi-dob") <= 2.0 * omega(&off, "lqi"),

@@ -453,11 +453,9 @@ impl SweepResult {
 fn sweep(py: Python<'_>, definition: &str, jobs: usize, progress: bool) -> PyResult<SweepResult> {
     tdadp::budget::check_jobs("jobs", jobs).map_err(scenario_error)?;
     let (text, origin, dir) = if Path::new(definition).is_file() {
-        let text = tdadp::budget::read_file(
-            Path::new(definition),
-            tdadp::budget::SCENARIO_FILE_BYTES,
-        )
-        .map_err(os_error)?;
+        let text =
+            tdadp::budget::read_file(Path::new(definition), tdadp::budget::SCENARIO_FILE_BYTES)
+                .map_err(os_error)?;
         let dir = Path::new(definition)
             .parent()
             .map(Path::to_path_buf)
@@ -475,15 +473,14 @@ fn sweep(py: Python<'_>, definition: &str, jobs: usize, progress: bool) -> PyRes
             return p.load();
         }
         let path = dir.join(name);
-        let text = tdadp::budget::read_file(&path, tdadp::budget::SCENARIO_FILE_BYTES).map_err(
-            |e| {
+        let text =
+            tdadp::budget::read_file(&path, tdadp::budget::SCENARIO_FILE_BYTES).map_err(|e| {
                 tdadp::error::ConfigError::invalid(
                     "base",
                     name,
                     format!("a preset or a readable file ({})", e.reason),
                 )
-            },
-        )?;
+            })?;
         LibScenario::from_toml(&text, &path.display().to_string(), &[])
     };
     let sweep = Sweep::from_toml(&text, &origin, &load).map_err(scenario_error)?;

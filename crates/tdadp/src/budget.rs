@@ -247,7 +247,9 @@ mod tests {
         let e = read_file(&dir, 100).unwrap_err().to_string();
         assert!(e.contains("directory"), "{e}");
         if Path::new("/dev/zero").exists() {
-            let e = read_file(Path::new("/dev/zero"), 100).unwrap_err().to_string();
+            let e = read_file(Path::new("/dev/zero"), 100)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains("not a regular file"), "{e}");
         }
         #[cfg(unix)]

@@ -69,7 +69,10 @@ fn replaced(table: &toml::Table, key: &str, at: &[usize], x: Value) -> Value {
     }
     let mut v = Value::Table(table.clone());
     for part in key.split('.') {
-        v = v.get(part).cloned().expect("the key was collected from this table");
+        v = v
+            .get(part)
+            .cloned()
+            .expect("the key was collected from this table");
     }
     let mut slot = &mut v;
     for &i in at {
@@ -312,7 +315,12 @@ fn weights_text_is_parsed_typed_and_limited() {
 /// without diverging.
 #[test]
 fn paper_warm_started_from_its_own_weights_is_refused_or_never_diverges() {
-    let cold = presets::find("paper").unwrap().load().unwrap().check().unwrap();
+    let cold = presets::find("paper")
+        .unwrap()
+        .load()
+        .unwrap()
+        .check()
+        .unwrap();
     let mut sim = cold.build(false).unwrap();
     sim.run();
     let weights = sim.finish().weights.expect("the tracker has weights");
@@ -336,7 +344,9 @@ fn paper_warm_started_from_its_own_weights_is_refused_or_never_diverges() {
     let e = warm(&[]).check_build(Some(&weights)).unwrap_err();
     assert_eq!(e.key(), Some("controller.initial_weights"), "{e}");
     for frozen in [&["learn_critic"][..], &["learn_action"][..]] {
-        let mut sim = warm(frozen).build_with_weights(false, Some(&weights)).unwrap();
+        let mut sim = warm(frozen)
+            .build_with_weights(false, Some(&weights))
+            .unwrap();
         sim.run();
         let r = sim.finish();
         assert!(!r.termination.diverged(), "{frozen:?}: {:?}", r.termination);

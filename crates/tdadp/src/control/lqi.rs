@@ -48,8 +48,8 @@ use super::{
     ModelKnowledge, Observation, Weights, read_settings,
 };
 use crate::Real;
-use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::config::{NoSettings, finite, non_negative, positive};
+use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::delay::MAX_DELAY_STEPS;
 use crate::error::{ConfigError, Warning};
 use crate::lq;

@@ -19,8 +19,8 @@ use super::{
     Observation, Weights, read_settings,
 };
 use crate::Real;
-use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::config::{NoSettings, count, non_negative, positive};
+use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::error::{ConfigError, Warning};
 use crate::plant::wmr::WmrParams;
 use serde::{Deserialize, Serialize};

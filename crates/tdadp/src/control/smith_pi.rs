@@ -37,8 +37,8 @@ use super::{
     ModelKnowledge, Observation, Weights, read_settings,
 };
 use crate::Real;
-use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::config::non_negative;
+use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::delay::MAX_DELAY_STEPS;
 use crate::error::{ConfigError, Warning};
 use crate::plant::Model;

@@ -336,8 +336,15 @@ impl Sweep {
         // A key on two axes ([parameters] and a zip, or two zips) would be set twice per run
         // and labelled by the one that lost.
         let mut seen = std::collections::BTreeSet::new();
-        if let Some(k) = axis_keys.iter().flatten().find(|k| !seen.insert(k.as_str())) {
-            return Err(bad(k, "swept on two axes ([parameters] and a [zip.*], or two zips)"));
+        if let Some(k) = axis_keys
+            .iter()
+            .flatten()
+            .find(|k| !seen.insert(k.as_str()))
+        {
+            return Err(bad(
+                k,
+                "swept on two axes ([parameters] and a [zip.*], or two zips)",
+            ));
         }
         let fingerprint = format!(
             "{:016x}",

@@ -25,14 +25,12 @@
 
 mod filter;
 
-pub use filter::{
-    MAX_FEATURES, WeightFilter, floor_for_gain, random_walk_gain, ripple_features,
-};
 use crate::Real;
 use crate::config::{count, non_negative, positive};
 use crate::control::servo::design::NominalWmr;
 use crate::control::{Controller, ControllerReport, Observation, Weights};
 use crate::error::ConfigError;
+pub use filter::{MAX_FEATURES, WeightFilter, floor_for_gain, random_walk_gain, ripple_features};
 use serde::{Deserialize, Serialize};
 
 /// The names of the lug-phase measurements the observer reads (the WMR declares them).
@@ -629,8 +627,7 @@ impl Controller for Observed {
         self.observer.observe(x, phase, None);
         self.inner.control(obs, command);
         let mut xd = [0.0; 2];
-        obs.reference
-            .desired(obs.step + self.observer.d, &mut xd);
+        obs.reference.desired(obs.step + self.observer.d, &mut xd);
         let w = self.observer.preview(phase, xd);
         let correction = self.observer.model.g_inv_times(w);
         let mut saturated = false;
@@ -708,7 +705,7 @@ pub(crate) fn with_observer(
     let Some(o) = config else {
         return Ok(built);
     };
-    check_observer(config, ctx)?;
+    o.check(OBSERVER_KEY)?;
     let phases = DisturbanceObserver::phase_indices(
         &ctx.measurement_names,
         o.ripple_harmonics > 0,

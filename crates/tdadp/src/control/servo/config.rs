@@ -6,9 +6,9 @@
 use super::design::{self, Knowledge, NominalWmr, ServoDesign};
 use super::learning::{self, Actor, CRITIC_LEN, LstdCritic, ModelCritic};
 use super::{AdpServo, CriticChoice, ServoLog, ServoSettings, State};
-use crate::control::disturbance::{DisturbanceObserver, ExtraTerms, ObserverConfig};
 use crate::Real;
 use crate::config::{NoSettings, count, non_negative, positive};
+use crate::control::disturbance::{DisturbanceObserver, ExtraTerms, ObserverConfig};
 use crate::control::{
     Built, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge, Weights,
     read_settings,

@@ -47,9 +47,9 @@ pub use config::{
 use super::diagnostics as names;
 use super::{Controller, ControllerReport, Observation, Weights};
 use crate::Real;
+use crate::control::disturbance::{DisturbanceObserver, MAX_FEATURES, Ring};
 use crate::reference::RecentDesired;
 use design::{NominalWmr, ServoDesign};
-use crate::control::disturbance::{DisturbanceObserver, MAX_FEATURES, Ring};
 use learning::{Actor, CRITIC_LEN, LstdCritic, ModelCritic, quad_features};
 
 /// Which critic law runs.
@@ -720,7 +720,8 @@ impl AdpServo {
         let id = self.observer.layout.identifier_len();
         for c in 0..2 {
             self.observer.filters[c].theta[..id].copy_from_slice(&w.0["identifier"][c]);
-            self.observer.filters[c].theta[id..self.observer.layout.len].copy_from_slice(&w.0["resistance"][c]);
+            self.observer.filters[c].theta[id..self.observer.layout.len]
+                .copy_from_slice(&w.0["resistance"][c]);
         }
         self.refresh_exports();
     }

@@ -5,10 +5,10 @@
 //! tail, and the resistance network's first harmonic against the nominal lug term.
 
 use super::AdpServo;
-use crate::control::disturbance::MAX_FEATURES;
 use super::learning::{CRITIC_LEN, quad_features};
 use crate::Real;
 use crate::control::ControllerReport;
+use crate::control::disturbance::MAX_FEATURES;
 use serde_json::{Value, json};
 
 /// The servo's own diagnostics, each with a channel suffix `_1` (v), `_2` (ω): the bias
@@ -144,7 +144,10 @@ impl AdpServo {
     /// Relative change of the weights over the tail, ‖W(end) − W(tail start)‖ / ‖W(end)‖, by
     /// network and block.
     fn settling(&self) -> Value {
-        let now = [self.observer.filters[0].theta, self.observer.filters[1].theta];
+        let now = [
+            self.observer.filters[0].theta,
+            self.observer.filters[1].theta,
+        ];
         let then = self.log.tail_theta.as_ref();
         let id = self.observer.layout.identifier_len();
         let len = self.observer.layout.len;

@@ -37,10 +37,12 @@ impl MarginCurve {
             .iter()
             .map(|row| {
                 let Some(z) = zero else { return false };
-                row.iter().zip(&self.tail_rms[z]).all(|(x, x0)| match (x, x0) {
-                    (Some(x), Some(x0)) => *x <= WITHIN_FACTOR * x0,
-                    _ => false,
-                })
+                row.iter()
+                    .zip(&self.tail_rms[z])
+                    .all(|(x, x0)| match (x, x0) {
+                        (Some(x), Some(x0)) => *x <= WITHIN_FACTOR * x0,
+                        _ => false,
+                    })
             })
             .collect()
     }
@@ -72,9 +74,7 @@ pub(super) fn delay_margin(
     let declared = scenario.tuning.declared(&scenario.delay);
     let t1 = (declared.state_min + declared.state_max) / 2;
     let t2 = (declared.input_min + declared.input_max) / 2;
-    let offsets = |base: usize| -> Vec<i64> {
-        OFFSETS.filter(|d| base as i64 + d >= 0).collect()
-    };
+    let offsets = |base: usize| -> Vec<i64> { OFFSETS.filter(|d| base as i64 + d >= 0).collect() };
     let (input_offsets, state_offsets) = (offsets(t2), offsets(t1));
     let shifted = |base: usize, d: i64| (base as i64 + d) as usize;
     let mut conditions: Vec<tuning::Condition> = input_offsets
@@ -94,10 +94,19 @@ pub(super) fn delay_margin(
             delay: tuning::constant_delay(&declared, t1d, t2),
         }
     }));
-    let results = run_grid(scenario, variants, seeds, &conditions, false, options, progress)?;
+    let results = run_grid(
+        scenario,
+        variants,
+        seeds,
+        &conditions,
+        false,
+        options,
+        progress,
+    )?;
     let channels = scenario.plant.dims().0;
     // Per variant and condition: the summaries over the seeds.
-    let mut runs: Vec<Vec<Vec<RunSummary>>> = vec![vec![Vec::new(); conditions.len()]; variants.len()];
+    let mut runs: Vec<Vec<Vec<RunSummary>>> =
+        vec![vec![Vec::new(); conditions.len()]; variants.len()];
     for (i, c, _, summary, _) in results {
         runs[i][c - 1].push(summary);
     }

@@ -121,9 +121,9 @@ pub struct Stat {
 /// (tabulated to df = 30, the Cornish–Fisher expansion beyond, within 1e-3 there).
 pub fn student_t95(df: usize) -> Real {
     const TABLE: [Real; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
-        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
-        2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
     ];
     match df {
         0 => Real::INFINITY,
@@ -465,15 +465,10 @@ fn tune_baselines(
                 && &t.family == family
                 && t.a.iter().chain(&t.rho).all(|x| x.is_finite())
         };
-        options
-            .known
-            .iter()
-            .find(|t| fits(t))
-            .cloned()
-            .or_else(|| {
-                let lookup = options.lookup.as_ref()?;
-                lookup(name, &fingerprint).filter(|t| fits(t))
-            })
+        options.known.iter().find(|t| fits(t)).cloned().or_else(|| {
+            let lookup = options.lookup.as_ref()?;
+            lookup(name, &fingerprint).filter(|t| fits(t))
+        })
     };
     let todo = families
         .iter()
@@ -631,19 +626,9 @@ fn run_grid(
         .flat_map(|i| (from..=corners.len()).map(move |c| (i, c)))
         .collect();
     progress.start((pairs.len() * seeds.len()) as u64);
-    let record_every = Value::Integer(options.record_every.max(1) as i64);
     let run = |&(i, c, s): &(usize, usize, usize)| {
         let keep = own && c == 0 && s < OVERLAY_SEEDS;
-        let out = run_one(
-            scenario,
-            &variants[i],
-            corners,
-            c,
-            seeds[s],
-            &record_every,
-            options.steps,
-            keep,
-        );
+        let out = run_one(scenario, &variants[i], corners, c, seeds[s], options, keep);
         progress.advance(1);
         out.map(|r| (RunSummary::of(&r), keep.then_some(r)))
             .map_err(|e| e.in_variant(&variants[i].name))
@@ -654,7 +639,10 @@ fn run_grid(
         .flat_map(|&(i, c)| (0..first).map(move |s| (i, c, s)))
         .collect();
     let mut results: Vec<GridRun> = Vec::with_capacity(jobs.len());
-    for (job, r) in jobs.iter().zip(jobs.par_iter().map(run).collect::<Vec<_>>()) {
+    for (job, r) in jobs
+        .iter()
+        .zip(jobs.par_iter().map(run).collect::<Vec<_>>())
+    {
         let (summary, kept) = r?;
         results.push((job.0, job.1, job.2, summary, kept));
     }
@@ -670,7 +658,10 @@ fn run_grid(
             rest.extend((first..seeds.len()).map(|s| (i, c, s)));
         }
     }
-    for (job, r) in rest.iter().zip(rest.par_iter().map(run).collect::<Vec<_>>()) {
+    for (job, r) in rest
+        .iter()
+        .zip(rest.par_iter().map(run).collect::<Vec<_>>())
+    {
         let (summary, kept) = r?;
         results.push((job.0, job.1, job.2, summary, kept));
     }
@@ -725,7 +716,11 @@ fn evaluate(
 }
 
 /// The lug count `variant`'s controller settings declare (a caller's controller: none).
-fn lug_model(scenario: &Scenario, variant: &Variant, seed: u64) -> Result<Option<u32>, ConfigError> {
+fn lug_model(
+    scenario: &Scenario,
+    variant: &Variant,
+    seed: u64,
+) -> Result<Option<u32>, ConfigError> {
     match &variant.source {
         VariantSource::Overrides(o) => Ok(with(scenario, o, seed)
             .map_err(|e| e.in_variant(&variant.name))?
@@ -744,8 +739,7 @@ fn run_one(
     corners: &[tuning::Condition],
     condition: usize,
     seed: u64,
-    record_every: &Value,
-    steps: Option<usize>,
+    options: &CompareOptions,
     record: bool,
 ) -> Result<RunResult, ConfigError> {
     super::cancel::check()?;
@@ -753,8 +747,9 @@ fn run_one(
         VariantSource::Overrides(o) => o.clone(),
         VariantSource::Controller(_) => Vec::new(),
     };
-    o.push(("output.record_every".into(), record_every.clone()));
-    if let Some(n) = steps {
+    let record_every = Value::Integer(options.record_every.max(1) as i64);
+    o.push(("output.record_every".into(), record_every));
+    if let Some(n) = options.steps {
         o.push(("steps".into(), Value::Integer(n as i64)));
     }
     if condition > 0 {
@@ -767,9 +762,9 @@ fn run_one(
         VariantSource::Overrides(_) => ControllerSource::Scenario,
         VariantSource::Controller(source) => source.clone(),
     };
-    let options = RunOptions {
+    let run_options = RunOptions {
         record,
         weights: None,
     };
-    super::run(&c, &source, &options).map(|r| r.result)
+    super::run(&c, &source, &run_options).map(|r| r.result)
 }

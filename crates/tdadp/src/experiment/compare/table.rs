@@ -99,9 +99,7 @@ impl Comparison {
     /// variants whose intervals overlap the best's.
     pub fn channel_verdict(&self, c: usize) -> Verdict {
         let r = self.ranking(c);
-        let Some((best, value, (_, hi))) = r
-            .first()
-            .and_then(|b| Some((b, b.value?, b.interval?)))
+        let Some((best, value, (_, hi))) = r.first().and_then(|b| Some((b, b.value?, b.interval?)))
         else {
             return Verdict::None;
         };
@@ -203,11 +201,7 @@ impl Comparison {
     fn row_cells(&self, v: &VariantResult) -> Vec<String> {
         let seeds = self.seeds.len();
         let n = self.channels.len();
-        let mut cells = vec![
-            v.name.clone(),
-            v.learning.clone(),
-            v.knowledge_label(),
-        ];
+        let mut cells = vec![v.name.clone(), v.learning.clone(), v.knowledge_label()];
         cells.extend((0..n).map(|c| v.tail_rms(c).text()));
         if self.outside_declared {
             cells.extend((0..n).map(|_| "true delays outside the declared set".to_string()));
