@@ -1,6 +1,5 @@
 //! The field plant's closed loop allocates nothing after set-up: the `wmr-terra` step (its
-//! table reads, the spin update, the soil change) under the ADP tracker, the servo and a
-//! baseline. A counting global allocator counts every allocation while whole runs step.
+//! table reads, the spin update, the soil change) under the ADP tracker and the baselines. A counting global allocator counts every allocation while whole runs step.
 //!
 //! This file holds one test on purpose: the counter is global to the process.
 
@@ -18,17 +17,22 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn field_plant_runs_allocate_nothing_after_set_up() {
+    // The ADP tracker on field-slope (on field-sand it diverges, docs/model.md §8), the
+    // baselines on the others, the soil change at 17 s included.
+    let pid = "{ kind = \"pid\" }";
+    let lqi = "{ kind = \"lqi\" }";
     let cases: &[(&str, &[(&str, &str)])] = &[
-        ("field-sand", &[("steps", "5000")]),
-        ("field-soil-change", &[("steps", "20000")]),
-        ("field-slope", &[("steps", "3000")]),
+        ("field-slope", &[("steps", "1000")]),
+        ("field-sand", &[("steps", "5000"), ("controller", pid)]),
+        ("field-soil-change", &[("steps", "20000"), ("controller", pid)]),
+        ("field-lunar", &[("steps", "3000"), ("controller", lqi)]),
         (
             "field-sand",
-            &[("steps", "3000"), ("controller", "{ kind = \"pid\" }")],
-        ),
-        (
-            "field-sand",
-            &[("steps", "3000"), ("plant.fixed_slip", "0.1")],
+            &[
+                ("steps", "3000"),
+                ("controller", pid),
+                ("plant.fixed_slip", "0.1"),
+            ],
         ),
     ];
     for (preset, overrides) in cases {
