@@ -579,11 +579,11 @@ fn read_wmr_terra(value: toml::Value, path: &str) -> Result<Box<dyn PlantSetting
     if let Some(v) = t.remove("soil") {
         t.insert("soil".into(), resolve(v, &format!("{path}.soil"))?);
     }
-    if let Some(toml::Value::Table(change)) = t.get_mut("soil_change") {
-        if let Some(v) = change.remove("soil") {
-            let key = format!("{path}.soil_change.soil");
-            change.insert("soil".into(), resolve(v, &key)?);
-        }
+    if let Some(toml::Value::Table(change)) = t.get_mut("soil_change")
+        && let Some(v) = change.remove("soil")
+    {
+        let key = format!("{path}.soil_change.soil");
+        change.insert("soil".into(), resolve(v, &key)?);
     }
     config.params = from_value(toml::Value::Table(t), path)?;
     Ok(Box::new(config))
