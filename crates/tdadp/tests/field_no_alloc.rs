@@ -24,7 +24,10 @@ fn field_plant_runs_allocate_nothing_after_set_up() {
     let cases: &[(&str, &[(&str, &str)])] = &[
         ("field-slope", &[("steps", "1000")]),
         ("field-sand", &[("steps", "5000"), ("controller", pid)]),
-        ("field-soil-change", &[("steps", "20000"), ("controller", pid)]),
+        (
+            "field-soil-change",
+            &[("steps", "20000"), ("controller", pid)],
+        ),
         ("field-lunar", &[("steps", "3000"), ("controller", lqi)]),
         (
             "field-sand",
