@@ -117,7 +117,7 @@ def interrupt_after(delay_s):
         lambda: tdadp.compare("paper", seeds=3, progress=False),
         lambda: tdadp.sweep(
             "base = 'paper'\nsamples = 1\nsweep_seed = 0\ntrajectories = false\n"
-            "steps = 1000000\n[parameters]\nseed = { range = [0, 8] }\n"
+            "[parameters]\nsteps = [1000000]\nseed = { range = [0, 8] }\n"
             "[controllers]\na = 'paper'\n",
             progress=False,
         ),

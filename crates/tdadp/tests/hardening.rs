@@ -4,7 +4,7 @@
 //! steps without a panic (a divergence is a recorded termination, not a panic).
 //!
 //! The servo's learning normally starts at step 500 (critic) and 2000 (actor); on the servo
-//! presets the cases also run with learning from the first steps, so that the identifier,
+//! presets the cases also run (with `TDADP_EXTREMES=full`) with learning from the first steps, so that the identifier,
 //! critic and actor see the extreme settings within the 200 steps.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -82,9 +82,29 @@ fn replaced(table: &toml::Table, key: &str, at: &[usize], x: Value) -> Value {
     v
 }
 
+/// Whether the whole campaign runs (`TDADP_EXTREMES=full`: every extreme below and the
+/// servo's early-learning repeats, ≈ 17,000 cases, 15 minutes on 2 shared cores); by default
+/// the edges that found defects (0, −1, the smallest subnormal, the largest double, NaN, ∞ and
+/// the value × 1e6; for integers 0, −1, i64::MAX and × 1000), ≈ half of it.
+fn full() -> bool {
+    std::env::var("TDADP_EXTREMES").is_ok_and(|v| v == "full")
+}
+
 /// The extremes a numeric key is tried at: the edges of its type, zero, negative, and its
 /// value scaled far up and down.
 fn extremes(v: &Value) -> Vec<Value> {
+    let all = extremes_all(v);
+    if full() {
+        return all;
+    }
+    let keep: &[usize] = match v {
+        Value::Integer(_) => &[0, 2, 3, 6],
+        _ => &[0, 2, 4, 6, 7, 8, 10],
+    };
+    keep.iter().filter_map(|&i| all.get(i).cloned()).collect()
+}
+
+fn extremes_all(v: &Value) -> Vec<Value> {
     match v {
         Value::Integer(i) => {
             let mut x = vec![0, 1, -1, i64::MAX, i64::MIN, 1 << 40];
@@ -124,8 +144,14 @@ fn early_learning(key: &str) -> Vec<(String, Value)> {
     .collect()
 }
 
-/// One case: refused cleanly, or built and run for [`STEPS`] steps. Returns whether it ran.
-fn case(base: &str, overrides: &[(String, Value)]) -> bool {
+/// One case: refused cleanly, or built and run for [`STEPS`] steps. Returns whether it ran;
+/// a panic (or a build refused after `check` accepted) is added to `failures`.
+fn case(
+    preset: &str,
+    base: &str,
+    overrides: &[(String, Value)],
+    failures: &mut Vec<String>,
+) -> bool {
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         match Scenario::from_toml(base, "extremes", overrides).and_then(Scenario::check) {
             Ok(checked) => {
@@ -150,7 +176,15 @@ fn case(base: &str, overrides: &[(String, Value)]) -> bool {
     }));
     match outcome {
         Ok(ran) => ran,
-        Err(_) => panic!("panic for {overrides:?} on this preset"),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            failures.push(format!("{preset}: {overrides:?}: {what}"));
+            false
+        }
     }
 }
 
@@ -158,30 +192,48 @@ fn case(base: &str, overrides: &[(String, Value)]) -> bool {
 fn every_numeric_key_of_every_preset_at_its_extremes_is_refused_or_runs_200_steps() {
     let mut ran = 0;
     let mut cases = 0;
+    let mut failures = Vec::new();
+    // The presets that vary `paper` (soil, hill, delays, noise) share its keys: each set of
+    // numeric keys (plant, controller and settings alike) is tried on the first preset that
+    // has it, so that every numeric key of every preset is tried at its extremes once.
+    let mut tried = std::collections::BTreeSet::new();
     for p in presets::PRESETS {
         let text = p.text();
         let table = p.load().unwrap().to_table();
         let mut keys = Vec::new();
         numeric_keys(&Value::Table(table.clone()), "", &mut keys);
         assert!(!keys.is_empty(), "{}: no numeric key", p.name);
+        let names: Vec<(String, Vec<usize>)> = keys
+            .iter()
+            .map(|(k, at, _)| (k.clone(), at.clone()))
+            .collect();
+        if !tried.insert(names) {
+            continue;
+        }
         let servo = p.load().unwrap().controller.kind() == "adp-servo";
         for (key, at, value) in &keys {
             // `steps` at its extremes only bounds the run: 200 steps are run regardless.
             for x in extremes(value) {
                 let o = vec![(key.clone(), replaced(&table, key, at, x))];
-                let ran_here = case(&text, &o);
+                let ran_here = case(p.name, &text, &o, &mut failures);
                 ran += ran_here as usize;
                 cases += 1;
-                if servo && ran_here {
+                if servo && ran_here && full() {
                     let mut o = o.clone();
                     o.extend(early_learning(key));
-                    case(&text, &o);
+                    case(p.name, &text, &o, &mut failures);
                     cases += 1;
                 }
             }
         }
     }
     eprintln!("{cases} cases, {ran} accepted and run for {STEPS} steps");
+    assert!(
+        failures.is_empty(),
+        "{} failing cases:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     // The property is vacuous if nothing is accepted: most extremes of a scale (×1e-6,
     // ×1e6 of a gain or a mass) are within range.
     assert!(ran > cases / 10, "only {ran} of {cases} cases ran");

@@ -934,6 +934,14 @@ impl AdpRegulatorConfig {
         positive("controller.rbf_box", self.rbf_box)?;
         if self.reset_every > 0 {
             positive("controller.reset_amplitude", self.reset_amplitude)?;
+            // The draw is uniform on [−a, a]: its span 2a must be finite (a = 1.8e308 panicked).
+            if self.reset_amplitude > Real::MAX / 2.0 {
+                return Err(ConfigError::invalid(
+                    "controller.reset_amplitude",
+                    self.reset_amplitude,
+                    "a finite number > 0 whose double is finite (≤ 8.9e307)",
+                ));
+            }
         }
         non_negative("controller.noise_amplitude", self.noise_amplitude)?;
         if let Some(t) = self.noise_decay_s {

@@ -184,8 +184,10 @@ pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
     })
 }
 
-/// Steps between two progress reports of a run.
-const PROGRESS_CHUNK: usize = 2000;
+/// Steps between two progress reports (and cancellation polls) of a run: ≈ 12 ms of the ADP
+/// tracker even unoptimized (`paper`'s 20,000 steps took ≈ 1 s of CPU in a dev build), so
+/// that a cancellation is seen well within the 0.2 s that Python promises for Ctrl-C.
+const PROGRESS_CHUNK: usize = 250;
 
 /// Runs `checked` under `source` to the end.
 pub fn run(

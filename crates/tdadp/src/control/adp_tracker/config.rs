@@ -587,6 +587,23 @@ impl TrackerConfig {
                 }
             }
         }
+        // Ĥ2 = S1 + 2 S2 + S3 (diagonal) is inverted by the build: its diagonal and its
+        // determinant must be positive normal numbers (S1 = 5e-324 passed `> 0` and made the
+        // determinant underflow to 0, a build refused after `check` accepted).
+        let h2: Vec<Real> = (0..n)
+            .map(|i| self.s1[i] + 2.0 * self.s2[i] + self.s3[i])
+            .collect();
+        let det: Real = h2.iter().product();
+        if let Some(i) = (0..n)
+            .find(|&i| !(h2[i].is_normal() && h2[i] > 0.0))
+            .or((!(det.is_normal() && det > 0.0)).then_some(0))
+        {
+            return Err(ConfigError::invalid(
+                format!("controller.s1[{i}]"),
+                self.s1[i],
+                "S1 + 2 S2 + S3 positive with a determinant that is a normal number (≥ 2.2e-308)",
+            ));
+        }
         for i in 0..n {
             if self.p2[i] * self.p2[i] > self.p1[i] * self.p3[i] {
                 return Err(ConfigError::invalid(
@@ -692,6 +709,14 @@ impl TrackerConfig {
         }
         if self.reset_every > 0 {
             positive("controller.reset_amplitude", self.reset_amplitude)?;
+            // The draw is uniform on [−a, a]: its span 2a must be finite (a = 1.8e308 panicked).
+            if self.reset_amplitude > Real::MAX / 2.0 {
+                return Err(ConfigError::invalid(
+                    "controller.reset_amplitude",
+                    self.reset_amplitude,
+                    "a finite number > 0 whose double is finite (≤ 8.9e307)",
+                ));
+            }
         }
         for (key, v) in [
             ("controller.state_delay_estimate", self.state_delay_estimate),
