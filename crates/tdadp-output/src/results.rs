@@ -11,12 +11,7 @@ pub const SCENARIOS: &[&str] = &[
     "paper-servo",
     "paper-literal",
     "paper-hill",
-    "paper-model-error",
     "paper-mismatch",
-    "paper-fast-delays",
-    "paper-2x-delays",
-    "paper-3x-delays",
-    "paper-noise",
     "paper-delay-over",
     "paper-delay-under",
 ];
@@ -57,9 +52,10 @@ left (constant delays, no sensor noise) and is reported as one run, not as n. A 
 a winner only when its interval lies below every other variant's; otherwise it says *tie* and
 lists the variants whose intervals overlap the best's. \"diverged\" and \"–\" mean a run stopped
 at the divergence bounds. Speed and sweep measurements are in docs/performance.md.
-Not here yet: `paper-soil-change` (now 100 s with the soil change at 80 s, inside the tail: its
-baselines are not tuned on it yet), the `-servo-wheel` presets (the physical lug phase) and the
-`field-*` presets.
+Not here yet: `paper-model-error`, `paper-fast-delays`, `paper-2x-delays`,
+`paper-3x-delays`, `paper-noise` and `paper-soil-change` (their baselines are to be tuned again
+on this version: `tdadp compare NAME --tunings docs/results/tunings` does it), the
+`-servo-wheel` presets (the physical lug phase) and the `field-*` presets.
 
 **How the baselines are tuned** (docs/method.md §8): on seeds 1001–1005, never on the
 evaluation seeds, on the presets' own 20 s runs; the objective is the worst, over the four

@@ -161,6 +161,31 @@ impl Family {
         Value::Table(t)
     }
 
+    /// The family as the fingerprint reads it: its `Debug` form from before the observer
+    /// existed when it has none (the stored tunings of `pid`, `smith-pi` and `lqi` keep their
+    /// fingerprints), with the observer's settings appended when it has one.
+    pub fn fingerprint_text(&self) -> String {
+        match self {
+            Family::Pid { preview_steps } => format!("Pid {{ preview_steps: {preview_steps} }}"),
+            Family::SmithPi {
+                input_delay_estimate: d,
+                observer,
+            } => match observer {
+                None => format!("SmithPi {{ input_delay_estimate: {d} }}"),
+                Some(o) => {
+                    format!("SmithPi {{ input_delay_estimate: {d}, observer: Some({o:?}) }}")
+                }
+            },
+            Family::Lqi {
+                input_delay_estimate: d,
+                observer,
+            } => match observer {
+                None => format!("Lqi {{ input_delay_estimate: {d} }}"),
+                Some(o) => format!("Lqi {{ input_delay_estimate: {d}, observer: Some({o:?}) }}"),
+            },
+        }
+    }
+
     /// The disturbance observer of a `-dob` family.
     pub fn observer(&self) -> Option<&ObserverConfig> {
         match self {
@@ -397,7 +422,7 @@ impl Bench {
             self.conditions,
             self.base.tuning.seeds,
             self.protocol,
-            family,
+            family.fingerprint_text(),
             start,
             space
         );
@@ -841,6 +866,37 @@ mod search_tests {
         assert_ne!(
             base,
             Bench::new(&p, &s).fingerprint(&f, START, &SearchSpace::default())
+        );
+    }
+
+    #[test]
+    fn a_family_without_an_observer_keeps_its_stored_fingerprint() {
+        // The text the fingerprints of docs/results/tunings were made from (the derived
+        // `Debug` of the families before they had an observer).
+        let plain = Family::SmithPi {
+            input_delay_estimate: 12,
+            observer: None,
+        };
+        assert_eq!(
+            plain.fingerprint_text(),
+            "SmithPi { input_delay_estimate: 12 }"
+        );
+        let lqi = Family::Lqi {
+            input_delay_estimate: 12,
+            observer: None,
+        };
+        assert_eq!(lqi.fingerprint_text(), "Lqi { input_delay_estimate: 12 }");
+        // The observer is part of what a `-dob` tuning depends on.
+        let observed = Family::Lqi {
+            input_delay_estimate: 12,
+            observer: Some(ObserverConfig::default()),
+        };
+        let s = paper(&[]);
+        let bench = Bench::new(&Protocol::default(), &s);
+        let space = SearchSpace::quick();
+        assert_ne!(
+            bench.fingerprint(&lqi, START, &space),
+            bench.fingerprint(&observed, START, &space)
         );
     }
 
