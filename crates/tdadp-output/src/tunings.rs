@@ -102,7 +102,7 @@ pub fn find_tuning(
 /// A look-up of the stored tunings in `dir` for [`tdadp::experiment::compare::CompareOptions`]:
 /// each (name, fingerprint) reads that one file ([`find_tuning`]); a missing or unusable
 /// file is no tuning (the baseline is tuned again and its file rewritten).
-pub fn lookup(dir: &Path) -> std::sync::Arc<dyn Fn(&str, &str) -> Option<Tuned> + Send + Sync> {
+pub fn lookup(dir: &Path) -> tdadp::experiment::compare::TuningLookup {
     let dir = dir.to_path_buf();
     std::sync::Arc::new(move |name, fingerprint| {
         find_tuning(&dir, name, fingerprint).ok().flatten()

@@ -182,6 +182,10 @@ impl Stat {
     }
 }
 
+/// Finds a stored tuning by (name, fingerprint), e.g. one file of a tunings folder read on
+/// demand.
+pub type TuningLookup = std::sync::Arc<dyn Fn(&str, &str) -> Option<Tuned> + Send + Sync>;
+
 /// Settings of a comparison.
 #[derive(Clone)]
 pub struct CompareOptions {
@@ -200,7 +204,7 @@ pub struct CompareOptions {
     /// Tunings stored elsewhere, looked up by (name, fingerprint) when none of `known`
     /// matches (e.g. one file of a tunings folder read on demand): nothing is read but what
     /// this comparison would reuse.
-    pub lookup: Option<std::sync::Arc<dyn Fn(&str, &str) -> Option<Tuned> + Send + Sync>>,
+    pub lookup: Option<TuningLookup>,
     /// Also run every variant at the constant-delay corners of the declared uncertainty.
     pub corners: bool,
     /// Run only the variants of these names (None: every variant).
