@@ -10,7 +10,9 @@
 //!   iteration contracting, and the critic's eq. (22) by `(G + I)⁻¹`
 //!   ([`curvature::NewtonCritic`]);
 //! - [`identifier::IdentifierChannel`]: the online identifier of the internal dynamics,
-//!   eq. (61)–(65), behind the feedforward eq. (66).
+//!   eq. (61)–(65), behind the feedforward eq. (66);
+//! - [`q_function::QCritic`]: a data-driven Q-function critic and its policy iteration
+//!   (LSTD-Q on measured transitions, no model; docs/q_learning.md).
 //!
 //! Every law is applied with the causal, lagged timing of RESOLVED-7.12: at step k a learner
 //! uses the sample k − 1 and the measured ξ(k) (see `docs/method.md`).
@@ -18,6 +20,7 @@
 pub mod critic;
 pub mod curvature;
 pub mod identifier;
+pub mod q_function;
 pub mod regression;
 
 use crate::Real;

@@ -1,0 +1,128 @@
+//! The dense linear algebra of a policy-iteration step, in place on preallocated buffers (the
+//! factorizations of nalgebra allocate): the evaluation's least squares as a triangular
+//! factor updated one row at a time by Givens rotations, its back substitution, and the
+//! policy improvement's `H_uu⁻¹ H_us` by Cholesky.
+
+use crate::Real;
+
+/// Why an in-place solve gave no answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum SolveFailure {
+    /// A pivot fell below the rounding level of the matrix: the system is singular.
+    Singular,
+    /// The symmetric block has a non-positive pivot: it is not positive definite.
+    NotPositiveDefinite,
+}
+
+/// Adds the row `(row, target)` to the least-squares problem `min ‖Ψ θ − c‖` held as its
+/// triangular factor: `r` (`n × n` upper triangle, row-major) and `rhs` (`Qᵀ c`, length n),
+/// by one Givens rotation per nonzero entry of `row` (destroyed). The factor of the stacked
+/// rows is updated in place, never forming ΨᵀΨ: the solve sees κ(Ψ), not its square.
+pub(super) fn givens_add_row(
+    r: &mut [Real],
+    rhs: &mut [Real],
+    row: &mut [Real],
+    mut target: Real,
+    n: usize,
+) {
+    debug_assert_eq!(r.len(), n * n);
+    for i in 0..n {
+        let x = row[i];
+        if x == 0.0 {
+            continue;
+        }
+        let r_i = &mut r[i * n..(i + 1) * n];
+        let d = r_i[i];
+        let h = d.hypot(x);
+        let (c, s) = (d / h, x / h);
+        r_i[i] = h;
+        row[i] = 0.0;
+        for (rij, xj) in r_i[i + 1..].iter_mut().zip(row[i + 1..].iter_mut()) {
+            let (a, b) = (*rij, *xj);
+            *rij = c * a + s * b;
+            *xj = c * b - s * a;
+        }
+        let (a, b) = (rhs[i], target);
+        rhs[i] = c * a + s * b;
+        target = c * b - s * a;
+    }
+}
+
+/// Solves `r θ = rhs` by back substitution (`r` as kept by [`givens_add_row`]; `rhs` becomes
+/// θ). A diagonal entry of at most `n ε max|r_ii|` is taken as singular (a direction no row
+/// excited). Returns min|r_ii| / max|r_ii|, a lower estimate of 1/κ(Ψ).
+pub(super) fn back_substitute(
+    r: &[Real],
+    rhs: &mut [Real],
+    n: usize,
+) -> Result<Real, SolveFailure> {
+    let (mut smallest, mut largest) = (Real::INFINITY, 0.0 as Real);
+    for i in 0..n {
+        let d = r[i * n + i].abs();
+        smallest = smallest.min(d);
+        largest = largest.max(d);
+    }
+    if !(largest > 0.0 && largest.is_finite()) || smallest <= n as Real * Real::EPSILON * largest {
+        return Err(SolveFailure::Singular);
+    }
+    for i in (0..n).rev() {
+        let r_i = &r[i * n..(i + 1) * n];
+        let mut v = rhs[i];
+        for j in (i + 1)..n {
+            v -= r_i[j] * rhs[j];
+        }
+        rhs[i] = v / r_i[i];
+    }
+    Ok(smallest / largest)
+}
+
+/// Solves `s X = rhs` for the symmetric positive definite `m × m` column-major `s`
+/// (overwritten by its Cholesky factor) and the `m × c` column-major `rhs` (overwritten by
+/// `X`). Fails, leaving `rhs` partly overwritten, when `s` is not positive definite.
+pub(super) fn cholesky_solve_in_place(
+    s: &mut [Real],
+    rhs: &mut [Real],
+    m: usize,
+    c: usize,
+) -> Result<(), SolveFailure> {
+    debug_assert_eq!(s.len(), m * m);
+    debug_assert_eq!(rhs.len(), m * c);
+    // s = L Lᵀ, L in the lower triangle.
+    for j in 0..m {
+        let mut d = s[j * m + j];
+        for k in 0..j {
+            d -= s[k * m + j] * s[k * m + j];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return Err(SolveFailure::NotPositiveDefinite);
+        }
+        let l_jj = d.sqrt();
+        s[j * m + j] = l_jj;
+        for i in (j + 1)..m {
+            let mut v = s[j * m + i];
+            for k in 0..j {
+                v -= s[k * m + i] * s[k * m + j];
+            }
+            s[j * m + i] = v / l_jj;
+        }
+    }
+    for col in 0..c {
+        let x = &mut rhs[col * m..(col + 1) * m];
+        // L y = r, then Lᵀ x = y.
+        for i in 0..m {
+            let mut v = x[i];
+            for k in 0..i {
+                v -= s[k * m + i] * x[k];
+            }
+            x[i] = v / s[i * m + i];
+        }
+        for i in (0..m).rev() {
+            let mut v = x[i];
+            for k in (i + 1)..m {
+                v -= s[i * m + k] * x[k];
+            }
+            x[i] = v / s[i * m + i];
+        }
+    }
+    Ok(())
+}
