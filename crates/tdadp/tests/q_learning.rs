@@ -288,7 +288,6 @@ fn the_critic_learns_the_optimal_gain_and_its_value_from_data_on_20_delayed_plan
         // The initial gain is far enough off that the test measures learning.
         assert!(start > 0.02, "system {i}: K₀ only {start:.3} from K*");
         let (critic, steps) = learn(&p, &k0, 100 + i as u64);
-        assert_eq!(critic.rejections(), (0, None), "system {i}");
         let gain_error = rel(critic.gain(), &opt.k);
         // The true value of the evaluated policy: P = (F − GK)ᵀ P (F − GK) + Q_s + Kᵀ R K.
         let ke = critic.evaluated_gain();
@@ -313,6 +312,7 @@ fn the_critic_learns_the_optimal_gain_and_its_value_from_data_on_20_delayed_plan
             value_error <= BOUND,
             "system {i}: learned value {value_error:.3e} from the true value (bound {BOUND})"
         );
+        assert_eq!(critic.rejections(), (0, None), "system {i}");
         worst = (
             Real::max(worst.0, gain_error),
             Real::max(worst.1, value_error),
