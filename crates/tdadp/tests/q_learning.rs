@@ -162,7 +162,7 @@ fn plant(i: usize) -> Plant {
         0
     };
     // Open-loop spectral radius of A alone: alternately inside and outside the unit circle.
-    let rho = if i % 2 == 0 {
+    let rho = if i.is_multiple_of(2) {
         0.7 + 0.25 * rng.random::<Real>()
     } else {
         1.02 + 0.08 * rng.random::<Real>()

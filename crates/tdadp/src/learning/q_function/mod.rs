@@ -230,7 +230,7 @@ impl QCritic {
             value,
         };
         for (i, v) in measured.iter().enumerate() {
-            if !(v.abs() <= bound) {
+            if !v.is_finite() || v.abs() > bound {
                 return Err(diverged(QSignal::Measurement, i, *v));
             }
         }
@@ -250,7 +250,7 @@ impl QCritic {
             if self.settings.probing_std > 0.0 {
                 u += self.settings.probing_std * self.gaussian();
             }
-            if !(u.abs() <= bound) {
+            if !u.is_finite() || u.abs() > bound {
                 return Err(diverged(QSignal::Command, i, u));
             }
             self.u_now[i] = u;

@@ -62,7 +62,7 @@ pub(super) fn back_substitute(
         smallest = smallest.min(d);
         largest = largest.max(d);
     }
-    if !(largest > 0.0 && largest.is_finite()) || smallest <= n as Real * Real::EPSILON * largest {
+    if largest == 0.0 || !largest.is_finite() || smallest <= n as Real * Real::EPSILON * largest {
         return Err(SolveFailure::Singular);
     }
     for i in (0..n).rev() {
