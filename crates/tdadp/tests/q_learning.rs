@@ -431,3 +431,81 @@ fn a_window_without_excitation_is_rejected_and_keeps_the_gain() {
     assert_eq!(critic.rejections(), (1, Some(Rejection::NotExcited)));
     assert_eq!(critic.gain(), &k0);
 }
+
+#[test]
+fn the_declared_probing_costs_what_the_critic_says() {
+    // For a noise-free plant under a stabilizing gain K and probing e ~ N(0, σ²I), the
+    // stationary average stage cost is σ² tr(R + Gᵀ P G) (docs/q_learning.md §4): here the
+    // whole tail cost, since without probing the state would decay to 0. Checked three ways:
+    // the critic's learned value, the true one (Lyapunov), the measured average.
+    let p = plant(6); // n 2, m 1, T2 3, stable
+    let (f, g) = p.true_augmented();
+    let (qs, r) = p.weights();
+    let k0 = initial_gain(&p, 13);
+    let (mut critic, _) = learn(&p, &k0, 31);
+    let k = critic.evaluated_gain().clone();
+    let closed = &f - &g * &k;
+    let value = lyapunov(&closed, &(&qs + k.transpose() * &r * &k)).unwrap();
+    let sigma2 = 1.0; // probing_std = 1 in `learn`
+    let truth = sigma2 * (&r + g.transpose() * &value * &g).trace();
+    // The learned value is exact to the rounding of the known-answer test (≤ 6e-4 in P).
+    assert!(
+        (critic.probing_cost() - truth).abs() <= 1e-3 * truth,
+        "learned {} vs true {truth}",
+        critic.probing_cost()
+    );
+    // The measured average over 100 batches of 2 000 steps, after a 2 000-step settling (the
+    // loop's slowest mode decays far faster). Batch means are nearly independent at this
+    // length, so their spread gives the standard error; 4 standard errors is the tolerance.
+    let (n, m) = (p.n(), p.m());
+    let mut x = vec![0.0; n];
+    let mut us: Vec<Vec<Real>> = vec![vec![0.0; m]; p.t2];
+    let mut u = vec![0.0; m];
+    let mut batch = Vec::new();
+    let (mut sum, mut count) = (0.0, 0);
+    for step in 0..202_000 {
+        critic.step(&x, &mut u).unwrap();
+        let c: Real = (0..n).map(|i| p.q[i] * x[i] * x[i]).sum::<Real>()
+            + (0..m).map(|j| p.r[j] * u[j] * u[j]).sum::<Real>();
+        us.push(u.clone());
+        let u_del = &us[us.len() - 1 - p.t2];
+        x = (0..n)
+            .map(|i| {
+                (0..n).map(|j| p.a[(i, j)] * x[j]).sum::<Real>()
+                    + (0..m).map(|j| p.b[(i, j)] * u_del[j]).sum::<Real>()
+            })
+            .collect();
+        if step >= 2_000 {
+            sum += c;
+            count += 1;
+            if count == 2_000 {
+                batch.push(sum / count as Real);
+                (sum, count) = (0.0, 0);
+            }
+        }
+    }
+    let mean = batch.iter().sum::<Real>() / batch.len() as Real;
+    let var = batch.iter().map(|b| (b - mean).powi(2)).sum::<Real>() / (batch.len() - 1) as Real;
+    let se = (var / batch.len() as Real).sqrt();
+    eprintln!(
+        "probing cost: measured {mean:.4} ± {se:.4}, true {truth:.4}, learned {:.4}",
+        critic.probing_cost()
+    );
+    assert!(se < 0.02 * truth, "too few samples to check: se {se}");
+    assert!(
+        (mean - truth).abs() <= 4.0 * se,
+        "measured {mean} ± {se} vs {truth}"
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_bits() {
+    let p = plant(5);
+    let k0 = initial_gain(&p, 12);
+    let (a, _) = learn(&p, &k0, 77);
+    let (b, _) = learn(&p, &k0, 77);
+    assert_eq!(a.gain(), b.gain());
+    assert_eq!(a.q_matrix(), b.q_matrix());
+    let (c, _) = learn(&p, &k0, 78);
+    assert_ne!(c.q_matrix(), a.q_matrix(), "the probing seed is used");
+}

@@ -440,6 +440,16 @@ impl QCritic {
         self.average_cost
     }
 
+    /// What the probing costs per step, as learned: `σ_e² tr(H_uu)` = σ_e² tr(R + Gᵀ P G).
+    /// For a noise-free plant under a stabilizing gain this is the stationary average stage
+    /// cost of the probed loop: the probe's own σ_e² tr R, plus σ_e² tr(Gᵀ P G) for the state
+    /// it drives (docs/q_learning.md §4). 0 before the first evaluation.
+    pub fn probing_cost(&self) -> Real {
+        let sigma2 = self.settings.probing_std * self.settings.probing_std;
+        let trace: Real = (self.ds..self.dz).map(|i| self.h[(i, i)]).sum();
+        sigma2 * trace
+    }
+
     /// Windows evaluated successfully.
     pub fn evaluations(&self) -> usize {
         self.evaluations
