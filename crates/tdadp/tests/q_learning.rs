@@ -29,10 +29,10 @@ const EVALUATIONS: usize = 10;
 /// is left is rounding, amplified by the regression's conditioning: the direction the data
 /// excite least is the part of x(k) not explained by the register, the plant's memory from
 /// before the register's reach, which the stabilized loop damps like ρ_cl^(D̄ − T2). On these
-/// 20 plants that costs up to about 6e-4 in the value (fast loops with a short delay, where
+/// 20 plants that costs up to about 5e-4 in the value (fast loops with a short delay, where
 /// the register is much longer than needed) and 1e-8 in the gain (the improvement weighs
 /// those directions little); policy iteration's truncation after 10 evaluations is below
-/// that. So 1 % is the target with a margin of more than 15× over the worst case
+/// that. So 1 % is the target with a margin of about 20× over the worst case
 /// measured, not a tolerance fitted to pass.
 const BOUND: Real = 0.01;
 
@@ -448,7 +448,7 @@ fn the_declared_probing_costs_what_the_critic_says() {
     let value = lyapunov(&closed, &(&qs + k.transpose() * &r * &k)).unwrap();
     let sigma2 = 1.0; // probing_std = 1 in `learn`
     let truth = sigma2 * (&r + g.transpose() * &value * &g).trace();
-    // The learned value is exact to the rounding of the known-answer test (≤ 6e-4 in P).
+    // The learned value is exact to the rounding of the known-answer test (≤ 5e-4 in P).
     assert!(
         (critic.probing_cost() - truth).abs() <= 1e-3 * truth,
         "learned {} vs true {truth}",

@@ -44,7 +44,8 @@ pub struct QCriticSettings {
     /// Apply the policy improvement `K = Q_uu⁻¹ Q_us` after each evaluation (default true;
     /// false: evaluate the initial policy only).
     pub improve: bool,
-    /// A measured signal or command beyond this magnitude is divergence (default 1e8).
+    /// A measured signal or command beyond this magnitude is divergence (default 1e8, at
+    /// most 1e12: the regression squares the quadratic features).
     pub divergence_bound: Real,
 }
 
@@ -162,6 +163,14 @@ impl QCriticSettings {
         }
         non_negative(&key("probing_std"), self.probing_std)?;
         positive(&key("divergence_bound"), self.divergence_bound)?;
+        if self.divergence_bound > 1e12 {
+            // Features are products of two signals; the factor's rotations square them.
+            return Err(ConfigError::invalid(
+                key("divergence_bound"),
+                self.divergence_bound,
+                "≤ 1e12 (the least squares squares the quadratic features)",
+            ));
+        }
         Ok(())
     }
 }

@@ -33,7 +33,10 @@ pub(super) fn givens_add_row(
         }
         let r_i = &mut r[i * n..(i + 1) * n];
         let d = r_i[i];
-        let h = d.hypot(x);
+        // √(d² + x²) rather than hypot (several times slower): the critic's divergence bound
+        // keeps the features far from overflow (|y|, |u| ≤ 1e12 give entries ≤ 1e24; the
+        // factor's entries grow only by √rows over a window).
+        let h = (d * d + x * x).sqrt();
         let (c, s) = (d / h, x / h);
         r_i[i] = h;
         row[i] = 0.0;
