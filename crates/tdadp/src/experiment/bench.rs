@@ -135,6 +135,64 @@ pub fn steps_per_second(case: &BenchCase, repeats: usize) -> Result<(f64, f64), 
     Ok((rates[rates.len() - 1], rates[rates.len() / 2]))
 }
 
+/// The row of the data-driven Q-function critic ([`crate::learning::q_function`]).
+pub const Q_CRITIC_LABEL: &str = "q-critic learning step (4 signals, 2 inputs, D̄ = 14)";
+
+/// Steps per run of the Q-function critic's case: 4 of its 1 192-transition windows.
+const Q_CRITIC_STEPS: usize = 4_768;
+
+/// One run of the Q-function critic at the WMR servo's size (its default settings: the 4-dim
+/// error and integral, 2 inputs, a register of D̄ = 14 commands, probing on, a window closing
+/// every 1 192 steps with its solve and improvement) on a stable linear toy loop whose
+/// commands arrive 12 steps late; the seconds spent stepping, the toy plant included (about
+/// 30 flops a step). Set-up is not timed.
+fn q_critic_run() -> Result<f64, String> {
+    use crate::learning::q_function::{QCritic, QCriticSettings};
+    let settings = QCriticSettings::default();
+    let initial_gain = nalgebra::DMatrix::zeros(settings.inputs(), settings.state_dim());
+    let mut critic = QCritic::new(&settings, &initial_gain, 1).map_err(|e| e.to_string())?;
+    const DELAY: usize = 12;
+    let mut y = [0.1, -0.1, 0.05, 0.0];
+    let mut sent = [[0.0; 2]; DELAY + 1];
+    let mut u = [0.0; 2];
+    let start = Instant::now();
+    for k in 0..Q_CRITIC_STEPS {
+        critic
+            .step(&y, &mut u)
+            .map_err(|e| format!("{Q_CRITIC_LABEL}: {e}"))?;
+        sent[k % (DELAY + 1)] = u;
+        let late = sent[(k + 1) % (DELAY + 1)];
+        y = [
+            0.95 * y[0] + 0.02 * y[1] + 0.1 * late[0],
+            0.95 * y[1] - 0.02 * y[0] + 0.1 * late[1],
+            0.9 * y[2] + 0.05 * y[0],
+            0.9 * y[3] + 0.05 * y[1],
+        ];
+    }
+    let secs = start.elapsed().as_secs_f64();
+    std::hint::black_box(critic.gain());
+    Ok(secs)
+}
+
+/// Learning steps per second of the Q-function critic's case, sampled as
+/// [`steps_per_second`] samples: (best, median).
+pub fn q_critic_steps_per_second(repeats: usize) -> Result<(f64, f64), String> {
+    let one_sample = || -> Result<f64, String> {
+        let (mut secs, mut runs) = (0.0, 0);
+        while secs < SAMPLE_SECONDS {
+            secs += q_critic_run()?;
+            runs += 1;
+        }
+        Ok((runs * Q_CRITIC_STEPS) as f64 / secs)
+    };
+    one_sample()?;
+    let mut rates = (0..repeats.max(1))
+        .map(|_| one_sample())
+        .collect::<Result<Vec<_>, _>>()?;
+    rates.sort_by(f64::total_cmp);
+    Ok((rates[rates.len() - 1], rates[rates.len() / 2]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
