@@ -579,5 +579,8 @@ fn bench_runs_every_case() {
     for case in tdadp::experiment::bench::CASES {
         assert!(out.contains(case.label), "no {} in {out}", case.label);
     }
-    assert!(out.contains(tdadp::experiment::bench::Q_CRITIC_LABEL), "{out}");
+    assert!(
+        out.contains(tdadp::experiment::bench::Q_CRITIC_LABEL),
+        "{out}"
+    );
 }
