@@ -219,6 +219,10 @@ impl QCritic {
     /// that ended in it, closes the window if it is full (evaluation and improvement), and
     /// writes the command `u(k) = −K s(k) + e(k)` into `command` (length m). The command is
     /// to be applied now; the critic keeps it in its register. Allocation-free.
+    ///
+    /// # Panics
+    ///
+    /// If `measured` is not n long or `command` not m long (a caller's bug, not data).
     pub fn step(&mut self, measured: &[Real], command: &mut [Real]) -> Result<(), QDivergence> {
         assert_eq!(measured.len(), self.n, "measured signal length");
         assert_eq!(command.len(), self.m, "command length");
