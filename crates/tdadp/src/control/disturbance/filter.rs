@@ -15,7 +15,9 @@
 //!          bias   resistance network: the lug ripple            optional linear terms
 //! ```
 //!
-//! where ϑ_i are the measured lug phases (the wheel encoders) and N the lug count. The weights
+//! where ϑ_i are the measured lug phases (the wheel encoders) and N the lug count; or, with
+//! the wheel-angle Fourier basis (not told N), `cos(m ϑ_i), sin(m ϑ_i)` for every order m of
+//! a declared set ([`fourier_features`]). The weights
 //! follow a random walk (`θ(k+1) = θ(k) + η`, `Cov η = diag(q)`): the bias drifts fastest (it is
 //! the identifier's disturbance estimate: slopes, soil, model error), the ripple and linear
 //! weights slowly (their memory is seconds). The measurement variance is estimated from the
@@ -26,16 +28,21 @@
 
 use crate::Real;
 
-/// Largest regressor supported: 1 bias + 4 per harmonic (H ≤ 3) + 4 linear terms.
-pub const MAX_FEATURES: usize = 1 + 12 + 4;
+/// Most ripple orders a regressor holds (the wheel-angle Fourier basis's order set; the lug
+/// model's H ≤ 3 harmonics are 3 orders).
+pub const MAX_RIPPLE_ORDERS: usize = 32;
+
+/// Largest regressor supported: 1 bias + 4 per ripple order (2 sides × cos, sin) + 2 linear
+/// terms + 1 gain error (+ 1 spare).
+pub const MAX_FEATURES: usize = 1 + 4 * MAX_RIPPLE_ORDERS + 4;
 
 /// One channel's filter.
 #[derive(Debug, Clone)]
 pub struct WeightFilter {
     /// θ_c.
     pub theta: [Real; MAX_FEATURES],
-    /// Cov(θ_c), row-major MAX_FEATURES².
-    cov: [Real; MAX_FEATURES * MAX_FEATURES],
+    /// Cov(θ_c), row-major len × len (allocated at build, never in the step).
+    cov: Vec<Real>,
     /// Random-walk variance per weight.
     drift: [Real; MAX_FEATURES],
     /// The prior covariance diagonal (for resets and warm starts).
@@ -79,7 +86,7 @@ impl WeightFilter {
         assert!(len <= MAX_FEATURES);
         let mut f = WeightFilter {
             theta: [0.0; MAX_FEATURES],
-            cov: [0.0; MAX_FEATURES * MAX_FEATURES],
+            cov: vec![0.0; len * len],
             drift: [0.0; MAX_FEATURES],
             prior: [0.0; MAX_FEATURES],
             noise_var: noise_floor_var,
@@ -100,7 +107,7 @@ impl WeightFilter {
         for i in 0..len {
             f.prior[i] = prior_std[i] * prior_std[i];
             f.drift[i] = drift_std[i] * drift_std[i];
-            f.cov[i * MAX_FEATURES + i] = f.prior[i];
+            f.cov[i * len + i] = f.prior[i];
         }
         f
     }
@@ -151,9 +158,9 @@ impl WeightFilter {
     /// walk (no information).
     pub fn update(&mut self, h: &[Real], y: Real, learn: bool, extra_var: Real) {
         let l = self.len;
-        const S: usize = MAX_FEATURES;
+        let stride = l;
         for i in 0..l {
-            self.cov[i * S + i] += self.drift[i];
+            self.cov[i * stride + i] += self.drift[i];
         }
         if !learn {
             return;
@@ -161,10 +168,7 @@ impl WeightFilter {
         // Ph and hᵀPh.
         let mut hph = 0.0;
         for i in 0..l {
-            let mut acc = 0.0;
-            for j in 0..l {
-                acc += self.cov[i * S + j] * h[j];
-            }
+            let acc = row_dot(&self.cov[i * stride..(i + 1) * stride], &h[..l]);
             self.ph[i] = acc;
             hph += h[i] * acc;
         }
@@ -175,13 +179,10 @@ impl WeightFilter {
             if innovation * innovation > th * th * s0 && h[b] != 0.0 {
                 // Inflate Var(bias) by the excess, recompute Ph and hᵀPh.
                 let extra = (innovation * innovation - s0) / (h[b] * h[b]);
-                self.cov[b * S + b] += extra;
+                self.cov[b * stride + b] += extra;
                 hph = 0.0;
                 for i in 0..l {
-                    let mut acc = 0.0;
-                    for j in 0..l {
-                        acc += self.cov[i * S + j] * h[j];
-                    }
+                    let acc = row_dot(&self.cov[i * stride..(i + 1) * stride], &h[..l]);
                     self.ph[i] = acc;
                     hph += h[i] * acc;
                 }
@@ -222,9 +223,9 @@ impl WeightFilter {
         // P ← P − (Ph)(Ph)ᵀ / s, kept symmetric.
         for i in 0..l {
             for j in i..l {
-                let v = self.cov[i * S + j] - self.ph[i] * self.ph[j] * inv;
-                self.cov[i * S + j] = v;
-                self.cov[j * S + i] = v;
+                let v = self.cov[i * stride + j] - self.ph[i] * self.ph[j] * inv;
+                self.cov[i * stride + j] = v;
+                self.cov[j * stride + i] = v;
             }
         }
     }
@@ -241,8 +242,17 @@ impl WeightFilter {
 
     /// Cov(θ)_ii.
     pub fn variance(&self, i: usize) -> Real {
-        self.cov[i * MAX_FEATURES + i]
+        self.cov[i * self.len + i]
     }
+}
+
+/// Σ_j row_j h_j, summed in index order (the order fixes the rounding: runs are bit-stable).
+fn row_dot(row: &[Real], h: &[Real]) -> Real {
+    let mut acc = 0.0;
+    for (c, x) in row.iter().zip(h) {
+        acc += c * x;
+    }
+    acc
 }
 
 /// Steady-state Kalman gain k of a scalar random walk observed in white noise, from q/R:
@@ -275,6 +285,29 @@ pub fn ripple_features(phase: [Real; 2], lug_count: Real, harmonics: usize, out:
     }
 }
 
+/// Writes the wheel-angle Fourier features `cos(m ϑ_i), sin(m ϑ_i)` for every order m of
+/// `orders` (ascending, each ≥ 1), i = 1, 2, into `out` (4 per order, in the layout of
+/// [`ripple_features`]: order q side 1 cos, sin, side 2 cos, sin). The multiples m ϑ come
+/// from one `sin_cos` per side by angle addition (rounding grows by about one ulp per order:
+/// below 1e-13 at order 60, far below any ripple the filter resolves).
+pub fn fourier_features(phase: [Real; 2], orders: &[u32], out: &mut [Real]) {
+    for side in 0..2 {
+        let (s1, c1) = phase[side].sin_cos();
+        let (mut s, mut c) = (s1, c1);
+        let mut m = 1;
+        for (q, &order) in orders.iter().enumerate() {
+            while m < order {
+                let (cn, sn) = (c * c1 - s * s1, s * c1 + c * s1);
+                c = cn;
+                s = sn;
+                m += 1;
+            }
+            out[4 * q + 2 * side] = c;
+            out[4 * q + 2 * side + 1] = s;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -284,6 +317,31 @@ mod tests {
         let q = 1e-12;
         let r = floor_for_gain(q, 0.1);
         assert!((random_walk_gain(q / r) - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fourier_features_are_the_cosines_and_sines_of_each_order() {
+        // Each feature against a direct sin_cos of m ϑ: angle addition rounds by about one ulp
+        // per order, so at m ≤ 40 and |ϑ| ≤ 300 rad (m ϑ ≤ 1.2e4 rad, whose own rounding is
+        // 1.2e4 · 2.2e-16 ≈ 3e-12) the two agree to 1e-11.
+        let orders = [10, 11, 17, 20, 22, 40];
+        let mut out = [0.0; 24];
+        for phase in [[0.0, 0.2], [1.3, -2.7], [123.4, 299.9]] {
+            fourier_features(phase, &orders, &mut out);
+            for (q, &m) in orders.iter().enumerate() {
+                for side in 0..2 {
+                    let (s, c) = (Real::from(m) * phase[side]).sin_cos();
+                    assert!(
+                        (out[4 * q + 2 * side] - c).abs() < 1e-11,
+                        "cos {m} {phase:?}"
+                    );
+                    assert!(
+                        (out[4 * q + 2 * side + 1] - s).abs() < 1e-11,
+                        "sin {m} {phase:?}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -14,6 +14,12 @@
 //! w_c ≈ h(k−1)ᵀ θ_c,   h = [ 1 ;  cos(jNϑ_i), sin(jNϑ_i) (j = 1..H, i = 1, 2) ;  extras ]
 //! ```
 //!
+//! or, with the wheel-angle Fourier basis (`ripple_basis = "wheel-fourier"`: not told N), the
+//! ripple block `cos(mϑ_i), sin(mϑ_i)` for every order m of the declared set
+//! ∪_{j=1..J} j·{m_min, …, m_max}: a ripple of any lug count N in [m_min, m_max] and its
+//! harmonics up to the J-th is periodic in ϑ_i with period 2π/N, so it lies in that span and
+//! the same filter learns it without knowing which N it is.
+//!
 //! updates the filter of θ_c ([`WeightFilter`]); the measurement variance of the update carries
 //! the spread the unknown input delay puts in the residual, eq. (S8a). The preview is
 //! `ŵ(k+D|k) = h(ϑ̂(k+D))ᵀ θ` with the encoder-rate extrapolation `ϑ̂(k+D) = 2ϑ(k) − ϑ(k−D)`,
@@ -26,11 +32,15 @@
 mod filter;
 
 use crate::Real;
+use crate::config::NoSettings;
 use crate::config::{count, non_negative, positive};
 use crate::control::servo::design::NominalWmr;
 use crate::control::{Controller, ControllerReport, Observation, Weights};
 use crate::error::ConfigError;
-pub use filter::{MAX_FEATURES, WeightFilter, floor_for_gain, random_walk_gain, ripple_features};
+pub use filter::{
+    MAX_FEATURES, MAX_RIPPLE_ORDERS, WeightFilter, floor_for_gain, fourier_features,
+    random_walk_gain, ripple_features,
+};
 use serde::{Deserialize, Serialize};
 
 /// The names of the lug-phase measurements the observer reads (the WMR declares them).
@@ -64,10 +74,122 @@ impl Ring {
     }
 }
 
+/// The wheel-angle Fourier basis of the ripple block (`ripple_basis = { kind =
+/// "wheel-fourier", … }`): not told the lug count, it covers every order of
+/// ∪_{j=1..harmonics} j·{min_order, …, max_order} on each wheel's measured angle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WheelFourierBasis {
+    /// m_min, the smallest lug count covered (default 10).
+    pub min_order: u32,
+    /// m_max, the largest lug count covered (default 20).
+    pub max_order: u32,
+    /// J: the multiples j = 1 … J of every covered order (default 1: the lug-passing
+    /// fundamental of any N in [m_min, m_max]; 2 also covers 2N, 3 also 3N).
+    pub harmonics: u32,
+}
+
+impl Default for WheelFourierBasis {
+    fn default() -> Self {
+        WheelFourierBasis {
+            min_order: 10,
+            max_order: 20,
+            harmonics: 1,
+        }
+    }
+}
+
+impl WheelFourierBasis {
+    /// The covered orders, ascending and without repeats, and their number (at most
+    /// [`MAX_RIPPLE_ORDERS`] are written; the count is the full one, for the check).
+    pub fn orders(&self) -> ([u32; MAX_RIPPLE_ORDERS], usize) {
+        let mut out = [0; MAX_RIPPLE_ORDERS];
+        let mut n = 0;
+        let (lo, hi, jmax) = (self.min_order.max(1), self.max_order, self.harmonics);
+        for m in lo..=hi.saturating_mul(jmax) {
+            if (1..=jmax).any(|j| m % j == 0 && (lo..=hi).contains(&(m / j))) {
+                if n < MAX_RIPPLE_ORDERS {
+                    out[n] = m;
+                }
+                n += 1;
+            }
+        }
+        (out, n)
+    }
+
+    /// Checks the ranges; errors name `{prefix}.ripple_basis.KEY`.
+    fn check(&self, prefix: &str) -> Result<(), ConfigError> {
+        let key = |k: &str| format!("{prefix}.ripple_basis.{k}");
+        if self.min_order < 1 || self.min_order > 10_000 {
+            return Err(ConfigError::invalid(
+                key("min_order"),
+                self.min_order,
+                "a lug count in 1 ..= 10000",
+            ));
+        }
+        if self.max_order < self.min_order
+            || self.max_order - self.min_order >= MAX_RIPPLE_ORDERS as u32
+        {
+            return Err(ConfigError::invalid(
+                key("max_order"),
+                self.max_order,
+                format!(
+                    "min_order = {} ..= min_order + {} (at most {MAX_RIPPLE_ORDERS} orders)",
+                    self.min_order,
+                    MAX_RIPPLE_ORDERS - 1
+                ),
+            ));
+        }
+        if !(1..=3).contains(&self.harmonics) {
+            return Err(ConfigError::invalid(
+                key("harmonics"),
+                self.harmonics,
+                "1 ..= 3",
+            ));
+        }
+        let (_, n) = self.orders();
+        if n > MAX_RIPPLE_ORDERS {
+            return Err(ConfigError::invalid(
+                key("harmonics"),
+                self.harmonics,
+                format!(
+                    "a basis of at most {MAX_RIPPLE_ORDERS} orders (min_order = {}, max_order = {} and {} multiples cover {n})",
+                    self.min_order, self.max_order, self.harmonics
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+kinded! {
+    /// The basis of the observer's ripple block (`ripple_basis`).
+    pub enum RippleBasis {
+        /// cos(jNϑ_i), sin(jNϑ_i), j = 1 … `ripple_harmonics`, on the lug count N
+        /// (`lug_count`, wheel-design knowledge).
+        "lug-model" => LugModel(NoSettings),
+        /// cos(mϑ_i), sin(mϑ_i) for every order m of a declared set: not told N.
+        "wheel-fourier" => WheelFourier(WheelFourierBasis),
+    }
+}
+
+impl Default for RippleBasis {
+    fn default() -> Self {
+        RippleBasis::LugModel(NoSettings {})
+    }
+}
+
+impl RippleBasis {
+    /// Whether this is the lug model (the default, left out of a resolved scenario).
+    pub fn is_lug_model(&self) -> bool {
+        matches!(self, RippleBasis::LugModel(_))
+    }
+}
+
 /// The observer's settings: `[controller.disturbance_observer]` of a baseline, or the servo's
 /// keys of the same names (its identifier and resistance networks). The defaults are the
 /// servo's (docs/servo.md §6).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObserverConfig {
     /// T̂1, samples: the state delay of the nominal drift f̂(ξ, ξ(k − T̂1)) (default 18).
@@ -78,6 +200,9 @@ pub struct ObserverConfig {
     pub lug_count: u32,
     /// H, harmonics of the ripple basis, 0 ..= 3 (default 1; 0: a bias observer only).
     pub ripple_harmonics: usize,
+    /// The ripple block's basis: `lug-model` (default: told N) or `wheel-fourier`.
+    #[serde(skip_serializing_if = "RippleBasis::is_lug_model")]
+    pub ripple_basis: RippleBasis,
     /// Cancel the ripple at the lug phase predicted D steps ahead (default true).
     pub ripple_preview: bool,
     /// Random-walk standard deviation per step of the bias weights [v, ω], state units
@@ -114,6 +239,7 @@ impl Default for ObserverConfig {
             input_delay_estimate: 12,
             lug_count: 15,
             ripple_harmonics: 1,
+            ripple_basis: RippleBasis::default(),
             ripple_preview: true,
             bias_drift_std: [1e-6, 1e-6],
             ripple_drift_std: 1e-7,
@@ -129,7 +255,57 @@ impl Default for ObserverConfig {
     }
 }
 
+/// The derived form's text, with the basis only when it is not the lug model: the
+/// fingerprints of the stored `-dob` tunings read this text, and keep theirs.
+impl std::fmt::Debug for ObserverConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("ObserverConfig");
+        d.field("state_delay_estimate", &self.state_delay_estimate)
+            .field("input_delay_estimate", &self.input_delay_estimate)
+            .field("lug_count", &self.lug_count)
+            .field("ripple_harmonics", &self.ripple_harmonics);
+        if !self.ripple_basis.is_lug_model() {
+            d.field("ripple_basis", &self.ripple_basis);
+        }
+        d.field("ripple_preview", &self.ripple_preview)
+            .field("bias_drift_std", &self.bias_drift_std)
+            .field("ripple_drift_std", &self.ripple_drift_std)
+            .field("bias_prior_std", &self.bias_prior_std)
+            .field("ripple_prior_std", &self.ripple_prior_std)
+            .field("bias_gain_delay_product", &self.bias_gain_delay_product)
+            .field("bias_jump_sigmas", &self.bias_jump_sigmas)
+            .field("noise_smoothing", &self.noise_smoothing)
+            .field(
+                "identifier_calibration_steps",
+                &self.identifier_calibration_steps,
+            )
+            .field(
+                "identifier_delay_uncertainty",
+                &self.identifier_delay_uncertainty,
+            )
+            .field("saturation_holdoff", &self.saturation_holdoff)
+            .finish()
+    }
+}
+
 impl ObserverConfig {
+    /// Whether the ripple block has features: the lug model with H ≥ 1 harmonics, or the
+    /// wheel-angle Fourier basis.
+    pub fn has_ripple_block(&self) -> bool {
+        match self.ripple_basis {
+            RippleBasis::LugModel(_) => self.ripple_harmonics > 0,
+            RippleBasis::WheelFourier(_) => true,
+        }
+    }
+
+    /// The key a plant without lug phases is named by: the one that asks for the ripple.
+    pub fn ripple_key(&self) -> &'static str {
+        match self.ripple_basis {
+            RippleBasis::LugModel(_) => "ripple_harmonics",
+            RippleBasis::WheelFourier(_) => "ripple_basis",
+        }
+    }
+
     /// ±δ: the setting, or round(T̂2 / 6).
     pub fn delay_uncertainty(&self) -> usize {
         self.identifier_delay_uncertainty
@@ -176,6 +352,9 @@ impl ObserverConfig {
             ));
         }
         count(&key("lug_count"), self.lug_count as usize, 10_000)?;
+        if let RippleBasis::WheelFourier(b) = &self.ripple_basis {
+            b.check(prefix)?;
+        }
         for (k, v) in [
             ("state_delay_estimate", self.state_delay_estimate),
             ("input_delay_estimate", self.input_delay_estimate),
@@ -206,9 +385,10 @@ impl ObserverConfig {
         Ok(())
     }
 
-    /// How a comparison table names this knowledge: the lug model, if the ripple is observed.
+    /// How a comparison table names this knowledge: the lug model, if the ripple is observed
+    /// on it (the wheel-angle Fourier basis is not told N).
     pub fn lug_model(&self) -> Option<u32> {
-        (self.ripple_harmonics > 0).then_some(self.lug_count)
+        (self.ripple_basis.is_lug_model() && self.ripple_harmonics > 0).then_some(self.lug_count)
     }
 }
 
@@ -249,6 +429,57 @@ impl Layout {
     }
 }
 
+/// The ripple block's features at a lug phase: the lug model's harmonics of Nϑ, or the
+/// Fourier orders of ϑ (fixed at build; nothing allocated per step).
+#[derive(Debug, Clone, Copy)]
+enum RippleRegressor {
+    /// cos(jNϑ_i), sin(jNϑ_i), j = 1 … harmonics.
+    LugModel { lug_count: Real, harmonics: usize },
+    /// cos(mϑ_i), sin(mϑ_i), m = orders[..count].
+    WheelFourier {
+        orders: [u32; MAX_RIPPLE_ORDERS],
+        count: usize,
+    },
+}
+
+impl RippleRegressor {
+    fn of(config: &ObserverConfig) -> Self {
+        match &config.ripple_basis {
+            RippleBasis::LugModel(_) => RippleRegressor::LugModel {
+                lug_count: Real::from(config.lug_count),
+                harmonics: config.ripple_harmonics,
+            },
+            RippleBasis::WheelFourier(b) => {
+                let (orders, n) = b.orders();
+                RippleRegressor::WheelFourier {
+                    orders,
+                    count: n.min(MAX_RIPPLE_ORDERS),
+                }
+            }
+        }
+    }
+
+    /// Features: 4 per harmonic or order (2 sides × cos, sin).
+    fn len(&self) -> usize {
+        match self {
+            RippleRegressor::LugModel { harmonics, .. } => 4 * harmonics,
+            RippleRegressor::WheelFourier { count, .. } => 4 * count,
+        }
+    }
+
+    fn write(&self, phase: [Real; 2], out: &mut [Real]) {
+        match self {
+            RippleRegressor::LugModel {
+                lug_count,
+                harmonics,
+            } => ripple_features(phase, *lug_count, *harmonics, out),
+            RippleRegressor::WheelFourier { orders, count } => {
+                fourier_features(phase, &orders[..*count], out)
+            }
+        }
+    }
+}
+
 /// The observer: settings, the two filters and the histories it needs.
 #[derive(Debug, Clone)]
 pub struct DisturbanceObserver {
@@ -261,8 +492,7 @@ pub struct DisturbanceObserver {
     t1: usize,
     delay_uncertainty: usize,
     holdoff: usize,
-    lug_count: Real,
-    harmonics: usize,
+    ripple: RippleRegressor,
     ripple_preview: bool,
     operating_point: [Real; 2],
     /// Positions of ϑ_1, ϑ_2 in the observation's measurements (None: the plant has none).
@@ -291,7 +521,8 @@ impl DisturbanceObserver {
         operating_point: [Real; 2],
         phases: Option<[usize; 2]>,
     ) -> Self {
-        let h = config.ripple_harmonics;
+        let ripple_regressor = RippleRegressor::of(config);
+        let ripple_len = ripple_regressor.len();
         let mut len = 0;
         let mut take = |on: bool, n: usize| {
             on.then(|| {
@@ -302,7 +533,8 @@ impl DisturbanceObserver {
         let bias = take(terms.bias, 1);
         let linear = take(terms.bias && terms.linear.is_some(), 2);
         let gain = take(terms.bias && terms.gain.is_some(), 1);
-        let ripple = take(terms.ripple && h > 0, 4 * h).map(|lo| (lo, lo + 4 * h));
+        let ripple =
+            take(terms.ripple && ripple_len > 0, ripple_len).map(|lo| (lo, lo + ripple_len));
         let layout = Layout {
             bias,
             linear,
@@ -325,8 +557,7 @@ impl DisturbanceObserver {
             t1: config.state_delay_estimate,
             delay_uncertainty: delta,
             holdoff: config.holdoff(),
-            lug_count: Real::from(config.lug_count),
-            harmonics: h,
+            ripple: ripple_regressor,
             ripple_preview: config.ripple_preview,
             operating_point,
             phases,
@@ -379,7 +610,7 @@ impl DisturbanceObserver {
             out[b] = 1.0;
         }
         if let Some((lo, hi)) = self.layout.ripple {
-            ripple_features(phase, self.lug_count, self.harmonics, &mut out[lo..hi]);
+            self.ripple.write(phase, &mut out[lo..hi]);
         }
         if let Some(l) = self.layout.linear {
             out[l] = xi[0] - self.operating_point[0];
@@ -537,6 +768,14 @@ impl DisturbanceObserver {
         }
     }
 
+    /// The orders of the wheel-angle Fourier basis (None: the lug model).
+    pub fn fourier_orders(&self) -> Option<&[u32]> {
+        match &self.ripple {
+            RippleRegressor::WheelFourier { orders, count } => Some(&orders[..*count]),
+            RippleRegressor::LugModel { .. } => None,
+        }
+    }
+
     /// The nominal model the observer predicts with.
     pub fn model(&self) -> &NominalWmr {
         &self.model
@@ -684,8 +923,8 @@ pub(crate) fn check_observer(
         o.check(OBSERVER_KEY)?;
         DisturbanceObserver::phase_indices(
             &ctx.measurement_names,
-            o.ripple_harmonics > 0,
-            &format!("{OBSERVER_KEY}.ripple_harmonics"),
+            o.has_ripple_block(),
+            &format!("{OBSERVER_KEY}.{}", o.ripple_key()),
         )?;
     }
     Ok(())
@@ -708,8 +947,8 @@ pub(crate) fn with_observer(
     o.check(OBSERVER_KEY)?;
     let phases = DisturbanceObserver::phase_indices(
         &ctx.measurement_names,
-        o.ripple_harmonics > 0,
-        &format!("{OBSERVER_KEY}.ripple_harmonics"),
+        o.has_ripple_block(),
+        &format!("{OBSERVER_KEY}.{}", o.ripple_key()),
     )?;
     let nominal = NominalWmr::new(
         model.params.clone(),

@@ -8,7 +8,7 @@ use super::learning::{self, Actor, CRITIC_LEN, LstdCritic, ModelCritic};
 use super::{AdpServo, CriticChoice, ServoLog, ServoSettings, State};
 use crate::Real;
 use crate::config::{NoSettings, count, non_negative, positive};
-use crate::control::disturbance::{DisturbanceObserver, ExtraTerms, ObserverConfig};
+use crate::control::disturbance::{DisturbanceObserver, ExtraTerms, ObserverConfig, RippleBasis};
 use crate::control::{
     Built, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge, Weights,
     read_settings,
@@ -240,6 +240,10 @@ pub struct ServoConfig {
     pub lug_count: u32,
     /// H, harmonics of the ripple basis, 0 ..= 3 (default 1).
     pub ripple_harmonics: usize,
+    /// The resistance network's basis: `lug-model` (default: cos, sin of jNϑ, told N) or
+    /// `wheel-fourier` (cos, sin of mϑ for a declared set of orders: not told N).
+    #[serde(skip_serializing_if = "RippleBasis::is_lug_model")]
+    pub ripple_basis: RippleBasis,
     /// Cancel the ripple at the lug phase predicted D steps ahead (default true).
     pub ripple_preview: bool,
     /// The identifier also has the linear terms ξ − ξ_op (default false).
@@ -342,6 +346,7 @@ impl Default for ServoConfig {
             feedforward_preview: true,
             lug_count: 15,
             ripple_harmonics: 1,
+            ripple_basis: RippleBasis::default(),
             ripple_preview: true,
             identifier_linear_terms: false,
             identifier_gain_terms: false,
@@ -576,6 +581,7 @@ impl ServoConfig {
             input_delay_estimate: self.input_delay_estimate,
             lug_count: self.lug_count,
             ripple_harmonics: self.ripple_harmonics,
+            ripple_basis: self.ripple_basis.clone(),
             ripple_preview: self.ripple_preview,
             bias_drift_std: self.bias_drift_std,
             ripple_drift_std: self.ripple_drift_std,
@@ -608,7 +614,7 @@ impl ServoConfig {
 
     /// Whether the resistance network has a ripple block (it needs the lug phases).
     fn has_ripple(&self) -> bool {
-        self.observer_terms().ripple && self.ripple_harmonics > 0
+        self.observer_terms().ripple && self.observer_config().has_ripple_block()
     }
 
     /// The settings the controller reads every step.
@@ -801,7 +807,8 @@ impl ControllerSettings for ServoConfig {
     /// N, when the resistance network has a ripple block (given to the servo whether or not
     /// its learning is on: the frozen twin is told N too).
     fn lug_model(&self) -> Option<u32> {
-        (self.learn_resistance && self.ripple_harmonics > 0).then_some(self.lug_count)
+        (self.learn_resistance && self.ripple_basis.is_lug_model() && self.ripple_harmonics > 0)
+            .then_some(self.lug_count)
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
         let model = self.nominal(ctx)?;

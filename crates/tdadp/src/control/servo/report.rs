@@ -75,17 +75,63 @@ impl AdpServo {
     }
 
     /// First-harmonic amplitude per channel of the learned ripple when both sides share one
-    /// phase (the `paper` lug phase ϑ = kT): |Σ_i (a_ci, b_ci)|, in ξ(k+1) units.
+    /// phase (the `paper` lug phase ϑ = kT): |Σ_i (a_ci, b_ci)|, in ξ(k+1) units. With the
+    /// wheel-angle Fourier basis, the largest such amplitude over its orders.
     pub fn ripple_amplitude_common_phase(&self) -> [Real; 2] {
+        let blocks = self.observer.fourier_orders().map_or(1, <[u32]>::len);
         [0, 1].map(|c| {
             let r = self.ripple_slice(c);
-            if r.len() < 4 {
-                return 0.0;
+            let mut best: Real = 0.0;
+            for q in 0..blocks {
+                let Some(w) = r.get(4 * q..4 * q + 4) else {
+                    break;
+                };
+                let a = w[0] + w[2];
+                let b = w[1] + w[3];
+                let amplitude = (a * a + b * b).sqrt();
+                if q == 0 {
+                    best = amplitude;
+                } else {
+                    best = best.max(amplitude);
+                }
             }
-            let a = r[0] + r[2];
-            let b = r[1] + r[3];
-            (a * a + b * b).sqrt()
+            best
         })
+    }
+
+    /// With the wheel-angle Fourier basis, per order of the basis and channel, the learned
+    /// amplitude of each side, |(a_qci, b_qci)| (in ξ(k+1) units), and per channel the order
+    /// whose larger side is strongest: the lug count the resistance network found without
+    /// being told it. None with the lug model.
+    pub fn fourier_ripple(&self) -> Option<Value> {
+        let orders = self.observer.fourier_orders()?;
+        let amplitude = [0, 1].map(|c| {
+            let r = self.ripple_slice(c);
+            (0..orders.len())
+                .map(|q| {
+                    [0, 1].map(|side| {
+                        let i = 4 * q + 2 * side;
+                        r.get(i..i + 2).map_or(0.0, |ab| ab[0].hypot(ab[1]))
+                    })
+                })
+                .collect::<Vec<_>>()
+        });
+        let strongest = amplitude.clone().map(|per_order| {
+            let mut best = (0, 0.0);
+            for (q, a) in per_order.iter().enumerate() {
+                let m = a[0].max(a[1]);
+                if m > best.1 {
+                    best = (q, m);
+                }
+            }
+            orders.get(best.0).copied().unwrap_or(0)
+        });
+        Some(json!({
+            "basis": "wheel-fourier",
+            "orders": orders,
+            "amplitude_per_order_per_side": amplitude,
+            "strongest_order": strongest,
+        }))
     }
 
     /// First-harmonic amplitude per channel and side, |(a_ci, b_ci)| (the `wheel` lug phase,
@@ -232,17 +278,20 @@ impl AdpServo {
         let per_unit = self.ripple_per_unit_lug_term();
         let sides = self.ripple_amplitude_per_side();
         let estimate = [0, 1].map(|c| sides[c].map(|a| a / per_unit[c]));
+        let ripple = self.fourier_ripple().unwrap_or_else(|| {
+            json!({
+                "first_harmonic_common_phase": self.ripple_amplitude_common_phase(),
+                "first_harmonic_per_side": sides,
+                "nominal_per_unit_lug_ripple": per_unit,
+                "lug_ripple_estimate_per_side": estimate,
+            })
+        });
         let report = json!({
             "design": self.design_report(),
             "learning": self.learning_report(),
             "critic_test": self.critic_test(),
             "relative_change_tail": self.settling(),
-            "ripple": {
-                "first_harmonic_common_phase": self.ripple_amplitude_common_phase(),
-                "first_harmonic_per_side": sides,
-                "nominal_per_unit_lug_ripple": per_unit,
-                "lug_ripple_estimate_per_side": estimate,
-            },
+            "ripple": ripple,
         });
         match report {
             Value::Object(map) => ControllerReport(map),
