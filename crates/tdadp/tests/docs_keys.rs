@@ -54,6 +54,11 @@ fn every_key_of_the_wmr_baselines_is_documented() {
             "adp-servo",
             "{ kind = \"adp-servo\", critic_law = { kind = \"lstd\" }, initial_policy = { kind = \"lqi\" } }",
         ),
+        // The resistance network's other basis (its keys resolve only when it is chosen).
+        (
+            "adp-servo",
+            "{ kind = \"adp-servo\", ripple_basis = { kind = \"wheel-fourier\" } }",
+        ),
     ] {
         let heading = format!("## `[controller]`, `kind = \"{kind}\"`");
         let start = doc
@@ -95,9 +100,14 @@ fn every_key_of_the_disturbance_observer_is_documented() {
     let start = doc.find(heading).expect("the observer's section");
     let section = &doc[start..];
     let section = &section[..section[3..].find("\n## ").map_or(section.len(), |e| e + 3)];
-    for kind in ["pid", "smith-pi", "lqi"] {
+    for (kind, basis) in [
+        ("pid", ""),
+        ("smith-pi", ""),
+        ("lqi", ""),
+        ("lqi", ", ripple_basis = { kind = \"wheel-fourier\" }"),
+    ] {
         let controller = format!(
-            "{{ kind = \"{kind}\", disturbance_observer = {{ identifier_delay_uncertainty = 2, saturation_holdoff = 34 }} }}"
+            "{{ kind = \"{kind}\", disturbance_observer = {{ identifier_delay_uncertainty = 2, saturation_holdoff = 34{basis} }} }}"
         );
         let s = presets::find("paper-pid")
             .unwrap()
@@ -113,7 +123,7 @@ fn every_key_of_the_disturbance_observer_is_documented() {
         let mut keys = Vec::new();
         leaf_keys(observer, &mut keys);
         assert!(keys.len() > 10, "{kind}: {keys:?}");
-        for k in keys {
+        for k in keys.iter().filter(|k| k.as_str() != "kind") {
             assert!(
                 section.contains(&format!("| `{k}` |")),
                 "{kind}: observer key `{k}` is not in docs/scenario.md's observer section"

@@ -36,6 +36,13 @@ fn whole_runs_allocate_nothing_after_set_up() {
         ("paper-pid", &[("controller", "{ kind = \"lqi\" }")]),
         (
             "paper-pid",
+            &[(
+                "controller",
+                "{ kind = \"lqi\", disturbance_observer = { ripple_basis = { kind = \"wheel-fourier\" } } }",
+            )],
+        ),
+        (
+            "paper-pid",
             &[("controller", lqi), ("sensor.noise_std", "[1e-3, 1e-3]")],
         ),
     ];
@@ -81,6 +88,14 @@ fn whole_runs_allocate_nothing_after_set_up() {
             ("controller.ripple_harmonics", "2"),
         ],
         vec![("controller.learning", "false")],
+        // The wheel-angle Fourier basis with its doubles (21 orders, 85 features).
+        vec![
+            ("plant.soil.lug_phase", "\"wheel\""),
+            (
+                "controller.ripple_basis",
+                "{ kind = \"wheel-fourier\", harmonics = 2 }",
+            ),
+        ],
     ] {
         for record in [false, true] {
             let checked = presets::find("paper-servo")

@@ -87,6 +87,11 @@ pub const CASES: &[BenchCase] = &[
         overrides: &[("controller.learning", "false")],
     },
     BenchCase {
+        label: "adp-servo, wheel-fourier ripple (11 orders)",
+        preset: "paper-servo-wheel-harmonics",
+        overrides: &[("controller.ripple_basis", "{ kind = \"wheel-fourier\" }")],
+    },
+    BenchCase {
         label: "pid (paper-pid)",
         preset: "paper-pid",
         overrides: &[],
