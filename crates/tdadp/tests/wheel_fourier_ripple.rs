@@ -3,9 +3,10 @@
 //! a plant with N ≠ 15 nearly as well as the lug model told the right N.
 //!
 //! Checked by breaking the code once on purpose: with the Fourier block's weight update removed
-//! (its Kalman step skipped for the ripple features) both assertions of
-//! `the_fourier_basis_tracks_omega_within_1_2x_of_the_servo_told_n` fail (the ω tail goes back
-//! to the uncancelled ripple, and no order stands out).
+//! (its features zeroed in the observer's update step, so its weights stay at zero) both
+//! assertions of `the_fourier_basis_tracks_omega_within_1_2x_of_the_servo_told_n` failed: the
+//! strongest order came out 10 (all amplitudes zero) instead of 12, and, with that assertion
+//! disabled, the ratio at N = 12 was 4.60 (ω 3.83e-3, the uncancelled ripple, against 8.31e-4).
 
 mod common;
 
