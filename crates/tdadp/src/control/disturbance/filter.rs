@@ -166,12 +166,7 @@ impl WeightFilter {
             return;
         }
         // Ph and hᵀPh.
-        let mut hph = 0.0;
-        for i in 0..l {
-            let acc = row_dot(&self.cov[i * stride..(i + 1) * stride], &h[..l]);
-            self.ph[i] = acc;
-            hph += h[i] * acc;
-        }
+        let mut hph = self.covariance_times(h);
         let mut innovation = y - self.predict(h);
         self.last_innovation = innovation;
         if let Some((b, th)) = self.jump {
@@ -180,12 +175,7 @@ impl WeightFilter {
                 // Inflate Var(bias) by the excess, recompute Ph and hᵀPh.
                 let extra = (innovation * innovation - s0) / (h[b] * h[b]);
                 self.cov[b * stride + b] += extra;
-                hph = 0.0;
-                for i in 0..l {
-                    let acc = row_dot(&self.cov[i * stride..(i + 1) * stride], &h[..l]);
-                    self.ph[i] = acc;
-                    hph += h[i] * acc;
-                }
+                hph = self.covariance_times(h);
                 self.jumps += 1;
                 innovation = y - self.predict(h);
             }
@@ -220,14 +210,37 @@ impl WeightFilter {
         for i in 0..l {
             self.theta[i] += self.ph[i] * inv * nu;
         }
-        // P ← P − (Ph)(Ph)ᵀ / s, kept symmetric.
-        for i in 0..l {
-            for j in i..l {
-                let v = self.cov[i * stride + j] - self.ph[i] * self.ph[j] * inv;
-                self.cov[i * stride + j] = v;
-                self.cov[j * stride + i] = v;
+        // P ← P − (Ph)(Ph)ᵀ / s, row by row. It stays exactly symmetric: P is symmetric on
+        // entry (it starts diagonal, and the drift and the jumps add to the diagonal only), and
+        // entry (j, i) computes P_ji − (p_j p_i) / s with P_ji = P_ij and p_j p_i = p_i p_j
+        // bit for bit (a product of two doubles does not depend on their order).
+        let ph = &self.ph[..l];
+        for (i, row) in self.cov.chunks_exact_mut(stride.max(1)).enumerate() {
+            let p_i = ph[i];
+            for (c, p_j) in row.iter_mut().zip(ph) {
+                *c -= p_i * p_j * inv;
             }
         }
+    }
+
+    /// Writes Ph into `self.ph` and returns hᵀPh. Each (Ph)_i sums P_ij h_j in the order
+    /// j = 0, 1, …, taken from row j of P (P is symmetric, so column i is row i): the sums
+    /// run side by side over i, and each rounds exactly as the row-by-row dot product would.
+    fn covariance_times(&mut self, h: &[Real]) -> Real {
+        let l = self.len;
+        let ph = &mut self.ph[..l];
+        ph.fill(0.0);
+        for (j, row) in self.cov.chunks_exact(l.max(1)).enumerate() {
+            let h_j = h[j];
+            for (p, c) in ph.iter_mut().zip(row) {
+                *p += c * h_j;
+            }
+        }
+        let mut hph = 0.0;
+        for i in 0..l {
+            hph += h[i] * ph[i];
+        }
+        hph
     }
 
     /// Replaces θ (a warm start); the covariance restarts from the prior.
@@ -244,15 +257,6 @@ impl WeightFilter {
     pub fn variance(&self, i: usize) -> Real {
         self.cov[i * self.len + i]
     }
-}
-
-/// Σ_j row_j h_j, summed in index order (the order fixes the rounding: runs are bit-stable).
-fn row_dot(row: &[Real], h: &[Real]) -> Real {
-    let mut acc = 0.0;
-    for (c, x) in row.iter().zip(h) {
-        acc += c * x;
-    }
-    acc
 }
 
 /// Steady-state Kalman gain k of a scalar random walk observed in white noise, from q/R:
