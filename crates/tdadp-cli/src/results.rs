@@ -5,7 +5,10 @@ use crate::progress::Bar;
 use crate::{Failure, load};
 use std::path::Path;
 use tdadp::experiment::compare::{self, CompareOptions};
-use tdadp_output::results::{DELAY_MARGIN, SCENARIOS, Section, document};
+use tdadp_output::results::{DELAY_MARGIN, SCENARIOS, Section, document, hand_written};
+
+/// The largest results file read back for its hand-written sections (today's is 60 kB).
+const RESULTS_FILE_BYTES: u64 = 16 << 20;
 
 /// `tdadp results`.
 pub fn results(out: &Path, tunings: &Path, seeds: usize, steps: usize) -> Result<u8, Failure> {
@@ -48,8 +51,19 @@ pub fn results(out: &Path, tunings: &Path, seeds: usize, steps: usize) -> Result
             comparison: c,
         })
         .collect();
-    tdadp_output::folder::write_atomic(out, document(&sections).as_bytes())
-        .map_err(Failure::other)?;
+    // The hand-written sections of the file being replaced are kept, as they are, at its end.
+    let previous = if out.exists() {
+        tdadp::budget::read_file(out, RESULTS_FILE_BYTES)
+            .map_err(|e| Failure::other(anyhow::anyhow!(e)))?
+    } else {
+        String::new()
+    };
+    let mut doc = document(&sections);
+    let kept = hand_written(&previous);
+    if !kept.is_empty() {
+        doc = format!("{}\n{kept}", doc.trim_end_matches('\n'));
+    }
+    tdadp_output::folder::write_atomic(out, doc.as_bytes()).map_err(Failure::other)?;
     say!("wrote {}", out.display());
     Ok(0)
 }
