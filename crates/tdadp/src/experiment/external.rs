@@ -174,6 +174,16 @@ impl EvaluationPlan {
                 row.corner_runs[job.condition - 1].push(summary);
             }
         }
+        // As in `compare`: a condition whose runs do not depend on the seed counts as one run.
+        if compare::seed_independent(&row.runs) {
+            row.runs.truncate(1);
+            row.recorded.truncate(1);
+        }
+        for runs in &mut row.corner_runs {
+            if compare::seed_independent(runs) {
+                runs.truncate(1);
+            }
+        }
         Ok(row)
     }
 

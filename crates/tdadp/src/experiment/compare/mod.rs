@@ -679,6 +679,12 @@ fn bit_identical(a: &RunSummary, b: &RunSummary) -> bool {
     serde_json::to_string(a).ok() == serde_json::to_string(b).ok()
 }
 
+/// Whether `runs` (at least two) are all bit-identical: the runs of a condition that does not
+/// depend on the seed, which a table counts as one run.
+pub(crate) fn seed_independent(runs: &[RunSummary]) -> bool {
+    runs.len() >= 2 && runs.iter().all(|r| bit_identical(&runs[0], r))
+}
+
 /// Runs every variant on every seed (recorded) and at every declared condition (not
 /// recorded), [`run_grid`]: a run that does not depend on the seed counts as one run, not n.
 fn evaluate(
