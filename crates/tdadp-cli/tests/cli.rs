@@ -504,9 +504,16 @@ fn compare_writes_a_table_with_every_variant() {
     ] {
         assert!(dir.path().join("cmp").join(f).is_file(), "missing {f}");
     }
-    // One CSV row per variant, delay condition (the scenario and 4 corners) and seed.
+    // One CSV row per variant, delay condition (the scenario and its 5 corners) and seed; a
+    // condition whose runs do not depend on the seed is one run, one row.
     let csv = std::fs::read_to_string(dir.path().join("cmp/compare.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 16 * 5 * 2);
+    let mut rows: std::collections::BTreeMap<(String, String), usize> = Default::default();
+    for line in csv.lines().skip(1) {
+        let f = csv_fields(line);
+        *rows.entry((f[0].clone(), f[2].clone())).or_default() += 1;
+    }
+    assert_eq!(rows.len(), 17 * 6, "{rows:?}");
+    assert!(rows.values().all(|&n| n == 1 || n == 2), "{rows:?}");
     // The four tunings were stored; a second comparison reuses them and gives the same table.
     let stored = std::fs::read_dir(dir.path().join("tuned")).unwrap().count();
     assert_eq!(stored, 4);
@@ -579,4 +586,23 @@ fn bench_runs_every_case() {
     for case in tdadp::experiment::bench::CASES {
         assert!(out.contains(case.label), "no {} in {out}", case.label);
     }
+}
+
+/// The fields of one CSV line (quoted fields may hold commas; `""` is a quote).
+fn csv_fields(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                chars.next();
+                fields.last_mut().unwrap().push('"');
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => fields.push(String::new()),
+            c => fields.last_mut().unwrap().push(c),
+        }
+    }
+    fields
 }

@@ -722,3 +722,5 @@ mod tests {
         assert_eq!(a, b);
     }
 }
+
+plain_setting!(Hold, Period, Square);

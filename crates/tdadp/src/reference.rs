@@ -306,3 +306,5 @@ mod tests {
         assert!(phi.abs() < 1e-2, "heading did not return: {phi}");
     }
 }
+
+plain_setting!(ConstantReference, SinusoidReference, FigureEightReference);

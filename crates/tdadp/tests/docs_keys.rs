@@ -121,3 +121,44 @@ fn every_key_of_the_disturbance_observer_is_documented() {
         }
     }
 }
+
+/// The key tables of docs/scenario.md that the settings declarations write (between
+/// `<!-- keys: NAME … -->` and `<!-- end keys: NAME -->`): stale tables fail this test;
+/// `TDADP_BLESS=1` rewrites them.
+#[test]
+fn the_generated_key_tables_are_those_of_the_declarations() {
+    use tdadp::config::{Setting, key_table};
+    use tdadp::control::adp_tracker::TrackerConfig;
+    use tdadp::control::{lqi::LqiConfig, pid::PidConfig, smith_pi::SmithPiConfig};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/scenario.md");
+    let doc = std::fs::read_to_string(path).unwrap();
+    let tables = [
+        ("pid", PidConfig::key_rows("")),
+        ("smith-pi", SmithPiConfig::key_rows("")),
+        ("lqi", LqiConfig::key_rows("")),
+        ("adp-tracker", TrackerConfig::key_rows("")),
+    ];
+    let mut fresh = doc.clone();
+    for (name, rows) in &tables {
+        let open = format!("<!-- keys: {name} ");
+        let close = format!("<!-- end keys: {name} -->");
+        let start = fresh
+            .find(&open)
+            .unwrap_or_else(|| panic!("docs/scenario.md has no block {open}…-->"));
+        let body = start + fresh[start..].find("-->\n").unwrap() + 4;
+        let end = body
+            + fresh[body..]
+                .find(&close)
+                .unwrap_or_else(|| panic!("docs/scenario.md: {open} is not closed"));
+        fresh.replace_range(body..end, &key_table(rows));
+    }
+    if fresh != doc {
+        if std::env::var_os("TDADP_BLESS").is_some() {
+            std::fs::write(path, &fresh).unwrap();
+        } else {
+            panic!(
+                "docs/scenario.md's key tables are stale: `TDADP_BLESS=1 cargo test -p tdadp --test docs_keys` rewrites them"
+            );
+        }
+    }
+}

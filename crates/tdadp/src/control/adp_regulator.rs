@@ -1127,3 +1127,5 @@ pub fn make_basis(choice: BasisChoice, n: usize, cfg: &AdpRegulatorConfig) -> Bo
         BasisChoice::LinearRbf => Box::new(Stacked::new(vec![Box::new(Linear::new(n)), rbf()])),
     }
 }
+
+plain_setting!(BasisChoice);

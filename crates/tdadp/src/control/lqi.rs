@@ -48,7 +48,7 @@ use super::{
     ModelKnowledge, Observation, Weights, read_settings,
 };
 use crate::Real;
-use crate::config::{NoSettings, finite, non_negative, positive};
+use crate::config::{NoSettings, Rule, Setting};
 use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::delay::MAX_DELAY_STEPS;
 use crate::error::{ConfigError, Warning};
@@ -56,7 +56,6 @@ use crate::lq;
 use crate::plant::Model;
 use crate::plant::wmr::{WmrModel, WmrParams};
 use nalgebra::{DMatrix, DVector};
-use serde::{Deserialize, Serialize};
 
 /// The `lqi` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
@@ -81,47 +80,31 @@ impl Default for LqiAntiWindup {
     }
 }
 
-/// Settings of the LQ servo (`[controller]` with `kind = "lqi"`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LqiConfig {
-    /// Per-sample weight on e_v², e_ω², in r·(N·m)² per (m/s)², (rad/s)² (> 0; default
-    /// [5032, 180.5]: ω_p = 40 1/s on the default model).
-    pub q_e: [Real; 2],
-    /// Per-sample weight on σ_v², σ_ω² (σ in m, rad), in r·(N·m)² per m², rad² (≥ 0; default
-    /// [5.032e5, 1.805e4]: ω_I = 400 1/s² on the default model).
-    pub q_sigma: [Real; 2],
-    /// Weight r on each wheel torque² (R = r I), (N·m)⁻² (> 0; default 1).
-    pub r: Real,
-    /// D = T̂2: the number of commands in flight in the register, samples (default 12).
-    pub input_delay_estimate: usize,
-    /// `none`, `reference` (B⁻¹M ξ̇_d) or `nominal` (default), evaluated at k + D.
-    pub feedforward: Feedforward,
-    /// `freeze` (default: σ frozen while any channel saturates) or `none`.
-    pub anti_windup: LqiAntiWindup,
-    /// ξ̄ = [v, ω] where the nominal model is linearized, [m/s, rad/s] (default: the mean of the
-    /// reference over the run).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub operating_point: Option<[Real; 2]>,
-    /// The disturbance observer, `[controller.disturbance_observer]` (the `-dob` variants: the
-    /// servo's bias and lug-ripple observer with preview, docs/servo.md §6; absent: none).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub disturbance_observer: Option<ObserverConfig>,
-}
-
-impl Default for LqiConfig {
-    fn default() -> Self {
-        LqiConfig {
-            // ω_p = 40 1/s and ω_I = 400 1/s² on the default model (b = [0.5639, 2.977]).
-            q_e: [5032.0, 180.5],
-            q_sigma: [5.032e5, 1.805e4],
-            r: 1.0,
-            input_delay_estimate: 12,
-            feedforward: Feedforward::Nominal,
-            anti_windup: LqiAntiWindup::default(),
-            operating_point: None,
-            disturbance_observer: None,
-        }
+settings! {
+    /// Settings of the LQ servo (`[controller]` with `kind = "lqi"`).
+    pub struct LqiConfig {
+        /// Per-sample weight on e_v², e_ω², in r·(N·m)² per (m/s)², (rad/s)² (the default:
+        /// ω_p = 40 1/s on the default model, b = [0.5639, 2.977]).
+        q_e: [Real; 2] = [5032.0, 180.5]; "–"; Rule::POSITIVE,
+        /// Per-sample weight on σ_v², σ_ω² (σ in m, rad), in r·(N·m)² per m², rad² (the
+        /// default: ω_I = 400 1/s² on the default model).
+        q_sigma: [Real; 2] = [5.032e5, 1.805e4]; "–"; Rule::NON_NEGATIVE,
+        /// Weight r on each wheel torque² (R = r I).
+        r: Real = 1.0; "(N·m)⁻²"; Rule::POSITIVE,
+        /// D = T̂2: the number of commands in flight in the register.
+        input_delay_estimate: usize = 12; "samples"; Rule::samples(MAX_DELAY_STEPS),
+        /// `"none"`, `"reference"` or `"nominal"`, evaluated at k + D.
+        feedforward: Feedforward = Feedforward::Nominal; shown "`\"nominal\"`"; "–"; Rule::ANY,
+        /// `"freeze"` (σ frozen while any channel saturates) or `"none"`.
+        anti_windup: LqiAntiWindup = LqiAntiWindup::default(); shown "`\"freeze\"`"; "–"; Rule::ANY,
+        /// ξ̄ = [v, ω] where the nominal model is linearized, [m/s, rad/s] (absent: the mean of
+        /// the reference over the run).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        operating_point: Option<[Real; 2]> = None; shown "mean of the reference"; "m/s, rad/s"; Rule::FINITE,
+        /// The disturbance observer, `[controller.disturbance_observer]` (the `-dob` variants:
+        /// the servo's bias and lug-ripple observer with preview, docs/servo.md §6; absent: none).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        disturbance_observer: Option<ObserverConfig> = None; "–"; Rule::ANY,
     }
 }
 
@@ -166,24 +149,7 @@ impl LqiConfig {
     /// Checks the settings alone (errors name the key under `controller.`); the design is
     /// checked by [`LqiDesign::new`].
     pub fn check_settings(&self) -> Result<(), ConfigError> {
-        for i in 0..2 {
-            positive(&format!("controller.q_e[{i}]"), self.q_e[i])?;
-            non_negative(&format!("controller.q_sigma[{i}]"), self.q_sigma[i])?;
-        }
-        positive("controller.r", self.r)?;
-        if self.input_delay_estimate > MAX_DELAY_STEPS {
-            return Err(ConfigError::invalid(
-                "controller.input_delay_estimate",
-                self.input_delay_estimate,
-                format!("≤ {MAX_DELAY_STEPS} samples"),
-            ));
-        }
-        if let Some(op) = self.operating_point {
-            for (i, x) in op.iter().enumerate() {
-                finite(&format!("controller.operating_point[{i}]"), *x)?;
-            }
-        }
-        Ok(())
+        self.check_value("controller", Rule::ANY)
     }
 
     /// ξ̄: the operating point given, or the mean of the reference over the run.

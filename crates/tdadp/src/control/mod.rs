@@ -64,6 +64,8 @@ pub mod nominal;
 pub mod open_loop;
 pub mod pid;
 pub mod servo;
+
+plain_setting!(disturbance::ObserverConfig);
 pub mod smith_pi;
 
 use crate::Real;

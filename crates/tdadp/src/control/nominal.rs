@@ -120,3 +120,5 @@ mod tests {
         assert!((plain[0] - tau[0]).abs() > 0.1);
     }
 }
+
+plain_setting!(Feedforward);

@@ -19,11 +19,10 @@ use super::{
     Observation, Weights, read_settings,
 };
 use crate::Real;
-use crate::config::{NoSettings, count, non_negative, positive};
+use crate::config::{NoSettings, Rule, Setting};
 use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::error::{ConfigError, Warning};
 use crate::plant::wmr::WmrParams;
-use serde::{Deserialize, Serialize};
 
 /// The `pid` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
@@ -32,17 +31,11 @@ pub const KIND: ControllerKind = ControllerKind {
     read: read_settings::<PidConfig>,
 };
 
-/// Back-calculation settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct BackCalculation {
-    /// Tracking time constant T_t, s (> 0; default 0.02).
-    pub time_s: Real,
-}
-
-impl Default for BackCalculation {
-    fn default() -> Self {
-        BackCalculation { time_s: 0.02 }
+settings! {
+    /// Back-calculation settings.
+    pub struct BackCalculation {
+        /// Tracking time constant T_t.
+        time_s: Real = 0.02; "s"; Rule::POSITIVE,
     }
 }
 
@@ -63,42 +56,27 @@ impl Default for AntiWindup {
     }
 }
 
-/// Settings of the PID baseline (`[controller]` with `kind = "pid"`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PidConfig {
-    /// Proportional gain per channel [v, ω], 1/s (default [40, 40]).
-    pub kp: [Real; 2],
-    /// Integral gain per channel, 1/s² (default [400, 400]).
-    pub ki: [Real; 2],
-    /// Derivative gain per channel, dimensionless (default [0, 0]).
-    pub kd: [Real; 2],
-    /// Time constant of the first-order filter on the error derivative, s (default 0.005).
-    pub derivative_filter_s: Real,
-    /// Anti-windup scheme (default `back-calculation` with T_t = 0.02 s).
-    pub anti_windup: AntiWindup,
-    /// Whether to add the nominal-model feedforward (default true).
-    pub feedforward: bool,
-    /// Preview of the reference in the feedforward, samples (default 0).
-    pub preview_steps: usize,
-    /// The disturbance observer, `[controller.disturbance_observer]` (the `-dob` variants: the
-    /// servo's bias and lug-ripple observer with preview, docs/servo.md §6; absent: none).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub disturbance_observer: Option<ObserverConfig>,
-}
-
-impl Default for PidConfig {
-    fn default() -> Self {
-        PidConfig {
-            kp: [40.0, 40.0],
-            ki: [400.0, 400.0],
-            kd: [0.0, 0.0],
-            derivative_filter_s: 0.005,
-            anti_windup: AntiWindup::default(),
-            feedforward: true,
-            preview_steps: 0,
-            disturbance_observer: None,
-        }
+settings! {
+    /// Settings of the PID baseline (`[controller]` with `kind = "pid"`).
+    pub struct PidConfig {
+        /// Proportional gain per channel [v, ω].
+        kp: [Real; 2] = [40.0, 40.0]; "1/s"; Rule::NON_NEGATIVE,
+        /// Integral gain per channel (0 = no integrator).
+        ki: [Real; 2] = [400.0, 400.0]; "1/s²"; Rule::NON_NEGATIVE,
+        /// Derivative gain per channel.
+        kd: [Real; 2] = [0.0, 0.0]; "–"; Rule::NON_NEGATIVE,
+        /// Time constant of the first-order filter on the error derivative.
+        derivative_filter_s: Real = 0.005; "s"; Rule::NON_NEGATIVE,
+        /// Anti-windup scheme: `"none"` or `{ kind = "back-calculation", time_s }`.
+        anti_windup: AntiWindup = AntiWindup::default(); shown "back-calculation, 0.02 s"; "–"; Rule::ANY,
+        /// Whether to add the nominal-model feedforward.
+        feedforward: bool = true; "–"; Rule::ANY,
+        /// Evaluate the feedforward this far ahead (12 = T̂2).
+        preview_steps: usize = 0; "samples"; Rule::samples(crate::delay::MAX_DELAY_STEPS),
+        /// The disturbance observer, `[controller.disturbance_observer]` (the `-dob` variants:
+        /// the servo's bias and lug-ripple observer with preview, docs/servo.md §6; absent: none).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        disturbance_observer: Option<ObserverConfig> = None; "–"; Rule::ANY,
     }
 }
 
@@ -120,22 +98,7 @@ impl ControllerSettings for PidConfig {
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
         wmr_model(ctx, "pid")?;
-        for (key, v) in [("kp", self.kp), ("ki", self.ki), ("kd", self.kd)] {
-            for (i, x) in v.iter().enumerate() {
-                non_negative(&format!("controller.{key}[{i}]"), *x)?;
-            }
-        }
-        non_negative("controller.derivative_filter_s", self.derivative_filter_s)?;
-        if let AntiWindup::BackCalculation(b) = &self.anti_windup {
-            positive("controller.anti_windup.time_s", b.time_s)?;
-        }
-        if self.preview_steps > 0 {
-            count(
-                "controller.preview_steps",
-                self.preview_steps,
-                crate::delay::MAX_DELAY_STEPS,
-            )?;
-        }
+        self.check_value("controller", Rule::ANY)?;
         check_observer(self.disturbance_observer.as_ref(), ctx)?;
         Ok(Vec::new())
     }

@@ -37,13 +37,12 @@ use super::{
     ModelKnowledge, Observation, Weights, read_settings,
 };
 use crate::Real;
-use crate::config::non_negative;
+use crate::config::{Rule, Setting};
 use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
 use crate::delay::MAX_DELAY_STEPS;
 use crate::error::{ConfigError, Warning};
 use crate::plant::Model;
 use crate::plant::wmr::WmrModel;
-use serde::{Deserialize, Serialize};
 
 /// The `smith-pi` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
@@ -52,65 +51,35 @@ pub const KIND: ControllerKind = ControllerKind {
     read: read_settings::<SmithPiConfig>,
 };
 
-/// Settings of the Smith-predictor PI (`[controller]` with `kind = "smith-pi"`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SmithPiConfig {
-    /// Proportional gain per channel [v, ω] on the predicted error, 1/s (≥ 0; default [40, 40]).
-    pub kp: [Real; 2],
-    /// Integral gain per channel, 1/s² (≥ 0; default [400, 400]; 0 = no integrator).
-    pub ki: [Real; 2],
-    /// D = T̂2: the input-delay estimate the predictor rolls over, samples (default 12; 0 = no
-    /// prediction).
-    pub input_delay_estimate: usize,
-    /// T_c: time constant of the first-order filter on the correction ξ(k) − p(k−D), s (≥ 0;
-    /// default 0: unfiltered).
-    pub correction_filter_s: Real,
-    /// Anti-windup scheme (default `back-calculation` with T_t = 0.02 s).
-    pub anti_windup: AntiWindup,
-    /// `none`, `reference` (B⁻¹M ξ̇_d) or `nominal` (default: the nominal inverse dynamics),
-    /// evaluated at k + D.
-    pub feedforward: Feedforward,
-    /// The disturbance observer, `[controller.disturbance_observer]` (the `-dob` variants: the
-    /// servo's bias and lug-ripple observer with preview, docs/servo.md §6; absent: none).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub disturbance_observer: Option<ObserverConfig>,
-}
-
-impl Default for SmithPiConfig {
-    fn default() -> Self {
-        SmithPiConfig {
-            kp: [40.0, 40.0],
-            ki: [400.0, 400.0],
-            input_delay_estimate: 12,
-            correction_filter_s: 0.0,
-            anti_windup: AntiWindup::default(),
-            feedforward: Feedforward::Nominal,
-            disturbance_observer: None,
-        }
+settings! {
+    /// Settings of the Smith-predictor PI (`[controller]` with `kind = "smith-pi"`).
+    pub struct SmithPiConfig {
+        /// Proportional gain per channel [v, ω] on the predicted error.
+        kp: [Real; 2] = [40.0, 40.0]; "1/s"; Rule::NON_NEGATIVE,
+        /// Integral gain per channel (0 = no integrator).
+        ki: [Real; 2] = [400.0, 400.0]; "1/s²"; Rule::NON_NEGATIVE,
+        /// D = T̂2: the predictor rolls the nominal model over the D commands in flight (0 = no
+        /// prediction).
+        input_delay_estimate: usize = 12; "samples"; Rule::samples(MAX_DELAY_STEPS),
+        /// Time constant T_c of the first-order filter on the correction ξ(k) − p(k−D) (0 =
+        /// unfiltered).
+        correction_filter_s: Real = 0.0; "s"; Rule::NON_NEGATIVE,
+        /// Anti-windup scheme: `"none"` or `{ kind = "back-calculation", time_s }`, as for `pid`.
+        anti_windup: AntiWindup = AntiWindup::default(); shown "back-calculation, 0.02 s"; "–"; Rule::ANY,
+        /// `"none"`, `"reference"` (B⁻¹M ξ̇_d: the input gain only) or `"nominal"` (the nominal
+        /// inverse dynamics), evaluated at ξ_d(k+D).
+        feedforward: Feedforward = Feedforward::Nominal; shown "`\"nominal\"`"; "–"; Rule::ANY,
+        /// The disturbance observer, `[controller.disturbance_observer]` (the `-dob` variants:
+        /// the servo's bias and lug-ripple observer with preview, docs/servo.md §6; absent: none).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        disturbance_observer: Option<ObserverConfig> = None; "–"; Rule::ANY,
     }
 }
 
 impl SmithPiConfig {
     /// Checks the settings alone (errors name the key under `controller.`).
     pub fn check_settings(&self) -> Result<(), ConfigError> {
-        for (key, v) in [("kp", self.kp), ("ki", self.ki)] {
-            for (i, x) in v.iter().enumerate() {
-                non_negative(&format!("controller.{key}[{i}]"), *x)?;
-            }
-        }
-        if self.input_delay_estimate > MAX_DELAY_STEPS {
-            return Err(ConfigError::invalid(
-                "controller.input_delay_estimate",
-                self.input_delay_estimate,
-                format!("≤ {MAX_DELAY_STEPS} samples"),
-            ));
-        }
-        non_negative("controller.correction_filter_s", self.correction_filter_s)?;
-        if let AntiWindup::BackCalculation(b) = &self.anti_windup {
-            crate::config::positive("controller.anti_windup.time_s", b.time_s)?;
-        }
-        Ok(())
+        self.check_value("controller", Rule::ANY)
     }
 }
 

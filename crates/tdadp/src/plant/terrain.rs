@@ -257,3 +257,5 @@ impl Slope {
         }
     }
 }
+
+plain_setting!(ConstantSlope, SineSlope);

@@ -538,7 +538,9 @@ impl Plant for WmrTerra {
                         0.5 * (spin.abs() + ground[i].abs() / rs) + p.speed_epsilon_m_s / rs;
                     let change = dt * (tau[i] - sides[i].torque_nm)
                         / (p.wheel_inertia_kg_m2 + dt * sides[i].torque_stiffness);
-                    aux[2 + i] = spin + change.clamp(-limit, limit);
+                    // max/min, not clamp: a diverged (NaN) state must reach the divergence check,
+                    // not panic here.
+                    aux[2 + i] = spin + change.max(-limit).min(limit);
                 }
             }
         }

@@ -6,7 +6,7 @@ use super::{AdpTracker, LearningSwitches, TrackerChannel, TrackerParts, TrackerS
 use super::{TrackingCost, resets_seed};
 use crate::Real;
 use crate::approx::{Basis, GaussianRbf, Linear, Quadratic, Stacked};
-use crate::config::{NoSettings, count, finite, per_channel, positive, rate};
+use crate::config::{NoSettings, Rule, Setting, positive};
 use crate::control::adp_regulator::BasisChoice;
 use crate::control::design::{fit, max_square_norm, mean_desired, value_shares};
 use crate::control::{
@@ -28,23 +28,14 @@ pub const KIND: ControllerKind = ControllerKind {
     read: read_settings::<TrackerConfig>,
 };
 
-/// The least-squares critic's settings (TDADP-4).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LeastSquaresCritic {
-    /// Forgetting factor λ in (0, 1] (default 0.999).
-    pub forgetting: Real,
-    /// Initial covariance p, P(0) = p·I: how far the critic may move from its initial weights
-    /// before data accumulate (a ridge prior; its trace is capped there; default 100).
-    pub initial_covariance: Real,
-}
-
-impl Default for LeastSquaresCritic {
-    fn default() -> Self {
-        LeastSquaresCritic {
-            forgetting: 0.999,
-            initial_covariance: 1e2,
-        }
+settings! {
+    /// The least-squares critic's settings (TDADP-4).
+    pub struct LeastSquaresCritic {
+        /// Forgetting factor λ.
+        forgetting: Real = 0.999; "–"; Rule::open_closed(0.0, 1.0).says("λ in (0, 1]"),
+        /// P(0) = p·I: how far the critic may move from its initial weights before data
+        /// accumulate (a ridge prior); its trace is capped there.
+        initial_covariance: Real = 1e2; "–"; Rule::POSITIVE,
     }
 }
 
@@ -64,22 +55,13 @@ impl Default for CriticLawConfig {
     }
 }
 
-/// The paper's initial weights: every weight of a channel starts at a constant.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PaperStart {
-    /// Every critic weight of channel i (the paper's: [0.02, 0.02]).
-    pub critic: Vec<Real>,
-    /// Every action weight of channel i (the paper's: [0.02, 0.04]).
-    pub action: Vec<Real>,
-}
-
-impl Default for PaperStart {
-    fn default() -> Self {
-        PaperStart {
-            critic: vec![0.02, 0.02],
-            action: vec![0.02, 0.04],
-        }
+settings! {
+    /// The paper's initial weights: every weight of a channel starts at a constant.
+    pub struct PaperStart {
+        /// Every critic weight of channel i.
+        critic: Vec<Real> = vec![0.02, 0.02]; "–"; Rule::FINITE,
+        /// Every action weight of channel i.
+        action: Vec<Real> = vec![0.02, 0.04]; "–"; Rule::FINITE,
     }
 }
 
@@ -119,12 +101,29 @@ impl<'de> Deserialize<'de> for CriticStart {
     }
 }
 
-/// TDADP-2: the LQR of the nominal linearized error model, fitted onto the bases.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LqrStart {
-    /// The critic's start: `"design"` (default: the design's value) or constants per channel.
-    pub critic: CriticStart,
+/// Constants: finite, one per channel.
+impl Setting for CriticStart {
+    fn check_value(&self, key: &str, rule: Rule) -> Result<(), ConfigError> {
+        match self {
+            CriticStart::Design => Ok(()),
+            CriticStart::Constant(v) => v.check_value(key, rule),
+        }
+    }
+    fn check_lengths(&self, key: &str, n: usize) -> Result<(), ConfigError> {
+        match self {
+            CriticStart::Design => Ok(()),
+            CriticStart::Constant(v) => v.check_lengths(key, n),
+        }
+    }
+}
+
+settings! {
+    /// TDADP-2: the LQR of the nominal linearized error model, fitted onto the bases.
+    pub struct LqrStart {
+        /// `"design"` (the design's value) or constants per channel (the critic learns the
+        /// value from data).
+        critic: CriticStart = CriticStart::Design; shown "`\"design\"`"; "–"; Rule::FINITE,
+    }
 }
 
 kinded! {
@@ -184,173 +183,133 @@ impl<'de> Deserialize<'de> for P0 {
     }
 }
 
-/// `[controller]` with `kind = "adp-tracker"` (docs/scenario.md). Per-channel settings are
-/// vectors with one entry per state channel ([v, ω] for the WMR).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TrackerConfig {
-    /// How critic-e learns: `gradient` (eq. (53), the paper) or `least-squares` (TDADP-4).
-    pub critic_law: CriticLawConfig,
-    /// Gaussian nodes of critic-e per channel (paper: [23, 30]).
-    pub critic_nodes: Vec<usize>,
-    /// Gaussian nodes of action-e per channel (paper: [27, 25]).
-    pub action_nodes: Vec<usize>,
-    /// Gaussian nodes of resistance-e per channel (as the action).
-    pub resistance_nodes: Vec<usize>,
-    /// Gaussian nodes of the identifier per channel (paper: [27, 25]).
-    pub identifier_nodes: Vec<usize>,
-    /// α_ce per channel (paper: [0.21, 0.43]).
-    pub critic_rate: Vec<Real>,
-    /// α_tae per channel (paper: [0.23, 0.18]).
-    pub action_rate: Vec<Real>,
-    /// α_De per channel ([0.2, 0.2]).
-    pub resistance_rate: Vec<Real>,
-    /// α_d per channel (paper: [0.31, 0.17]).
-    pub identifier_rate: Vec<Real>,
-    /// Critic basis: `rbf` (the paper), `quadratic+rbf` or `quadratic` (TDADP-1).
-    pub critic_terms: BasisChoice,
-    /// Action basis: `rbf` (the paper), `linear+rbf` or `linear` (TDADP-1).
-    pub action_terms: BasisChoice,
-    /// Resistance basis: `rbf`, `linear+rbf` or `linear`.
-    pub resistance_terms: BasisChoice,
-    /// Critic Gaussians also lose their slope at e = 0, so ∇Ĵ_e(0) = 0 (TDADP-6, default false).
-    pub critic_flat_at_zero: bool,
-    /// RBF centres of the e-networks fill [−a_i, a_i] per channel (default [1.5, 1.5]).
-    pub error_box: Vec<Real>,
-    /// Width of the e-network RBFs (default 1.0).
-    pub error_width: Real,
-    /// Identifier basis on z: `rbf` (the paper), `linear` or `linear+rbf`.
-    pub identifier_terms: BasisChoice,
-    /// Identifier RBF centres: lower corner per state, for both halves of z (default [−0.5, −1.5]).
-    pub identifier_box_lo: Vec<Real>,
-    /// Upper corner (default [2.0, 1.5]).
-    pub identifier_box_hi: Vec<Real>,
-    /// Width of the identifier RBFs (default 0.8).
-    pub identifier_width: Real,
-    /// Critic window j + 1, columns (default: the channel's number of critic weights, the
-    /// paper's j + 1 = L).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub window: Option<usize>,
-    /// Learning period n_L (RESOLVED-7.16), samples (default 1).
-    pub learning_period: usize,
-    /// How the initial weights are chosen: `paper` (default) or `lqr` (TDADP-2).
-    pub initial_policy: InitialPolicy,
-    /// The action-e and resistance-e networks learn from this step on (default 0).
-    pub actor_start_step: usize,
-    /// Train action-e and resistance-e on the sample whose command the measured error answers,
-    /// k − 1 − T̂2, instead of k − 1 (TDADP-7, default false = the paper's timing).
-    pub delay_aligned_actor: bool,
-    /// Initial resistance weight per channel (paper: [0.02, 0.02]).
-    pub initial_resistance: Vec<Real>,
-    /// Initial identifier weight per channel (paper: [0.02, 0.02]).
-    pub initial_identifier: Vec<Real>,
-    /// P1 diagonal of eq. (46) (default [1, 1]).
-    pub p1: Vec<Real>,
-    /// P2 diagonal (default [0, 0]).
-    pub p2: Vec<Real>,
-    /// P3 diagonal (default [0.1, 0.1]).
-    pub p3: Vec<Real>,
-    /// S1 diagonal (default [0.01, 0.01]).
-    pub s1: Vec<Real>,
-    /// S2 diagonal (default [0, 0]).
-    pub s2: Vec<Real>,
-    /// S3 diagonal (default [0, 0]).
-    pub s3: Vec<Real>,
-    /// P0 = p0 · I, the resistance weight of eq. (46) (default 1e6), or `"auto"` (TDADP-3).
-    pub p0: P0,
-    /// K_d of the identifier (default 0.3; theory: < 1/√3).
-    pub identifier_gain: Real,
-    /// Normalize the identifier step (RESOLVED-7.25, default false).
-    pub identifier_normalized: bool,
-    /// The identifier learns the increment f − ξ(k) (default true, RESOLVED-7.9).
-    pub identifier_increment: bool,
-    /// Preview the feedforward by T̂2 (RESOLVED-7.15, default false).
-    pub preview: bool,
-    /// T̂1, samples (paper: 18).
-    pub state_delay_estimate: usize,
-    /// T̂2, samples (paper: 12).
-    pub input_delay_estimate: usize,
-    /// Critic-e learns (default true).
-    pub learn_critic: bool,
-    /// Action-e learns (default true).
-    pub learn_action: bool,
-    /// Resistance-e learns (default true).
-    pub learn_resistance: bool,
-    /// The identifier learns (default true).
-    pub learn_identifier: bool,
-    /// Probing noise per sinusoid (4 incommensurate sinusoids), input units (default 0).
-    pub noise_amplitude: Real,
-    /// Probing noise over the first this fraction of the run (default 0.5).
-    pub noise_fraction: Real,
-    /// Perturb the state every this many steps, 0 = never (default 0).
-    pub reset_every: usize,
-    /// Perturbation amplitude, state units (default 0.1).
-    pub reset_amplitude: Real,
-    /// Use the straightforward loops of the learning laws instead of the fast path (slower;
-    /// the reference the fast path is tested against, default false).
-    pub reference_arithmetic: bool,
-    /// Take the Gaussians' exponentials with the C library's `exp` instead of the project's
-    /// vectorizable one (they differ by at most one ulp; default false).
-    pub libm_exp: bool,
-    /// Start from the weights of an earlier run's `weights.json` (path; read by the caller).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub initial_weights: Option<String>,
+/// A value: finite and > 0.
+impl Setting for P0 {
+    fn check_value(&self, key: &str, _rule: Rule) -> Result<(), ConfigError> {
+        match self {
+            P0::Value(p0) => p0.check_value(key, Rule::POSITIVE),
+            P0::Auto => Ok(()),
+        }
+    }
 }
 
-impl Default for TrackerConfig {
-    fn default() -> Self {
-        TrackerConfig {
-            critic_law: CriticLawConfig::default(),
-            critic_nodes: vec![23, 30],
-            action_nodes: vec![27, 25],
-            resistance_nodes: vec![27, 25],
-            identifier_nodes: vec![27, 25],
-            critic_rate: vec![0.21, 0.43],
-            action_rate: vec![0.23, 0.18],
-            resistance_rate: vec![0.2, 0.2],
-            identifier_rate: vec![0.31, 0.17],
-            critic_terms: BasisChoice::Rbf,
-            action_terms: BasisChoice::Rbf,
-            resistance_terms: BasisChoice::Rbf,
-            critic_flat_at_zero: false,
-            error_box: vec![1.5, 1.5],
-            error_width: 1.0,
-            identifier_terms: BasisChoice::Rbf,
-            identifier_box_lo: vec![-0.5, -1.5],
-            identifier_box_hi: vec![2.0, 1.5],
-            identifier_width: 0.8,
-            window: None,
-            learning_period: 1,
-            initial_policy: InitialPolicy::default(),
-            actor_start_step: 0,
-            delay_aligned_actor: false,
-            initial_resistance: vec![0.02, 0.02],
-            initial_identifier: vec![0.02, 0.02],
-            p1: vec![1.0, 1.0],
-            p2: vec![0.0, 0.0],
-            p3: vec![0.1, 0.1],
-            s1: vec![0.01, 0.01],
-            s2: vec![0.0, 0.0],
-            s3: vec![0.0, 0.0],
-            p0: P0::default(),
-            identifier_gain: 0.3,
-            identifier_normalized: false,
-            identifier_increment: true,
-            preview: false,
-            state_delay_estimate: 18,
-            input_delay_estimate: 12,
-            learn_critic: true,
-            learn_action: true,
-            learn_resistance: true,
-            learn_identifier: true,
-            noise_amplitude: 0.0,
-            noise_fraction: 0.5,
-            reset_every: 0,
-            reset_amplitude: 0.1,
-            reference_arithmetic: false,
-            libm_exp: false,
-            initial_weights: None,
-        }
+settings! {
+    /// `[controller]` with `kind = "adp-tracker"` (docs/scenario.md). Every list has one entry
+    /// per state channel ([v, ω] for the WMR).
+    pub struct TrackerConfig {
+        /// `"gradient"` (eq. (53)) or `{ kind = "least-squares", forgetting,
+        /// initial_covariance }` (TDADP-4).
+        critic_law: CriticLawConfig = CriticLawConfig::default(); shown "`\"gradient\"`"; "–"; Rule::ANY,
+        /// Number of Gaussian nodes of critic-e per channel.
+        critic_nodes: Vec<usize> = vec![23, 30]; "–"; Rule::count(MAX_NODES),
+        /// Number of Gaussian nodes of action-e per channel.
+        action_nodes: Vec<usize> = vec![27, 25]; "–"; Rule::count(MAX_NODES),
+        /// Number of Gaussian nodes of resistance-e per channel.
+        resistance_nodes: Vec<usize> = vec![27, 25]; "–"; Rule::count(MAX_NODES),
+        /// Number of Gaussian nodes of the identifier per channel.
+        identifier_nodes: Vec<usize> = vec![27, 25]; "–"; Rule::count(MAX_NODES),
+        /// α_ce per channel.
+        critic_rate: Vec<Real> = vec![0.21, 0.43]; "–"; Rule::RATE,
+        /// α_tae per channel.
+        action_rate: Vec<Real> = vec![0.23, 0.18]; "–"; Rule::RATE,
+        /// α_De per channel.
+        resistance_rate: Vec<Real> = vec![0.2, 0.2]; "–"; Rule::RATE,
+        /// α_d per channel.
+        identifier_rate: Vec<Real> = vec![0.31, 0.17]; "–"; Rule::RATE,
+        /// `"rbf"`, `"quadratic+rbf"` or `"quadratic"` (TDADP-1).
+        critic_terms: BasisChoice = BasisChoice::Rbf; shown "`\"rbf\"`"; "–"; Rule::ANY,
+        /// `"rbf"`, `"linear+rbf"` or `"linear"` (TDADP-1).
+        action_terms: BasisChoice = BasisChoice::Rbf; shown "`\"rbf\"`"; "–"; Rule::ANY,
+        /// `"rbf"`, `"linear+rbf"` or `"linear"`.
+        resistance_terms: BasisChoice = BasisChoice::Rbf; shown "`\"rbf\"`"; "–"; Rule::ANY,
+        /// Critic Gaussians without slope at e = 0, so ∇Ĵ_e(0) = 0 (TDADP-6).
+        critic_flat_at_zero: bool = false; "–"; Rule::ANY,
+        /// The e-networks' RBF centres fill [−a_i, a_i] per channel.
+        error_box: Vec<Real> = vec![1.5, 1.5]; "state units"; Rule::POSITIVE.says("> 0"),
+        /// Their width.
+        error_width: Real = 1.0; "state units"; Rule::POSITIVE,
+        /// Identifier basis on z: `"rbf"`, `"linear"` or `"linear+rbf"`.
+        identifier_terms: BasisChoice = BasisChoice::Rbf; shown "`\"rbf\"`"; "–"; Rule::ANY,
+        /// Identifier centres, lower corner per state (for both halves of z).
+        identifier_box_lo: Vec<Real> = vec![-0.5, -1.5]; "state units"; Rule::FINITE,
+        /// Upper corner (above the lower one).
+        identifier_box_hi: Vec<Real> = vec![2.0, 1.5]; "state units"; Rule::FINITE,
+        /// Identifier RBF width.
+        identifier_width: Real = 0.8; "state units"; Rule::POSITIVE,
+        /// Critic window j + 1.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        window: Option<usize> = None; shown "the channel's number of critic weights"; "columns"; Rule::count(100_000),
+        /// n_L (RESOLVED-7.16).
+        learning_period: usize = 1; "samples"; Rule::count(100_000),
+        /// `{ kind = "paper", critic, action }` (constant initial weights) or `{ kind = "lqr",
+        /// critic }` (TDADP-2).
+        initial_policy: InitialPolicy = InitialPolicy::default(); shown "`\"paper\"`"; "–"; Rule::ANY,
+        /// Action-e and resistance-e learn from this step on.
+        actor_start_step: usize = 0; "steps"; Rule::ANY,
+        /// Train action-e/resistance-e on the sample k − 1 − T̂2 whose command e(k) answers
+        /// (TDADP-7).
+        delay_aligned_actor: bool = false; "–"; Rule::ANY,
+        /// Every resistance weight of channel i.
+        initial_resistance: Vec<Real> = vec![0.02, 0.02]; "–"; Rule::FINITE,
+        /// Every identifier weight of channel i.
+        initial_identifier: Vec<Real> = vec![0.02, 0.02]; "–"; Rule::FINITE,
+        /// Diagonal of P1 in eq. (46).
+        p1: Vec<Real> = vec![1.0, 1.0]; "–"; Rule::NON_NEGATIVE.says("≥ 0"),
+        /// Diagonal of P2 (p2² ≤ p1·p3).
+        p2: Vec<Real> = vec![0.0, 0.0]; "–"; Rule::FINITE,
+        /// Diagonal of P3.
+        p3: Vec<Real> = vec![0.1, 0.1]; "–"; Rule::NON_NEGATIVE.says("≥ 0"),
+        /// Diagonal of S1.
+        s1: Vec<Real> = vec![0.01, 0.01]; "–"; Rule::POSITIVE.says("> 0"),
+        /// Diagonal of S2 (s2² ≤ s1·s3).
+        s2: Vec<Real> = vec![0.0, 0.0]; "–"; Rule::FINITE,
+        /// Diagonal of S3.
+        s3: Vec<Real> = vec![0.0, 0.0]; "–"; Rule::NON_NEGATIVE.says("≥ 0"),
+        /// P0 = p0·I, the resistance weight (a warning if the game has no saddle point), or
+        /// `"auto"`: from the game Riccati equation (TDADP-3).
+        p0: P0 = P0::default(); shown "1e6"; "–"; Rule::POSITIVE,
+        /// K_d of the identifier (a warning from 1/√3 on).
+        identifier_gain: Real = 0.3; "–"; Rule::open(0.0, 1.0).says("K_d in (0, 1)"),
+        /// Normalize the identifier step by 1 + φᵀφ (RESOLVED-7.25).
+        identifier_normalized: bool = false; "–"; Rule::ANY,
+        /// The identifier learns the increment f − ξ(k) (RESOLVED-7.9).
+        identifier_increment: bool = true; "–"; Rule::ANY,
+        /// Evaluate the feedforward T̂2 samples ahead (RESOLVED-7.15).
+        preview: bool = false; "–"; Rule::ANY,
+        /// T̂1.
+        state_delay_estimate: usize = 18; "samples"; Rule::samples(crate::delay::MAX_DELAY_STEPS),
+        /// T̂2.
+        input_delay_estimate: usize = 12; "samples"; Rule::samples(crate::delay::MAX_DELAY_STEPS),
+        /// Critic-e learns.
+        learn_critic: bool = true; "–"; Rule::ANY,
+        /// Action-e learns.
+        learn_action: bool = true; "–"; Rule::ANY,
+        /// Resistance-e learns.
+        learn_resistance: bool = true; "–"; Rule::ANY,
+        /// The identifier learns.
+        learn_identifier: bool = true; "–"; Rule::ANY,
+        /// Probing noise: each of 4 incommensurate sinusoids has this amplitude.
+        noise_amplitude: Real = 0.0; "N·m"; Rule::NON_NEGATIVE,
+        /// The noise acts over this first fraction of the run.
+        noise_fraction: Real = 0.5; "–"; Rule::closed(0.0, 1.0).says("a fraction in [0, 1]"),
+        /// Perturb the state by U(−a, a) every this many steps (0 = never).
+        reset_every: usize = 0; "steps"; Rule::ANY,
+        /// a (> 0 and its double finite when `reset_every` > 0).
+        reset_amplitude: Real = 0.1; "state units"; Rule::ANY,
+        /// Straightforward loops instead of the fast path: eq. (22) literally from the stored
+        /// window every step, Gaussians node by node (slower; for verification).
+        reference_arithmetic: bool = false; "–"; Rule::ANY,
+        /// The Gaussians' exponentials from the C library's `exp` instead of the project's
+        /// vectorizable `exp_poly` (≤ 1 ulp apart; slower; for verification).
+        libm_exp: bool = false; "–"; Rule::ANY,
+        /// Start from an earlier run's `weights.json` (relative to the scenario file; read by
+        /// `tdadp run` only: compare, sweep and Python refuse it). A learned (non-zero) critic
+        /// is loaded only with `learn_critic = false` or `learn_action = false`: the critic and
+        /// actor of an earlier run's end, both learning again from the start's errors, are no
+        /// sound start (on `paper`'s own weights they diverged within 400 steps); the refusal is
+        /// exit 2.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        initial_weights: Option<String> = None; shown "none"; "path"; Rule::ANY,
     }
 }
 
@@ -489,53 +448,8 @@ impl TrackerConfig {
         }
     }
 
-    /// The per-channel settings: lengths, node counts, rates, finite values.
-    fn check_channels(&self, n: usize) -> Result<(), ConfigError> {
-        for (key, v) in [
-            ("controller.critic_nodes", &self.critic_nodes),
-            ("controller.action_nodes", &self.action_nodes),
-            ("controller.resistance_nodes", &self.resistance_nodes),
-            ("controller.identifier_nodes", &self.identifier_nodes),
-        ] {
-            per_channel(key, v, n)?;
-            for (i, x) in v.iter().enumerate() {
-                count(&format!("{key}[{i}]"), *x, MAX_NODES)?;
-            }
-        }
-        for (key, v) in [
-            ("controller.critic_rate", &self.critic_rate),
-            ("controller.action_rate", &self.action_rate),
-            ("controller.resistance_rate", &self.resistance_rate),
-            ("controller.identifier_rate", &self.identifier_rate),
-        ] {
-            per_channel(key, v, n)?;
-            for (i, r) in v.iter().enumerate() {
-                rate(&format!("{key}[{i}]"), *r)?;
-            }
-        }
-        let mut finite_vectors = vec![
-            ("controller.error_box", &self.error_box),
-            ("controller.identifier_box_lo", &self.identifier_box_lo),
-            ("controller.identifier_box_hi", &self.identifier_box_hi),
-            ("controller.initial_resistance", &self.initial_resistance),
-            ("controller.initial_identifier", &self.initial_identifier),
-        ];
-        match &self.initial_policy {
-            InitialPolicy::Paper(p) => {
-                finite_vectors.push(("controller.initial_policy.critic", &p.critic));
-                finite_vectors.push(("controller.initial_policy.action", &p.action));
-            }
-            InitialPolicy::Lqr(LqrStart {
-                critic: CriticStart::Constant(c),
-            }) => finite_vectors.push(("controller.initial_policy.critic", c)),
-            InitialPolicy::Lqr(_) => {}
-        }
-        for (key, v) in finite_vectors {
-            per_channel(key, v, n)?;
-            for (i, x) in v.iter().enumerate() {
-                finite(&format!("{key}[{i}]"), *x)?;
-            }
-        }
+    /// The identifier box's corners (each key's own range is checked by its declaration).
+    fn check_channels(&self) -> Result<(), ConfigError> {
         for (i, (lo, hi)) in self
             .identifier_box_lo
             .iter()
@@ -550,43 +464,12 @@ impl TrackerConfig {
                 ));
             }
         }
-        if let Some((i, b)) = self.error_box.iter().enumerate().find(|(_, b)| **b <= 0.0) {
-            return Err(ConfigError::invalid(
-                format!("controller.error_box[{i}]"),
-                b,
-                "> 0",
-            ));
-        }
-        positive("controller.error_width", self.error_width)?;
-        positive("controller.identifier_width", self.identifier_width)
+        Ok(())
     }
 
-    /// The weights of the tracking cost eq. (46).
+    /// The weights of the tracking cost eq. (46) together (each key's own range is checked by
+    /// its declaration).
     fn check_cost(&self, n: usize) -> Result<(), ConfigError> {
-        for (key, v, strict) in [
-            ("controller.p1", &self.p1, false),
-            ("controller.p3", &self.p3, false),
-            ("controller.s1", &self.s1, true),
-            ("controller.s3", &self.s3, false),
-            ("controller.p2", &self.p2, false),
-            ("controller.s2", &self.s2, false),
-        ] {
-            per_channel(key, v, n)?;
-            for (i, x) in v.iter().enumerate() {
-                let is_cross = key.ends_with('2');
-                let ok = x.is_finite() && (is_cross || if strict { *x > 0.0 } else { *x >= 0.0 });
-                if !ok {
-                    let allowed = if is_cross {
-                        "a finite number"
-                    } else if strict {
-                        "> 0"
-                    } else {
-                        "≥ 0"
-                    };
-                    return Err(ConfigError::invalid(format!("{key}[{i}]"), x, allowed));
-                }
-            }
-        }
         // Ĥ2 = S1 + 2 S2 + S3 (diagonal) is inverted by the build: its diagonal and its
         // determinant must be positive normal numbers (S1 = 5e-324 passed `> 0` and made the
         // determinant underflow to 0, a build refused after `check` accepted).
@@ -619,9 +502,6 @@ impl TrackerConfig {
                     "s2² ≤ s1·s3 (a non-negative cost)",
                 ));
             }
-        }
-        if let P0::Value(p0) = self.p0 {
-            positive("controller.p0", p0)?;
         }
         Ok(())
     }
@@ -670,43 +550,9 @@ impl TrackerConfig {
         )
     }
 
-    /// The learning and excitation settings, the bases' terms and the window's size.
+    /// The excitation settings together and the bases' terms (each key's own range is checked
+    /// by its declaration).
     fn check_learning(&self) -> Result<(), ConfigError> {
-        if !(self.identifier_gain.is_finite()
-            && self.identifier_gain > 0.0
-            && self.identifier_gain < 1.0)
-        {
-            return Err(ConfigError::invalid(
-                "controller.identifier_gain",
-                self.identifier_gain,
-                "K_d in (0, 1)",
-            ));
-        }
-        if let CriticLawConfig::LeastSquares(ls) = &self.critic_law {
-            positive(
-                "controller.critic_law.initial_covariance",
-                ls.initial_covariance,
-            )?;
-            if !(ls.forgetting > 0.0 && ls.forgetting <= 1.0) {
-                return Err(ConfigError::invalid(
-                    "controller.critic_law.forgetting",
-                    ls.forgetting,
-                    "λ in (0, 1]",
-                ));
-            }
-        }
-        if let Some(w) = self.window {
-            count("controller.window", w, 100_000)?;
-        }
-        count("controller.learning_period", self.learning_period, 100_000)?;
-        crate::config::non_negative("controller.noise_amplitude", self.noise_amplitude)?;
-        if !(0.0..=1.0).contains(&self.noise_fraction) {
-            return Err(ConfigError::invalid(
-                "controller.noise_fraction",
-                self.noise_fraction,
-                "a fraction in [0, 1]",
-            ));
-        }
         if self.reset_every > 0 {
             positive("controller.reset_amplitude", self.reset_amplitude)?;
             // The draw is uniform on [−a, a]: its span 2a must be finite (a = 1.8e308 panicked).
@@ -715,18 +561,6 @@ impl TrackerConfig {
                     "controller.reset_amplitude",
                     self.reset_amplitude,
                     "a finite number > 0 whose double is finite (≤ 8.9e307)",
-                ));
-            }
-        }
-        for (key, v) in [
-            ("controller.state_delay_estimate", self.state_delay_estimate),
-            ("controller.input_delay_estimate", self.input_delay_estimate),
-        ] {
-            if v > crate::delay::MAX_DELAY_STEPS {
-                return Err(ConfigError::invalid(
-                    key,
-                    v,
-                    format!("≤ {} samples", crate::delay::MAX_DELAY_STEPS),
                 ));
             }
         }
@@ -931,7 +765,9 @@ impl ControllerSettings for TrackerConfig {
                 ),
             ));
         }
-        self.check_channels(n)?;
+        self.check_lengths("controller", n)?;
+        self.check_value("controller", Rule::ANY)?;
+        self.check_channels()?;
         self.check_cost(n)?;
         self.check_learning()?;
         self.check_memory(n)?;

@@ -851,3 +851,11 @@ impl ControllerSettings for ServoConfig {
         Some(super::DIAGNOSTIC_COUNT)
     }
 }
+
+plain_setting!(
+    GaussianProbing,
+    KalmanErrorFilter,
+    LqiStart,
+    LstdCriticSettings,
+    ModelCriticSettings
+);

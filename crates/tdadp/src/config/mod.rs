@@ -13,9 +13,14 @@
 //!
 //! The unknown-key message lists the keys valid at that level.
 
-use crate::Real;
+mod checks;
+#[macro_use]
+pub mod keys;
+
+pub use checks::*;
+pub use keys::{KeyRow, Rule, Setting, key_table};
+
 use crate::error::ConfigError;
-use nalgebra::DMatrix;
 use serde::de::{DeserializeOwned, Error as _};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use toml::{Table, Value};
@@ -25,7 +30,7 @@ use toml::{Table, Value};
 const MARK: char = '\u{1}';
 
 /// `a.b`, leaving out empty parts.
-pub(crate) fn join(a: &str, b: &str) -> String {
+pub fn join(a: &str, b: &str) -> String {
     match (a.is_empty(), b.is_empty()) {
         (true, _) => b.to_string(),
         (_, true) => a.to_string(),
@@ -277,6 +282,38 @@ macro_rules! kinded {
             }
         }
 
+        impl $crate::config::Setting for $name {
+            fn check_value(
+                &self,
+                key: &str,
+                rule: $crate::config::Rule,
+            ) -> Result<(), $crate::error::ConfigError> {
+                match self {
+                    $( $name::$variant(settings) => {
+                        $crate::config::Setting::check_value(settings, key, rule)
+                    } ),+
+                }
+            }
+
+            fn check_lengths(
+                &self,
+                key: &str,
+                n: usize,
+            ) -> Result<(), $crate::error::ConfigError> {
+                match self {
+                    $( $name::$variant(settings) => {
+                        $crate::config::Setting::check_lengths(settings, key, n)
+                    } ),+
+                }
+            }
+
+            fn key_rows(_kind: &str) -> Vec<$crate::config::KeyRow> {
+                let mut rows = Vec::new();
+                $( rows.extend(<$settings as $crate::config::Setting>::key_rows($kind)); )+
+                rows
+            }
+        }
+
         impl<'de> serde::Deserialize<'de> for $name {
             fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
                 let (kind, rest) = $crate::config::kind_and_rest(d, Self::KINDS)?;
@@ -287,174 +324,6 @@ macro_rules! kinded {
             }
         }
     };
-}
-
-/// `v` is finite.
-pub fn finite(key: &str, v: Real) -> Result<(), ConfigError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(key, v, "a finite number"))
-    }
-}
-
-/// `v` is finite and > 0.
-pub fn positive(key: &str, v: Real) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(key, v, "a finite number > 0"))
-    }
-}
-
-/// `v` is finite and ≥ 0.
-pub fn non_negative(key: &str, v: Real) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(key, v, "a finite number ≥ 0"))
-    }
-}
-
-/// `v` is a learning rate in (0, 1).
-pub fn rate(key: &str, v: Real) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 && v < 1.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(key, v, "a learning rate in (0, 1)"))
-    }
-}
-
-/// Every entry of `v` is finite (errors name `key[i]`).
-pub fn all_finite(key: &str, v: &[Real]) -> Result<(), ConfigError> {
-    for (i, x) in v.iter().enumerate() {
-        finite(&format!("{key}[{i}]"), *x)?;
-    }
-    Ok(())
-}
-
-/// `v` has `n` finite entries (one per state or input).
-pub fn check_vector(key: &str, v: &[Real], n: usize) -> Result<(), ConfigError> {
-    if v.len() == n {
-        all_finite(key, v)
-    } else {
-        Err(ConfigError::invalid(
-            key,
-            format!("{} values", v.len()),
-            format!("{n} values (one per state or input)"),
-        ))
-    }
-}
-
-/// An integer setting in `1 ..= max`.
-pub fn count(key: &str, v: usize, max: usize) -> Result<(), ConfigError> {
-    if v == 0 || v > max {
-        Err(ConfigError::invalid(
-            key,
-            v,
-            format!("an integer in 1 ..= {max}"),
-        ))
-    } else {
-        Ok(())
-    }
-}
-
-/// A nested array is an `rows × cols` matrix (cols = None: any width, but rectangular) of
-/// finite numbers.
-pub fn check_matrix(
-    key: &str,
-    a: &[Vec<Real>],
-    rows: usize,
-    cols: Option<usize>,
-) -> Result<(), ConfigError> {
-    let width = cols.unwrap_or_else(|| a.first().map_or(0, |r| r.len()));
-    let shape_ok = a.len() == rows && width > 0 && a.iter().all(|r| r.len() == width);
-    if !shape_ok {
-        let want = match cols {
-            Some(c) if c == rows => {
-                format!("a square {rows} × {rows} matrix ({rows} rows of {rows} values)")
-            }
-            Some(c) => format!("a {rows} × {c} matrix given as {rows} rows"),
-            None => format!("a matrix with {rows} rows of equal length"),
-        };
-        let given = format!(
-            "{} rows of {:?} values",
-            a.len(),
-            a.iter().map(Vec::len).collect::<Vec<_>>()
-        );
-        return Err(ConfigError::invalid(key, given, want));
-    }
-    for (i, r) in a.iter().enumerate() {
-        for (j, x) in r.iter().enumerate() {
-            finite(&format!("{key}[{i}][{j}]"), *x)?;
-        }
-    }
-    Ok(())
-}
-
-/// A row-major nested array as a matrix (shape already checked).
-pub fn matrix(rows: &[Vec<Real>]) -> DMatrix<Real> {
-    let n = rows.len();
-    let m = rows.first().map_or(0, |r| r.len());
-    DMatrix::from_fn(n, m, |i, j| rows[i][j])
-}
-
-/// Symmetric within rounding, and its smallest eigenvalue ≥ 0 (`strict`: > 0).
-pub fn check_definite(key: &str, m: &DMatrix<Real>, strict: bool) -> Result<(), ConfigError> {
-    let scale = m.norm();
-    if !scale.is_finite() {
-        return Err(ConfigError::invalid(
-            key,
-            format!("a matrix of norm {scale:e}"),
-            "entries whose squares sum to a finite number (below about 1e154 each)",
-        ));
-    }
-    let scale = scale.max(1.0);
-    if (m - m.transpose()).norm() > 1e-12 * scale {
-        return Err(ConfigError::invalid(
-            key,
-            "not symmetric",
-            "a symmetric matrix",
-        ));
-    }
-    let lambda = m
-        .clone()
-        .symmetric_eigenvalues()
-        .iter()
-        .copied()
-        .fold(Real::INFINITY, Real::min);
-    let ok = if strict {
-        lambda > 1e-12 * scale
-    } else {
-        lambda >= -1e-12 * scale
-    };
-    if ok {
-        Ok(())
-    } else {
-        let what = if strict {
-            "positive definite"
-        } else {
-            "positive semidefinite"
-        };
-        Err(ConfigError::invalid(
-            key,
-            format!("smallest eigenvalue {lambda:.3e}"),
-            format!("a {what} matrix"),
-        ))
-    }
-}
-
-/// One value per channel: `v` has `n` entries.
-pub fn per_channel<T: std::fmt::Debug>(key: &str, v: &[T], n: usize) -> Result<(), ConfigError> {
-    if v.len() == n {
-        Ok(())
-    } else {
-        Err(ConfigError::invalid(
-            key,
-            format!("{} values", v.len()),
-            format!("{n} values, one per state channel"),
-        ))
-    }
 }
 
 pub use crate::error::{truncated, truncated_to};
@@ -540,10 +409,12 @@ pub fn set_dotted(table: &mut Table, key: &str, value: Value) -> Result<(), Conf
 mod tests {
     use super::*;
 
-    #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-    #[serde(deny_unknown_fields, default)]
-    struct Wave {
-        period_s: f64,
+    settings! {
+        /// A test section.
+        struct Wave {
+            /// Its period.
+            period_s: f64 = 0.0; "s"; Rule::NON_NEGATIVE,
+        }
     }
 
     kinded! {
