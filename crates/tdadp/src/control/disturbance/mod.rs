@@ -99,6 +99,8 @@ impl Default for WheelFourierBasis {
     }
 }
 
+plain_setting!(WheelFourierBasis);
+
 impl WheelFourierBasis {
     /// The covered orders, ascending and without repeats, and their number (at most
     /// [`MAX_RIPPLE_ORDERS`] are written; the count is the full one, for the check).
