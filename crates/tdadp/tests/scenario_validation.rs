@@ -473,3 +473,78 @@ fn a_long_value_is_cut_in_the_message() {
     let e = error_with(&paper(), "steps", &long);
     assert!(e.contains("`steps`") && e.len() < 300, "{} bytes", e.len());
 }
+
+/// The ranges declared once per key (`settings!`) are the ones `check` applies, with the
+/// declaration's words, on the keys of the paper's tracker and of the baselines.
+#[test]
+fn declared_ranges_are_checked_with_the_declared_words() {
+    let tracker = presets::find("paper").unwrap().text();
+    let cases: &[(&str, &str, &str, &str)] = &[
+        (
+            &tracker,
+            "controller.critic_rate",
+            "[0.5, 1.0]",
+            "learning rate in (0, 1)",
+        ),
+        (
+            &tracker,
+            "controller.action_rate",
+            "[0.0, 0.5]",
+            "learning rate in (0, 1)",
+        ),
+        (
+            &tracker,
+            "controller.critic_rate",
+            "[0.5]",
+            "one per state channel",
+        ),
+        (&tracker, "controller.critic_nodes", "[0, 3]", "1 ..= 10000"),
+        (&tracker, "controller.error_box", "[1.0, -1.0]", "> 0"),
+        (&tracker, "controller.s1", "[0.0, 1.0]", "> 0"),
+        (&tracker, "controller.p1", "[1.0, -1.0]", "≥ 0"),
+        (&tracker, "controller.p0", "-1.0", "> 0"),
+        (
+            &tracker,
+            "controller.identifier_gain",
+            "1.5",
+            "K_d in (0, 1)",
+        ),
+        (&tracker, "controller.noise_fraction", "2.0", "[0, 1]"),
+        (&tracker, "controller.window", "0", "1 ..= 100000"),
+        (
+            &tracker,
+            "controller.input_delay_estimate",
+            "1000000",
+            "samples",
+        ),
+        (
+            &tracker,
+            "controller.critic_law",
+            "{ kind = \"least-squares\", forgetting = 0.0 }",
+            "(0, 1]",
+        ),
+        (
+            &tracker,
+            "controller.initial_policy",
+            "{ kind = \"paper\", critic = [1.0, nan] }",
+            "finite",
+        ),
+        (&paper(), "controller.kp", "[-1.0, 1.0]", "≥ 0"),
+        (
+            &paper(),
+            "controller",
+            "{ kind = \"lqi\", q_e = [0.0, 1.0] }",
+            "> 0",
+        ),
+        (
+            &paper(),
+            "controller",
+            "{ kind = \"smith-pi\", anti_windup = { kind = \"back-calculation\", time_s = 0.0 } }",
+            "> 0",
+        ),
+    ];
+    for (base, key, value, hint) in cases {
+        let msg = error_with(base, key, value);
+        assert!(msg.contains(hint), "{key} = {value}: {msg}");
+    }
+}
