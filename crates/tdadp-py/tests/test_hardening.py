@@ -96,7 +96,12 @@ def test_sweep_jobs_are_capped():
 
 
 def interrupt_after(delay_s):
-    """Sends SIGINT to this process after `delay_s`; returns a list that gets the time sent."""
+    """Sends SIGINT to this process after `delay_s`; returns a list that gets the time sent.
+
+    Python's own SIGINT handler is installed first: a process started in the background of a
+    non-interactive shell inherits SIGINT ignored, and the signal would then never arrive (the
+    loop below waiting for it would run forever)."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     sent = []
 
     def fire():
