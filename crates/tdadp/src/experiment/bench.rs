@@ -132,12 +132,7 @@ pub fn steps_per_second(case: &BenchCase, repeats: usize) -> Result<(f64, f64), 
         }
         Ok((runs * steps) as f64 / secs)
     };
-    one_sample()?;
-    let mut rates = (0..repeats.max(1))
-        .map(|_| one_sample())
-        .collect::<Result<Vec<_>, _>>()?;
-    rates.sort_by(f64::total_cmp);
-    Ok((rates[rates.len() - 1], rates[rates.len() / 2]))
+    best_and_median(repeats, one_sample)
 }
 
 /// The row of the data-driven Q-function critic ([`crate::learning::q_function`]).
@@ -190,12 +185,7 @@ pub fn q_critic_steps_per_second(repeats: usize) -> Result<(f64, f64), String> {
         }
         Ok((runs * Q_CRITIC_STEPS) as f64 / secs)
     };
-    one_sample()?;
-    let mut rates = (0..repeats.max(1))
-        .map(|_| one_sample())
-        .collect::<Result<Vec<_>, _>>()?;
-    rates.sort_by(f64::total_cmp);
-    Ok((rates[rates.len() - 1], rates[rates.len() / 2]))
+    best_and_median(repeats, one_sample)
 }
 
 #[cfg(test)]
@@ -209,4 +199,18 @@ mod tests {
                 .unwrap_or_else(|e| panic!("{}: {e}", case.label));
         }
     }
+}
+
+/// One warm-up sample, then `repeats` (at least one) samples of `one_sample` (steps per
+/// second): the best and the median.
+fn best_and_median(
+    repeats: usize,
+    mut one_sample: impl FnMut() -> Result<f64, String>,
+) -> Result<(f64, f64), String> {
+    one_sample()?;
+    let mut rates = (0..repeats.max(1))
+        .map(|_| one_sample())
+        .collect::<Result<Vec<_>, _>>()?;
+    rates.sort_by(f64::total_cmp);
+    Ok((rates[rates.len() - 1], rates[rates.len() / 2]))
 }
