@@ -188,19 +188,6 @@ pub fn q_critic_steps_per_second(repeats: usize) -> Result<(f64, f64), String> {
     best_and_median(repeats, one_sample)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_case_is_a_valid_scenario() {
-        for case in CASES {
-            case.checked()
-                .unwrap_or_else(|e| panic!("{}: {e}", case.label));
-        }
-    }
-}
-
 /// One warm-up sample, then `repeats` (at least one) samples of `one_sample` (steps per
 /// second): the best and the median.
 fn best_and_median(
@@ -213,4 +200,17 @@ fn best_and_median(
         .collect::<Result<Vec<_>, _>>()?;
     rates.sort_by(f64::total_cmp);
     Ok((rates[rates.len() - 1], rates[rates.len() / 2]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_case_is_a_valid_scenario() {
+        for case in CASES {
+            case.checked()
+                .unwrap_or_else(|e| panic!("{}: {e}", case.label));
+        }
+    }
 }
