@@ -118,6 +118,7 @@ pub fn sweep_loader(
         if path.exists() {
             let text = read_text(&path, MAX_SCENARIO_BYTES).map_err(|f| {
                 tdadp::error::ConfigError::Parse {
+                    key: None,
                     message: format!("sweep: {}", f.error),
                 }
             })?;
@@ -126,6 +127,7 @@ pub fn sweep_loader(
             match presets::find(what) {
                 Some(p) => p.load(),
                 None => Err(tdadp::error::ConfigError::Parse {
+                    key: None,
                     message: format!(
                         "sweep: no file or preset called `{}`",
                         tdadp::config::truncated(what)

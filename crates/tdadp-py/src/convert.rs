@@ -13,24 +13,12 @@ pyo3::create_exception!(
     "A scenario, an override or an argument that cannot be used; `.key` is the dotted key it is about (None when the message names none)."
 );
 
-/// The dotted key an error is about: the `Invalid` error's key, or the first backticked name
-/// of a parse message (`` `plant.soil.k_rcc`: unknown key ``).
-fn key_of(e: &ConfigError) -> Option<String> {
-    if let Some(k) = e.key() {
-        return Some(k.to_string());
-    }
-    let text = e.to_string();
-    let start = text.find('`')? + 1;
-    let len = text[start..].find('`')?;
-    Some(text[start..start + len].to_string())
-}
-
 /// A library configuration error as a Python `ScenarioError` with `.key`.
 pub fn scenario_error(e: ConfigError) -> PyErr {
     if e == ConfigError::Interrupted {
         return pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string());
     }
-    let key = key_of(&e);
+    let key = e.key().map(str::to_string);
     let err = ScenarioError::new_err(e.to_string());
     Python::attach(|py| {
         // Setting an attribute on a fresh exception cannot fail but for memory.

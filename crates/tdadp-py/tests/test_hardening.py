@@ -89,6 +89,26 @@ def test_the_vector_environment_count_and_memory_are_within_the_budget():
     assert tdadp.envs.WMRVectorEnv(4, "paper-pid").num_envs == 4
 
 
+
+# Issue 18 item 5: an unknown keyword argument of an environment (a misspelt `overides=`) was
+# swallowed by the vector environment; both environments now refuse it, naming it, also
+# through Gymnasium's `make` and `make_vec` (which pass their kwargs on).
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda **kw: tdadp.envs.WMREnv("paper-pid", **kw),
+        lambda **kw: tdadp.envs.WMRVectorEnv(2, "paper-pid", **kw),
+        lambda **kw: __import__("gymnasium").make("tdadp/WMR-v0", scenario="paper-pid", **kw),
+        lambda **kw: __import__("gymnasium").make_vec(
+            "tdadp/WMR-v0", num_envs=2, scenario="paper-pid", **kw
+        ),
+    ],
+)
+def test_unknown_keyword_arguments_of_the_environments_are_refused_by_name(make):
+    with pytest.raises(tdadp.ScenarioError) as e:
+        make(overides={"steps": 10})
+    assert e.value.key == "overides" and "overides" in str(e.value)
+
 def test_sweep_jobs_are_capped():
     with pytest.raises(tdadp.ScenarioError) as e:
         tdadp.sweep("base = 'open-loop'\n[controllers]\na = 'open-loop'\n", jobs=10**6)

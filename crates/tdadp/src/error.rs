@@ -11,6 +11,9 @@ pub enum ConfigError {
     /// The text is not valid TOML, or a value has the wrong type or an unknown key.
     #[error("{message}")]
     Parse {
+        /// Dotted path of the key the message is about (`plant.soil.k_rcc`), or `None` where
+        /// it names none (a TOML syntax error).
+        key: Option<String>,
         /// One line naming the key (as a dotted path) and what went wrong.
         message: String,
     },
@@ -44,6 +47,15 @@ impl ConfigError {
         }
     }
 
+    /// A [`ConfigError::Parse`] about `key`, reading `` `key`: what ``.
+    pub fn parse(key: impl Into<String>, what: impl std::fmt::Display) -> Self {
+        let key = key.into();
+        ConfigError::Parse {
+            message: format!("`{key}`: {what}"),
+            key: Some(key),
+        }
+    }
+
     /// The same error about another key (a constructor names its parameter; the scenario
     /// layer knows the key it came from).
     pub fn for_key(self, key: impl Into<String>) -> Self {
@@ -69,7 +81,8 @@ impl ConfigError {
                 value,
                 allowed,
             },
-            ConfigError::Parse { message } => ConfigError::Parse {
+            ConfigError::Parse { key, message } => ConfigError::Parse {
+                key,
                 message: format!("{name}: {message}"),
             },
             ConfigError::Interrupted => ConfigError::Interrupted,
@@ -80,7 +93,8 @@ impl ConfigError {
     pub fn key(&self) -> Option<&str> {
         match self {
             ConfigError::Invalid { key, .. } => Some(key),
-            ConfigError::Parse { .. } | ConfigError::Interrupted => None,
+            ConfigError::Parse { key, .. } => key.as_deref(),
+            ConfigError::Interrupted => None,
         }
     }
 }

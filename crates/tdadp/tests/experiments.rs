@@ -33,16 +33,6 @@ impl PlantSettings for Integrators {
     fn kind(&self) -> &'static str {
         "integrators"
     }
-    fn to_table(&self) -> toml::Table {
-        toml::Value::try_from(self)
-            .unwrap()
-            .as_table()
-            .unwrap()
-            .clone()
-    }
-    fn clone_box(&self) -> Box<dyn PlantSettings> {
-        Box::new(self.clone())
-    }
     fn dims(&self) -> (usize, usize) {
         (self.channels, self.channels)
     }

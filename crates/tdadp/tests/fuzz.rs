@@ -357,6 +357,7 @@ a = "open-loop"
 fn sweep_loader(name: &str) -> Result<Scenario, ConfigError> {
     presets::find(name).map(|p| p.load()).unwrap_or_else(|| {
         Err(ConfigError::Parse {
+            key: None,
             message: format!("no preset `{}`", tdadp::error::truncated(name)),
         })
     })

@@ -185,6 +185,48 @@ fn unknown_keys_are_rejected_at_every_level() {
     }
 }
 
+/// Issue 18 item 2: a parse error (unknown key, wrong type, missing section) carries its
+/// dotted key as a field, so that Python's `ScenarioError.key` never reads it out of the text;
+/// a TOML syntax error names no key.
+#[test]
+fn parse_errors_carry_their_key_as_a_field() {
+    let key_of = |text: &str, overrides: &[(&str, &str)]| {
+        let o: Vec<_> = overrides
+            .iter()
+            .map(|(k, v)| (k.to_string(), parse_override_value(v)))
+            .collect();
+        let e = Scenario::from_toml(text, "t", &o)
+            .and_then(Scenario::check)
+            .expect_err("the scenario was accepted");
+        assert!(
+            matches!(e, tdadp::error::ConfigError::Parse { .. }),
+            "not a parse error: {e}"
+        );
+        e.key().map(str::to_string)
+    };
+    let paper = paper();
+    for (key, value) in [
+        ("colour", "1"),
+        ("plant.soil.colour", "1"),
+        ("controller.colour", "1"),
+        ("plant.mass_kg", "\"heavy\""),
+        ("plant.delay", "1"),
+        ("controller.kind", "1"),
+    ] {
+        assert_eq!(
+            key_of(&paper, &[(key, value)]).as_deref(),
+            Some(key),
+            "{key}"
+        );
+    }
+    assert_eq!(key_of("name = \"x\"", &[]).as_deref(), Some("schema"));
+    assert_eq!(
+        key_of("schema = 2\nname = \"x\"", &[]).as_deref(),
+        Some("plant")
+    );
+    assert_eq!(key_of("name = \"x\"\n[plant\nkind = 1", &[]), None);
+}
+
 #[test]
 fn malformed_toml_names_the_line() {
     let err = Scenario::from_toml("name = \"x\"\n[plant\nkind = 1", "bad.toml", &[])

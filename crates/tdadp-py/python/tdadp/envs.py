@@ -39,6 +39,19 @@ ENV_ID = "tdadp/WMR-v0"
 __all__ = ["ENV_ID", "WMREnv", "WMRVectorEnv", "register_envs"]
 
 
+def _refuse_unknown(what: str, unknown: dict) -> None:
+    """A :class:`tdadp.ScenarioError` naming the first keyword argument ``what`` does not take
+    (``.key`` is its name), rather than a silently ignored setting."""
+    if unknown:
+        name = sorted(unknown)[0]
+        err = _tdadp.ScenarioError(
+            f"invalid value for `{name}`: {unknown[name]!r} (allowed: a keyword argument of "
+            f"{what}; the unknown ones: {', '.join(sorted(unknown))})"
+        )
+        err.key = name
+        raise err
+
+
 def _spaces(core, normalized: bool) -> "tuple[spaces.Box, spaces.Box]":
     obs = spaces.Box(
         low=np.asarray(core.observation_low, dtype=np.float64),
@@ -74,7 +87,9 @@ class WMREnv(gym.Env):
         draws: Optional[dict] = None,
         record: bool = False,
         render_mode: Optional[str] = None,
+        **unknown: Any,
     ):
+        _refuse_unknown("WMREnv", unknown)
         if render_mode is not None:
             raise ValueError("WMREnv renders nothing: use RunResult.plot() on finish()")
         self.core = _tdadp.Env(
@@ -128,8 +143,9 @@ class WMRVectorEnv(VectorEnv):
         normalized_actions: bool = False,
         draws: Optional[dict] = None,
         render_mode: Optional[str] = None,
-        **_ignored: Any,
+        **unknown: Any,
     ):
+        _refuse_unknown("WMRVectorEnv", unknown)
         if render_mode is not None:
             raise ValueError("WMRVectorEnv renders nothing")
         self.core = _tdadp.VectorEnv(

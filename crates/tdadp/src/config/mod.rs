@@ -119,9 +119,7 @@ fn marked<E: serde::de::Error>(sub: &str, message: impl std::fmt::Display) -> E 
 pub fn from_value<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, ConfigError> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let (key, message) = locate(&e.path().to_string(), &e.inner().to_string());
-        ConfigError::Parse {
-            message: format!("`{}`: {message}", join(prefix, &key)),
-        }
+        ConfigError::parse(join(prefix, &key), message)
     })
 }
 
@@ -245,6 +243,46 @@ pub fn serialize_kinded<S: Serializer, T: Serialize>(
 #[serde(deny_unknown_fields)]
 pub struct NoSettings {}
 
+/// Declares the object trait `$object` of a boxed settings trait `$settings` (its TOML keys, a
+/// boxed copy, `Any`) with one blanket implementation for every `Clone + Serialize + 'static`
+/// settings type, and `Clone` for `Box<dyn $settings>`: plants, models and controllers get
+/// these from their derives, none writes them by hand. (`$settings: $object` is declared by
+/// the settings trait; a generic object trait cannot be, the supertrait would name itself.)
+macro_rules! settings_object {
+    ($(#[$meta:meta])* $vis:vis trait $object:ident for dyn $settings:ident) => {
+        $(#[$meta])*
+        $vis trait $object {
+            /// The settings as TOML keys (the resolved scenario: every key that applies).
+            fn to_table(&self) -> toml::Table;
+            /// A boxed copy.
+            fn clone_box(&self) -> Box<dyn $settings>;
+            /// The settings as `Any`, to read a particular kind's settings.
+            fn as_any(&self) -> &dyn std::any::Any;
+        }
+
+        impl<T: $settings + Clone + serde::Serialize + 'static> $object for T {
+            fn to_table(&self) -> toml::Table {
+                match toml::Value::try_from(self) {
+                    Ok(toml::Value::Table(t)) => t,
+                    _ => toml::Table::new(),
+                }
+            }
+            fn clone_box(&self) -> Box<dyn $settings> {
+                Box::new(self.clone())
+            }
+            fn as_any(&self) -> &dyn std::any::Any {
+                self
+            }
+        }
+
+        impl Clone for Box<dyn $settings> {
+            fn clone(&self) -> Self {
+                self.clone_box()
+            }
+        }
+    };
+}
+
 /// Declares an enum chosen by a `kind` key; see the module docs. Every variant holds its
 /// settings struct (`NoSettings` for none).
 macro_rules! kinded {
@@ -347,6 +385,7 @@ pub fn parse_table(text: &str, origin: &str) -> Result<Table, ConfigError> {
             })
             .unwrap_or_default();
         ConfigError::Parse {
+            key: None,
             message: format!(
                 "{}: TOML syntax error{position}: {}",
                 truncated(origin),

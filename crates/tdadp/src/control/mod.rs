@@ -359,28 +359,10 @@ impl ControllerContext<'_> {
     }
 }
 
-/// What every settings type gets for free from `Clone + Serialize`: its TOML keys, a boxed
-/// copy and `Any`. Implemented for every [`ControllerSettings`] type that is `Clone`,
-/// `Serialize` and `'static`; nothing to write by hand.
-pub trait SettingsObject {
-    /// The settings as TOML keys (the resolved scenario: every key that applies).
-    fn to_table(&self) -> toml::Table;
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn ControllerSettings>;
-    /// The settings as `Any`, to read a particular kind's settings.
-    fn as_any(&self) -> &dyn std::any::Any;
-}
-
-impl<T: ControllerSettings + Clone + Serialize + 'static> SettingsObject for T {
-    fn to_table(&self) -> toml::Table {
-        table_of(self)
-    }
-    fn clone_box(&self) -> Box<dyn ControllerSettings> {
-        Box::new(self.clone())
-    }
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
+settings_object! {
+    /// What every controller settings type gets for free from `Clone + Serialize`: its TOML
+    /// keys, a boxed copy and `Any`; nothing to write by hand.
+    pub trait SettingsObject for dyn ControllerSettings
 }
 
 /// The settings of a controller as a scenario gives them: checked, then built. A settings
@@ -416,20 +398,6 @@ pub trait ControllerSettings: SettingsObject + std::fmt::Debug + Send + Sync {
     /// builds the controller once to count them.
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         None
-    }
-}
-
-impl Clone for Box<dyn ControllerSettings> {
-    fn clone(&self) -> Self {
-        self.clone_box()
-    }
-}
-
-/// The settings as a TOML table (for [`ControllerSettings::to_table`]).
-pub(crate) fn table_of<T: Serialize>(settings: &T) -> toml::Table {
-    match toml::Value::try_from(settings) {
-        Ok(toml::Value::Table(t)) => t,
-        _ => toml::Table::new(),
     }
 }
 

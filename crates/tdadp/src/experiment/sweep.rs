@@ -75,6 +75,7 @@ pub struct Sweep {
 
 fn bad(key: &str, msg: impl std::fmt::Display) -> ConfigError {
     ConfigError::Parse {
+        key: Some(key.to_string()),
         message: format!("sweep: `{}`: {msg}", truncated(key)),
     }
 }
@@ -450,6 +451,7 @@ impl Sweep {
     pub fn validate(&self, runs: std::ops::Range<usize>) -> Result<(), ConfigError> {
         for i in runs {
             self.scenario(i).map_err(|e| ConfigError::Parse {
+                key: e.key().map(str::to_string),
                 message: format!("sweep run {i} ({}): {e}", self.describe(i)),
             })?;
         }

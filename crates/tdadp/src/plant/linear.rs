@@ -37,15 +37,6 @@ impl PlantSettings for LinearConfig {
     fn kind(&self) -> &'static str {
         "linear"
     }
-    fn to_table(&self) -> toml::Table {
-        match toml::Value::try_from(self) {
-            Ok(toml::Value::Table(t)) => t,
-            _ => toml::Table::new(),
-        }
-    }
-    fn clone_box(&self) -> Box<dyn PlantSettings> {
-        Box::new(self.clone())
-    }
     fn dims(&self) -> (usize, usize) {
         (self.a.len(), self.b.first().map_or(0, Vec::len))
     }
@@ -120,15 +111,6 @@ pub struct LinearModelConfig {
 }
 
 impl ModelSettings for LinearModelConfig {
-    fn to_table(&self) -> toml::Table {
-        match toml::Value::try_from(self) {
-            Ok(toml::Value::Table(t)) => t,
-            _ => toml::Table::new(),
-        }
-    }
-    fn clone_box(&self) -> Box<dyn ModelSettings> {
-        Box::new(self.clone())
-    }
     fn check(&self, path: &str) -> Result<(), ConfigError> {
         let n = self.a.len();
         check_matrix(&format!("{path}.a"), &self.a, n, Some(n))?;

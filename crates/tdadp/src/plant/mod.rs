@@ -39,14 +39,17 @@ pub struct PlantKind {
     pub read: crate::config::ReadSettings<dyn PlantSettings>,
 }
 
-/// The settings of a plant, as a scenario gives them: checked, then built.
-pub trait PlantSettings: std::fmt::Debug + Send + Sync {
+settings_object! {
+    /// What every plant settings type gets for free from `Clone + Serialize`: its TOML keys
+    /// (the resolved scenario), a boxed copy and `Any`.
+    pub trait PlantObject for dyn PlantSettings
+}
+
+/// The settings of a plant, as a scenario gives them: checked, then built. A settings type
+/// derives `Clone` and `Serialize` and gets [`PlantObject`] from them.
+pub trait PlantSettings: PlantObject + std::fmt::Debug + Send + Sync {
     /// The kind.
     fn kind(&self) -> &'static str;
-    /// The settings as TOML keys (the resolved scenario: every key that applies).
-    fn to_table(&self) -> toml::Table;
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn PlantSettings>;
     /// (state dimension n, input dimension m), once checked.
     fn dims(&self) -> (usize, usize);
     /// Checks every rule (errors name the key under `plant.`).
@@ -72,12 +75,6 @@ pub trait PlantSettings: std::fmt::Debug + Send + Sync {
         value: Option<toml::Value>,
         path: &str,
     ) -> Result<Box<dyn ModelSettings>, ConfigError>;
-}
-
-impl Clone for Box<dyn PlantSettings> {
-    fn clone(&self) -> Self {
-        self.clone_box()
-    }
 }
 
 /// Reads settings of type `T` from a table (the `read` of a [`PlantKind`]).
@@ -111,22 +108,18 @@ pub trait Model: std::fmt::Debug + Send + Sync {
     fn as_any(&self) -> &dyn std::any::Any;
 }
 
-/// A nominal model as a scenario gives it (`[controller.model]`).
-pub trait ModelSettings: std::fmt::Debug + Send + Sync {
-    /// The settings as TOML keys.
-    fn to_table(&self) -> toml::Table;
-    /// A boxed copy.
-    fn clone_box(&self) -> Box<dyn ModelSettings>;
+settings_object! {
+    /// What every model settings type gets for free from `Clone + Serialize`.
+    pub trait ModelObject for dyn ModelSettings
+}
+
+/// A nominal model as a scenario gives it (`[controller.model]`); a settings type derives
+/// `Clone` and `Serialize` and gets [`ModelObject`] from them.
+pub trait ModelSettings: ModelObject + std::fmt::Debug + Send + Sync {
     /// Checks every rule (errors name the key under `path`).
     fn check(&self, path: &str) -> Result<(), ConfigError>;
     /// The model, sampled at `dt_s`.
     fn build(&self, dt_s: Real) -> Box<dyn Model>;
-}
-
-impl Clone for Box<dyn ModelSettings> {
-    fn clone(&self) -> Self {
-        self.clone_box()
-    }
 }
 
 /// What a plant needs to advance one sample: the current and delayed state and the input that

@@ -170,9 +170,7 @@ impl SoilPreset {
 /// key overrides one of them (`prefix`: the table's dotted key, for errors).
 pub fn read_soil(value: toml::Value, prefix: &str) -> Result<TerraSoil, ConfigError> {
     let toml::Value::Table(mut t) = value else {
-        return Err(ConfigError::Parse {
-            message: format!("`{prefix}`: expected a table"),
-        });
+        return Err(ConfigError::parse(prefix, "expected a table"));
     };
     let base = match t.remove("preset") {
         None => TerraSoil::default(),

@@ -372,9 +372,7 @@ pub const KIND: PlantKind = PlantKind {
 
 fn read_wmr(value: toml::Value, path: &str) -> Result<Box<dyn PlantSettings>, ConfigError> {
     let toml::Value::Table(mut t) = value else {
-        return Err(ConfigError::Parse {
-            message: format!("`{path}`: expected a table"),
-        });
+        return Err(ConfigError::parse(path, "expected a table"));
     };
     let mut config = WmrConfig::default();
     if let Some(v) = t.remove("discretization") {
@@ -389,37 +387,22 @@ fn read_wmr(value: toml::Value, path: &str) -> Result<Box<dyn PlantSettings>, Co
 
 /// `[plant]` with `kind = "wmr"`: the discretization, the initial state and the robot's
 /// physical parameters, soil and slope.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// (Read by hand, as three sections of one table; written as one, with the parameters
+/// flattened.)
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct WmrConfig {
     /// `euler` (default, Euler step of eq. (72)) or `literal-73` (eq. (73) as printed).
     pub discretization: Discretization,
     /// ξ(0) = [v, ω], [m/s, rad/s] (default [0, 0]).
     pub initial_state: [Real; 2],
     /// Physical parameters, soil and slope.
+    #[serde(flatten)]
     pub params: WmrParams,
 }
 
 impl PlantSettings for WmrConfig {
     fn kind(&self) -> &'static str {
         "wmr"
-    }
-    fn to_table(&self) -> toml::Table {
-        let mut t = toml::Table::new();
-        t.insert(
-            "discretization".into(),
-            toml::Value::try_from(self.discretization).expect("an enum serializes"),
-        );
-        t.insert(
-            "initial_state".into(),
-            toml::Value::try_from(self.initial_state).expect("numbers serialize"),
-        );
-        if let Ok(toml::Value::Table(params)) = toml::Value::try_from(&self.params) {
-            t.extend(params);
-        }
-        t
-    }
-    fn clone_box(&self) -> Box<dyn PlantSettings> {
-        Box::new(self.clone())
     }
     fn dims(&self) -> (usize, usize) {
         (2, 2)
@@ -595,15 +578,6 @@ impl WmrModelConfig {
 }
 
 impl ModelSettings for WmrModelConfig {
-    fn to_table(&self) -> toml::Table {
-        match toml::Value::try_from(self) {
-            Ok(toml::Value::Table(t)) => t,
-            _ => toml::Table::new(),
-        }
-    }
-    fn clone_box(&self) -> Box<dyn ModelSettings> {
-        Box::new(self.clone())
-    }
     fn check(&self, path: &str) -> Result<(), ConfigError> {
         self.params().check(path)
     }

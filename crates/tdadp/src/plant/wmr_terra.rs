@@ -565,9 +565,7 @@ pub const KIND: PlantKind = PlantKind {
 
 fn read_wmr_terra(value: toml::Value, path: &str) -> Result<Box<dyn PlantSettings>, ConfigError> {
     let toml::Value::Table(mut t) = value else {
-        return Err(ConfigError::Parse {
-            message: format!("`{path}`: expected a table"),
-        });
+        return Err(ConfigError::parse(path, "expected a table"));
     };
     let mut config = WmrTerraConfig::default();
     if let Some(v) = t.remove("initial_state") {
@@ -593,31 +591,20 @@ fn read_wmr_terra(value: toml::Value, path: &str) -> Result<Box<dyn PlantSetting
 
 /// `[plant]` with `kind = "wmr-terra"`: the initial state and the robot's parameters, soil
 /// and slope.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// (Read by hand, the soil presets resolved; written as one table, the parameters
+/// flattened.)
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct WmrTerraConfig {
     /// ξ(0) = [v, ω], [m/s, rad/s] (default [0, 0]).
     pub initial_state: [Real; 2],
     /// Physical parameters, soil and slope.
+    #[serde(flatten)]
     pub params: WmrTerraParams,
 }
 
 impl PlantSettings for WmrTerraConfig {
     fn kind(&self) -> &'static str {
         "wmr-terra"
-    }
-    fn to_table(&self) -> toml::Table {
-        let mut t = toml::Table::new();
-        t.insert(
-            "initial_state".into(),
-            toml::Value::try_from(self.initial_state).expect("numbers serialize"),
-        );
-        if let Ok(toml::Value::Table(params)) = toml::Value::try_from(&self.params) {
-            t.extend(params);
-        }
-        t
-    }
-    fn clone_box(&self) -> Box<dyn PlantSettings> {
-        Box::new(self.clone())
     }
     fn dims(&self) -> (usize, usize) {
         (2, 2)

@@ -249,9 +249,10 @@ fn take_section<T: serde::de::DeserializeOwned>(
     match t.remove(key) {
         None => Ok(None),
         Some(Value::Table(section)) => from_value(Value::Table(section), &full).map(Some),
-        Some(other) => Err(ConfigError::Parse {
-            message: format!("`{full}`: expected a table, found {}", other.type_str()),
-        }),
+        Some(other) => Err(ConfigError::parse(
+            full,
+            format_args!("expected a table, found {}", other.type_str()),
+        )),
     }
 }
 
@@ -260,9 +261,10 @@ fn take_section<T: serde::de::DeserializeOwned>(
 fn section(value: Value, key: &str) -> Result<Table, ConfigError> {
     match value {
         Value::Table(t) => Ok(t),
-        other => Err(ConfigError::Parse {
-            message: format!("`{key}`: expected a table, found {}", other.type_str()),
-        }),
+        other => Err(ConfigError::parse(
+            key,
+            format_args!("expected a table, found {}", other.type_str()),
+        )),
     }
 }
 
@@ -280,15 +282,14 @@ fn kind_of(t: &mut Table, key: &str, kinds: &[&str]) -> Result<String, ConfigErr
             format!("\"{}\"", truncated(&s)),
             allowed,
         )),
-        Some(other) => Err(ConfigError::Parse {
-            message: format!(
-                "`{key}.kind`: expected a string, found {}",
-                other.type_str()
-            ),
-        }),
-        None => Err(ConfigError::Parse {
-            message: format!("`{key}.kind`: missing (one of {allowed})"),
-        }),
+        Some(other) => Err(ConfigError::parse(
+            format!("{key}.kind"),
+            format_args!("expected a string, found {}", other.type_str()),
+        )),
+        None => Err(ConfigError::parse(
+            format!("{key}.kind"),
+            format_args!("missing (one of {allowed})"),
+        )),
     }
 }
 
@@ -312,13 +313,14 @@ impl Scenario {
     ) -> Result<Self, ConfigError> {
         let mut table = parse_table(text, origin)?;
         if !table.contains_key("schema") {
-            return Err(ConfigError::Parse {
-                message: format!(
-                    "`schema`: missing: {} is a version-1 scenario (tdadp 0.1); `tdadp scenario upgrade {}` rewrites it for version {SCHEMA_VERSION}",
+            return Err(ConfigError::parse(
+                "schema",
+                format_args!(
+                    "missing: {} is a version-1 scenario (tdadp 0.1); `tdadp scenario upgrade {}` rewrites it for version {SCHEMA_VERSION}",
                     truncated(origin),
                     truncated(origin)
                 ),
-            });
+            ));
         }
         for (key, value) in overrides {
             set_dotted(&mut table, key, value.clone())?;
@@ -355,15 +357,15 @@ impl Scenario {
                 ));
             }
             None => {
-                return Err(ConfigError::Parse {
-                    message: format!(
-                        "`schema`: missing (this tdadp reads version {SCHEMA_VERSION})"
-                    ),
-                });
+                return Err(ConfigError::parse(
+                    "schema",
+                    format_args!("missing (this tdadp reads version {SCHEMA_VERSION})"),
+                ));
             }
         }
         if let Some(unknown) = t.keys().find(|k| !TOP_KEYS.contains(&k.as_str())) {
             return Err(ConfigError::Parse {
+                key: Some(unknown.clone()),
                 message: format!(
                     "`{}`: unknown key (keys valid here: {})",
                     truncated(unknown),
@@ -409,8 +411,8 @@ impl Scenario {
         value: Option<Value>,
         registry: &Registry,
     ) -> Result<(Box<dyn PlantSettings>, DelayConfig), ConfigError> {
-        let value = value.ok_or_else(|| ConfigError::Parse {
-            message: "`plant`: missing (a scenario needs a [plant] table)".into(),
+        let value = value.ok_or_else(|| {
+            ConfigError::parse("plant", "missing (a scenario needs a [plant] table)")
         })?;
         let mut t = section(value, "plant")?;
         let kinds: Vec<&str> = registry.plants.iter().map(|k| k.name).collect();
@@ -429,8 +431,11 @@ impl Scenario {
         plant: &dyn PlantSettings,
         registry: &Registry,
     ) -> Result<(Box<dyn ControllerSettings>, Option<Box<dyn ModelSettings>>), ConfigError> {
-        let value = value.ok_or_else(|| ConfigError::Parse {
-            message: "`controller`: missing (a scenario needs a [controller] table)".into(),
+        let value = value.ok_or_else(|| {
+            ConfigError::parse(
+                "controller",
+                "missing (a scenario needs a [controller] table)",
+            )
         })?;
         let mut t = section(value, "controller")?;
         let kinds: Vec<&str> = registry.controllers.iter().map(|k| k.name).collect();
@@ -443,11 +448,12 @@ impl Scenario {
         let controller = read(Value::Table(t), "controller")?;
         let model = if controller.knowledge() == ModelKnowledge::None {
             if model.is_some() {
-                return Err(ConfigError::Parse {
-                    message: format!(
-                        "`controller.model`: does not apply to kind \"{kind}\" (it uses no model of the plant)"
+                return Err(ConfigError::parse(
+                    "controller.model",
+                    format_args!(
+                        "does not apply to kind \"{kind}\" (it uses no model of the plant)"
                     ),
-                });
+                ));
             }
             None
         } else {
@@ -506,19 +512,22 @@ impl Scenario {
     /// not refuse. A caller that reads `controller.initial_weights` checks that build with
     /// [`CheckedScenario::check_build`].
     pub fn check(self) -> Result<CheckedScenario, ConfigError> {
-        let warnings = self.check_rules()?;
+        let mut warnings = self.check_rules()?;
+        // The plant is built once here (after its own check), for the names the controller's
+        // check and the recording's size need.
+        let parts = self.parts();
+        let ctx = self.context(&parts);
+        warnings.extend(self.controller.check(&ctx)?);
+        let diagnostics = self.controller.diagnostic_count(&ctx);
+        let layout = diagnostics.map(|d| self.layout(parts.plant.as_ref(), d));
+        drop(ctx);
         let checked = CheckedScenario {
             scenario: self,
             warnings,
         };
         let s = &checked.scenario;
-        let diagnostics = {
-            let (reference, model) = s.parts();
-            s.controller
-                .diagnostic_count(&s.context(reference.as_ref(), model.as_deref()))
-        };
-        match diagnostics {
-            Some(d) if s.output.trajectory => checked.check_recording(&checked.layout(d))?,
+        match layout {
+            Some(layout) if s.output.trajectory => checked.check_recording(&layout)?,
             Some(_) => {}
             None if s.controller.initial_weights().is_none() => checked.check_build(None)?,
             None => {}
@@ -526,6 +535,7 @@ impl Scenario {
         Ok(checked)
     }
 
+    /// Every rule but the controller's (which needs the context of a built plant).
     fn check_rules(&self) -> Result<Vec<Warning>, ConfigError> {
         if self.steps == 0 || self.steps > crate::budget::MAX_STEPS {
             return Err(ConfigError::invalid(
@@ -536,7 +546,7 @@ impl Scenario {
         }
         positive("dt_s", self.dt_s)?;
         check_name(&self.name)?;
-        let mut warnings = self.plant.check()?;
+        let warnings = self.plant.check()?;
         let (n, m) = self.plant.dims();
         self.delay.check(n, m)?;
         if let Some(limit) = self.actuator.torque_limit_nm {
@@ -559,26 +569,34 @@ impl Scenario {
         if let Some(model) = &self.model {
             model.check("controller.model")?;
         }
-        let (reference, model) = self.parts();
-        let ctx = self.context(reference.as_ref(), model.as_deref());
-        warnings.extend(self.controller.check(&ctx)?);
         Ok(warnings)
     }
 
-    /// The reference and the nominal model, built.
-    fn parts(&self) -> (Box<dyn crate::reference::Reference>, Option<Box<dyn Model>>) {
+    /// The plant, the reference and the nominal model, built (each once).
+    fn parts(&self) -> Parts {
         let (n, _) = self.plant.dims();
-        (
-            self.reference.build(self.dt_s, n),
-            self.model.as_ref().map(|m| m.build(self.dt_s)),
-        )
+        Parts {
+            plant: self.plant.build(self.dt_s),
+            reference: self.reference.build(self.dt_s, n),
+            model: self.model.as_ref().map(|m| m.build(self.dt_s)),
+        }
     }
 
-    fn context<'a>(
-        &'a self,
-        reference: &'a dyn crate::reference::Reference,
-        model: Option<&'a dyn Model>,
-    ) -> ControllerContext<'a> {
+    /// The layout of a run of this scenario on `plant` (built from it) whose controller
+    /// reports `diagnostics` diagnostics (without building the controller).
+    fn layout(&self, plant: &dyn crate::plant::Plant, diagnostics: usize) -> crate::sim::RunLayout {
+        crate::sim::RunLayout {
+            steps: self.steps,
+            dt_s: self.dt_s,
+            state_names: plant.state_names(),
+            input_names: (1..=plant.input_dim()).map(|i| format!("tau{i}")).collect(),
+            signal_names: plant.signal_names(),
+            diagnostic_names: vec![String::new(); diagnostics],
+            noisy_measurements: self.sensor.noise_std.is_some(),
+        }
+    }
+
+    fn context<'a>(&'a self, parts: &'a Parts) -> ControllerContext<'a> {
         let (n, m) = self.plant.dims();
         ControllerContext {
             plant_kind: self.plant.kind(),
@@ -588,12 +606,20 @@ impl Scenario {
             steps: self.steps,
             seed: self.seed,
             input_limit: self.actuator.torque_limit_nm,
-            reference,
-            model,
-            measurement_names: self.plant.build(self.dt_s).measurement_names(),
+            reference: parts.reference.as_ref(),
+            model: parts.model.as_deref(),
+            measurement_names: parts.plant.measurement_names(),
             plant_has_delays: self.delay.state_max > 0 || self.delay.input_max > 0,
         }
     }
+}
+
+/// What a scenario builds besides its controller: the plant, the reference and the nominal
+/// model.
+struct Parts {
+    plant: Box<dyn crate::plant::Plant>,
+    reference: Box<dyn crate::reference::Reference>,
+    model: Option<Box<dyn Model>>,
 }
 
 /// A name that can be a folder name and a table title: 1 to 100 characters, no slashes,
@@ -663,8 +689,8 @@ impl CheckedScenario {
     /// Calls `f` with the context the scenario's controller is checked against and built
     /// with (for designs and custom controllers).
     pub fn with_context<R>(&self, f: impl FnOnce(&ControllerContext<'_>) -> R) -> R {
-        let (reference, model) = self.scenario.parts();
-        f(&self.scenario.context(reference.as_ref(), model.as_deref()))
+        let parts = self.scenario.parts();
+        f(&self.scenario.context(&parts))
     }
 
     /// Builds the simulation, recording the trajectory if `record` is true.
@@ -764,31 +790,17 @@ impl CheckedScenario {
         )
     }
 
-    /// The layout of a run of this scenario whose controller reports `diagnostics`
-    /// diagnostics (without building the controller).
-    fn layout(&self, diagnostics: usize) -> crate::sim::RunLayout {
-        let s = &self.scenario;
-        let plant = s.plant.build(s.dt_s);
-        crate::sim::RunLayout {
-            steps: s.steps,
-            dt_s: s.dt_s,
-            state_names: plant.state_names(),
-            input_names: (1..=plant.input_dim()).map(|i| format!("tau{i}")).collect(),
-            signal_names: plant.signal_names(),
-            diagnostic_names: vec![String::new(); diagnostics],
-            noisy_measurements: s.sensor.noise_std.is_some(),
-        }
-    }
-
     /// The simulation, not recording.
     fn simulation(
         &self,
         make: impl FnOnce(&ControllerContext<'_>) -> Result<Built, ConfigError>,
     ) -> Result<Simulation, ConfigError> {
         let s = &self.scenario;
-        let plant = s.plant.build(s.dt_s);
-        let (reference, model) = s.parts();
-        let controller = make(&s.context(reference.as_ref(), model.as_deref()))?;
+        let parts = s.parts();
+        let controller = make(&s.context(&parts))?;
+        let Parts {
+            plant, reference, ..
+        } = parts;
         let (state_delay, input_delay) = s.delay.schedules(
             stream_seed(s.seed, seed::STATE_DELAY),
             stream_seed(s.seed, seed::INPUT_DELAY),
