@@ -147,6 +147,7 @@ fn the_generated_key_tables_are_those_of_the_declarations() {
         ("smith-pi", SmithPiConfig::key_rows("")),
         ("lqi", LqiConfig::key_rows("")),
         ("adp-tracker", TrackerConfig::key_rows("")),
+        ("wmr", tdadp::plant::wmr::WmrParams::key_rows("")),
     ];
     let mut fresh = doc.clone();
     for (name, rows) in &tables {

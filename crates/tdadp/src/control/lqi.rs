@@ -163,7 +163,7 @@ impl LqiConfig {
 
 impl ControllerSettings for LqiConfig {
     fn kind(&self) -> &'static str {
-        "lqi"
+        KIND.name
     }
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(0)

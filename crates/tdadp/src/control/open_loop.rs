@@ -32,7 +32,7 @@ pub struct OpenLoopConfig {
 
 impl ControllerSettings for OpenLoopConfig {
     fn kind(&self) -> &'static str {
-        "open-loop"
+        KIND.name
     }
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(0)

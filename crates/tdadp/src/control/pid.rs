@@ -82,7 +82,7 @@ settings! {
 
 impl ControllerSettings for PidConfig {
     fn kind(&self) -> &'static str {
-        "pid"
+        KIND.name
     }
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(0)

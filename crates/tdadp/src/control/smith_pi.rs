@@ -85,7 +85,7 @@ impl SmithPiConfig {
 
 impl ControllerSettings for SmithPiConfig {
     fn kind(&self) -> &'static str {
-        "smith-pi"
+        KIND.name
     }
     fn diagnostic_count(&self, _ctx: &ControllerContext<'_>) -> Option<usize> {
         Some(4)

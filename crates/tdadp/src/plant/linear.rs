@@ -35,7 +35,7 @@ pub struct LinearConfig {
 
 impl PlantSettings for LinearConfig {
     fn kind(&self) -> &'static str {
-        "linear"
+        KIND.name
     }
     fn dims(&self) -> (usize, usize) {
         (self.a.len(), self.b.first().map_or(0, Vec::len))

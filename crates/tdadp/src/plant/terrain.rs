@@ -258,4 +258,4 @@ impl Slope {
     }
 }
 
-plain_setting!(ConstantSlope, SineSlope);
+plain_setting!(ConstantSlope, SineSlope, Soil);

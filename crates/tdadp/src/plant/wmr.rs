@@ -25,7 +25,7 @@
 use super::terrain::{LugPhase, Slope, Soil};
 use super::{Model, ModelSettings, Plant, PlantInput, PlantKind, PlantSettings};
 use crate::Real;
-use crate::config::{check_vector, finite, from_value, non_negative, positive};
+use crate::config::{Rule, Setting, check_vector, from_value};
 use crate::error::{ConfigError, Warning};
 use crate::reference::ReferenceConfig;
 use nalgebra::DMatrix;
@@ -43,84 +43,53 @@ pub enum Discretization {
     Literal73,
 }
 
-/// Physical parameters of the robot (SI units). Defaults are the parameter table of
-/// `docs/model.md`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct WmrParams {
-    /// m: total mass, kg (default 26.4).
-    pub mass_kg: Real,
-    /// I: yaw moment of inertia, kg·m² (default 1.0).
-    pub inertia_kg_m2: Real,
-    /// r: wheel radius, m (default 0.09).
-    pub wheel_radius_m: Real,
-    /// h: lug height, m (default 0.01).
-    pub lug_height_m: Real,
-    /// λ_s: lug effectiveness ratio in r_s = r + λ_s h, dimensionless (default 0.5).
-    pub lug_ratio: Real,
-    /// d: half track (wheel side to centre line), m (default 0.20).
-    pub half_track_m: Real,
-    /// d2: offset of the centre of mass from the axle, m (default 0.05).
-    pub com_offset_m: Real,
-    /// g: gravitational acceleration, m/s² (default 9.81; 1.62 for the Moon).
-    pub gravity_m_s2: Real,
-    /// β: body pitch angle, degrees (default 0; constant, so β̇ = 0).
-    pub body_pitch_deg: Real,
-    /// c_v: viscous drive-train loss on v, N·s/m (default 0.5).
-    pub viscous_v_n_s_m: Real,
-    /// c_ω: viscous drive-train loss on ω, N·m·s (default 0.05).
-    pub viscous_omega_n_m_s: Real,
-    /// Wheel–soil interaction.
-    #[serde(deserialize_with = "crate::config::table")]
-    pub soil: Soil,
-    /// Terrain slope profile.
-    pub slope: Slope,
-}
-
-impl Default for WmrParams {
-    fn default() -> Self {
-        WmrParams {
-            mass_kg: 26.4,
-            inertia_kg_m2: 1.0,
-            wheel_radius_m: 0.09,
-            lug_height_m: 0.01,
-            lug_ratio: 0.5,
-            half_track_m: 0.20,
-            com_offset_m: 0.05,
-            gravity_m_s2: 9.81,
-            body_pitch_deg: 0.0,
-            viscous_v_n_s_m: 0.5,
-            viscous_omega_n_m_s: 0.05,
-            soil: Soil::default(),
-            slope: Slope::default(),
-        }
+settings! {
+    /// Physical parameters of the robot (SI units). Defaults are the parameter table of
+    /// `docs/model.md`.
+    pub struct WmrParams {
+        /// m, total mass.
+        mass_kg: Real = 26.4; "kg"; Rule::POSITIVE,
+        /// I, yaw moment of inertia.
+        inertia_kg_m2: Real = 1.0; "kg·m²"; Rule::POSITIVE,
+        /// r, wheel radius.
+        wheel_radius_m: Real = 0.09; "m"; Rule::POSITIVE,
+        /// h, lug height.
+        lug_height_m: Real = 0.01; "m"; Rule::NON_NEGATIVE,
+        /// λ_s, lug effectiveness ratio in r_s = r + λ_s h.
+        lug_ratio: Real = 0.5; "–"; Rule::NON_NEGATIVE,
+        /// d, half track (wheel side to centre line).
+        half_track_m: Real = 0.20; "m"; Rule::POSITIVE,
+        /// d2, centre of mass ahead of the axle.
+        com_offset_m: Real = 0.05; "m"; Rule::FINITE,
+        /// g, gravitational acceleration (1.62 for the Moon).
+        gravity_m_s2: Real = 9.81; "m/s²"; Rule::NON_NEGATIVE,
+        /// β, body pitch, constant (so β̇ = 0), \|β\| < 90.
+        body_pitch_deg: Real = 0.0; "deg"; Rule::FINITE,
+        /// c_v, viscous drive-train loss on v.
+        viscous_v_n_s_m: Real = 0.5; "N·s/m"; Rule::NON_NEGATIVE,
+        /// c_ω, viscous drive-train loss on ω.
+        viscous_omega_n_m_s: Real = 0.05; "N·m·s"; Rule::NON_NEGATIVE,
+        /// Wheel–soil interaction, `[plant.soil]`.
+        #[serde(deserialize_with = "crate::config::table")]
+        soil: Soil = Soil::default(); shown "see below"; "–"; Rule::ANY,
+        /// Terrain slope profile, `[plant.slope]`.
+        slope: Slope = Slope::default(); shown "`\"flat\"`"; "–"; Rule::ANY,
     }
 }
 
 impl WmrParams {
     /// Checks the physical parameters, the soil and the slope (`prefix`: their dotted key).
     pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
-        let key = |k: &str| format!("{prefix}.{k}");
-        positive(&key("mass_kg"), self.mass_kg)?;
-        positive(&key("inertia_kg_m2"), self.inertia_kg_m2)?;
-        positive(&key("wheel_radius_m"), self.wheel_radius_m)?;
-        non_negative(&key("lug_height_m"), self.lug_height_m)?;
-        non_negative(&key("lug_ratio"), self.lug_ratio)?;
-        positive(&key("half_track_m"), self.half_track_m)?;
-        finite(&key("com_offset_m"), self.com_offset_m)?;
-        non_negative(&key("gravity_m_s2"), self.gravity_m_s2)?;
-        finite(&key("body_pitch_deg"), self.body_pitch_deg)?;
+        self.check_value(prefix, Rule::ANY)?;
         if self.body_pitch_deg.abs() >= 90.0 {
             return Err(ConfigError::invalid(
-                key("body_pitch_deg"),
+                format!("{prefix}.body_pitch_deg"),
                 self.body_pitch_deg,
                 "|β| < 90",
             ));
         }
-        non_negative(&key("viscous_v_n_s_m"), self.viscous_v_n_s_m)?;
-        non_negative(&key("viscous_omega_n_m_s"), self.viscous_omega_n_m_s)?;
-        self.soil.check(&key("soil"))?;
-        self.slope.check(&key("slope"))
+        self.soil.check(&format!("{prefix}.soil"))?;
+        self.slope.check(&format!("{prefix}.slope"))
     }
 
     /// r_s = r + λ_s h: the lug-corrected (equivalent shearing) wheel radius, m.
@@ -402,7 +371,7 @@ pub struct WmrConfig {
 
 impl PlantSettings for WmrConfig {
     fn kind(&self) -> &'static str {
-        "wmr"
+        KIND.name
     }
     fn dims(&self) -> (usize, usize) {
         (2, 2)

@@ -604,7 +604,7 @@ pub struct WmrTerraConfig {
 
 impl PlantSettings for WmrTerraConfig {
     fn kind(&self) -> &'static str {
-        "wmr-terra"
+        KIND.name
     }
     fn dims(&self) -> (usize, usize) {
         (2, 2)

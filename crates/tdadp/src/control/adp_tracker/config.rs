@@ -743,7 +743,7 @@ impl TrackerConfig {
 
 impl ControllerSettings for TrackerConfig {
     fn kind(&self) -> &'static str {
-        "adp-tracker"
+        KIND.name
     }
     /// The feedforward eq. (66) and the identifier use g; the LQR start is designed on the
     /// nominal model's linearization.
