@@ -2,7 +2,7 @@
 //! checks, and its assembly, including the initial-policy recipe (TDADP-2) and the automatic
 //! P0 (TDADP-3).
 
-use super::{AdpTracker, LearningSwitches, TrackerChannel, TrackerParts, TrackerSettings};
+use super::{AdpTracker, TrackerChannel, TrackerParts, TrackerRun};
 use super::{TrackingCost, resets_seed};
 use crate::Real;
 use crate::approx::{Basis, GaussianRbf, Linear, Quadratic, Stacked};
@@ -326,6 +326,21 @@ pub struct NominalModel {
 }
 
 impl TrackerConfig {
+    /// (T̂1, T̂2), samples.
+    pub fn delay_estimates(&self) -> (usize, usize) {
+        (self.state_delay_estimate, self.input_delay_estimate)
+    }
+
+    /// How far the feedforward previews the reference, samples: T̂2 with `preview`, else 0
+    /// (RESOLVED-7.15).
+    pub fn preview_steps(&self) -> usize {
+        if self.preview {
+            self.input_delay_estimate
+        } else {
+            0
+        }
+    }
+
     /// The nominal error model of the context: the model linearized at the mean desired state.
     pub fn nominal_model(&self, ctx: &ControllerContext<'_>) -> Result<NominalModel, ConfigError> {
         let model = ctx.model()?;
@@ -808,26 +823,7 @@ impl ControllerSettings for TrackerConfig {
         };
         let channels = self.channels(n, design.as_ref())?;
         let seed = crate::seed::stream_seed(ctx.seed, crate::seed::TRACKER);
-        let settings = TrackerSettings {
-            delay_estimates: (self.state_delay_estimate, self.input_delay_estimate),
-            identifier_gain: self.identifier_gain,
-            identifier_normalized: self.identifier_normalized,
-            identifier_increment: self.identifier_increment,
-            preview_steps: if self.preview {
-                self.input_delay_estimate
-            } else {
-                0
-            },
-            learning_period: self.learning_period,
-            actor_start_step: self.actor_start_step,
-            delay_aligned_actor: self.delay_aligned_actor,
-            learn: LearningSwitches {
-                critic: self.learn_critic,
-                action: self.learn_action,
-                resistance: self.learn_resistance,
-                identifier: self.learn_identifier,
-            },
-            noise_amplitude: self.noise_amplitude,
+        let run = TrackerRun {
             noise_until_step: (self.noise_fraction * ctx.steps as Real) as usize,
             torque_limit: ctx.input_limit,
             seed,
@@ -839,7 +835,8 @@ impl ControllerSettings for TrackerConfig {
             p0: vec![p0; n],
         };
         let mut tracker = AdpTracker::new(
-            settings,
+            self.clone(),
+            run,
             TrackerParts {
                 channels,
                 g: model.g,

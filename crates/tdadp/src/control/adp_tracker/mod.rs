@@ -43,30 +43,6 @@ fn resets_seed(seed: u64) -> u64 {
     crate::seed::stream_seed(seed, 12)
 }
 
-/// Which networks learn online (all true: the method; all false: frozen at the initial design).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LearningSwitches {
-    /// Critic-e, eq. (53).
-    pub critic: bool,
-    /// Action-e, eq. (56).
-    pub action: bool,
-    /// Resistance-e, eq. (59).
-    pub resistance: bool,
-    /// Identifier, eq. (65).
-    pub identifier: bool,
-}
-
-impl LearningSwitches {
-    /// Everything learns.
-    pub const ALL: Self = LearningSwitches {
-        critic: true,
-        action: true,
-        resistance: true,
-        identifier: true,
-    };
-}
-
 /// Per-channel weights of the tracking cost eq. (46), diagonal: channel i takes `e_i`, `e_i(k−T̂1)`,
 /// `τ_e,i`, `τ_e,i(k−T̂2)` and `Δ̂_e,i`.
 #[derive(Debug, Clone)]
@@ -113,31 +89,11 @@ pub struct TrackerChannel {
     pub identifier: IdentifierChannel,
 }
 
-/// Settings of the tracker, already checked.
+/// What a built tracker knows of its run besides its settings (from the controller's
+/// context).
 #[derive(Debug, Clone)]
-pub struct TrackerSettings {
-    /// T̂1, T̂2 (samples).
-    pub delay_estimates: (usize, usize),
-    /// K_d of the identifier, eq. (63).
-    pub identifier_gain: Real,
-    /// Normalize the identifier step by 1 + φᵀφ (RESOLVED-7.25).
-    pub identifier_normalized: bool,
-    /// The identifier learns the increment f − ξ(k) (true, RESOLVED-7.9) or f itself.
-    pub identifier_increment: bool,
-    /// Preview of the reference in the feedforward, samples (RESOLVED-7.15; 0 = literal).
-    pub preview_steps: usize,
-    /// Learning period n_L (RESOLVED-7.16).
-    pub learning_period: usize,
-    /// Action-e and resistance-e learn from this step on (the critic first).
-    pub actor_start_step: usize,
-    /// Pair the critic's target at e(k) with the regressor of the command that produced it,
-    /// φ(e(k − 1 − T̂2)), instead of φ(e(k − 1)) (TDADP-7).
-    pub delay_aligned_actor: bool,
-    /// Which networks learn.
-    pub learn: LearningSwitches,
-    /// Probing noise amplitude per sinusoid, input units, active for k < `noise_until_step`.
-    pub noise_amplitude: Real,
-    /// Last step with probing noise.
+pub struct TrackerRun {
+    /// Last step with probing noise (`noise_fraction` of the run's steps).
     pub noise_until_step: usize,
     /// Actuator limit the controller knows (its identifier uses the saturated command).
     pub torque_limit: Option<Real>,
@@ -159,7 +115,8 @@ pub struct TrackerParts {
 
 /// The adp-tracker controller (eq. (67)).
 pub struct AdpTracker {
-    settings: TrackerSettings,
+    config: TrackerConfig,
+    run: TrackerRun,
     cost: TrackingCost,
     channels: Vec<TrackerChannel>,
     n: usize,
@@ -208,8 +165,13 @@ pub struct AdpTracker {
 }
 
 impl AdpTracker {
-    /// Assembles the tracker; g and Ĥ2 = S1 + S2 + S2ᵀ + S3 must be invertible.
-    pub fn new(settings: TrackerSettings, parts: TrackerParts) -> Result<Self, ConfigError> {
+    /// Assembles the tracker from its checked settings; g and Ĥ2 = S1 + S2 + S2ᵀ + S3 must be
+    /// invertible.
+    pub fn new(
+        config: TrackerConfig,
+        run: TrackerRun,
+        parts: TrackerParts,
+    ) -> Result<Self, ConfigError> {
         let n = parts.g.nrows();
         let h2 = DMatrix::from_fn(n, n, |i, j| {
             if i == j {
@@ -229,7 +191,7 @@ impl AdpTracker {
                 "a model whose input gain g is invertible",
             )
         })?;
-        let (t1, t2) = settings.delay_estimates;
+        let (t1, t2) = config.delay_estimates();
         let vecs = |f: &dyn Fn(&TrackerChannel) -> usize| {
             parts
                 .channels
@@ -241,7 +203,7 @@ impl AdpTracker {
         let phi_a = vecs(&|c| c.action_basis.len());
         let phi_r = vecs(&|c| c.resistance_basis.len());
         let phi_d = vecs(&|c| c.identifier.basis.len());
-        let mut rng_phase = crate::seed::stream_seed(settings.seed, 11);
+        let mut rng_phase = crate::seed::stream_seed(run.seed, 11);
         let mut noise_phases = [0.0; 4];
         for p in &mut noise_phases {
             rng_phase = crate::seed::stream_seed(rng_phase, 1);
@@ -281,7 +243,7 @@ impl AdpTracker {
             target: vec![0.0; n],
             z: vec![0.0; 2 * n],
             // Steps k … k + p + 1 and k + p − T̂1 are read; older ones are not needed again.
-            desired: RecentDesired::new(n, settings.preview_steps + t1 + 2),
+            desired: RecentDesired::new(n, config.preview_steps() + t1 + 2),
             xd: vec![0.0; n],
             xd_next: vec![0.0; n],
             xd_del: vec![0.0; n],
@@ -305,7 +267,8 @@ impl AdpTracker {
             cost: parts.cost,
             channels: parts.channels,
             n,
-            settings,
+            config,
+            run,
         })
     }
 
@@ -329,10 +292,10 @@ impl AdpTracker {
     /// Steps 2–7 of the per-step algorithm: learning from the sample k − 1.
     fn learn(&mut self, k: usize) {
         let n = self.n;
-        let (t1, t2) = self.settings.delay_estimates;
-        let s = &self.settings;
+        let (t1, t2) = self.config.delay_estimates();
+        let s = &self.config;
         // 2. Identifier, eq. (65).
-        if s.learn.identifier {
+        if s.learn_identifier {
             for i in 0..n {
                 let innovation = self.ident_error[i] - s.identifier_gain * self.ident_error_prev[i];
                 self.channels[i].identifier.update(
@@ -366,7 +329,7 @@ impl AdpTracker {
             }
             let critic = &mut self.channels[i].critic;
             critic.push(&self.phi_c_prev[i], cost);
-            if s.learn.critic {
+            if s.learn_critic {
                 critic.update();
             }
         }
@@ -387,7 +350,7 @@ impl AdpTracker {
         // k − 1 − T̂2 when the input delay is accounted for (TDADP-7).
         let lag = if s.delay_aligned_actor { t2 } else { 0 };
         // 6. Action-e, eq. (56), toward −½ Ĥ2⁻¹ ĝ0ᵀ ∇Ĵ_e.
-        if s.learn.action {
+        if s.learn_action {
             mat_vec(&self.action_map, &self.grad, &mut self.target);
             for i in 0..n {
                 self.channels[i]
@@ -396,7 +359,7 @@ impl AdpTracker {
             }
         }
         // 7. Resistance-e, eq. (59), toward +½ P0⁻¹ ∇Ĵ_e.
-        if s.learn.resistance {
+        if s.learn_resistance {
             for i in 0..n {
                 let t = 0.5 * self.grad[i] / self.cost.p0[i];
                 let ch = &mut self.channels[i];
@@ -451,7 +414,7 @@ impl AdpTracker {
     /// trajectory previewed by p samples, and the total τ(k) of eq. (67) (with probing noise).
     fn command(&mut self, obs: &Observation<'_>) {
         let (n, k) = (self.n, obs.step);
-        let t1 = self.settings.delay_estimates.0;
+        let t1 = self.config.state_delay_estimate;
         for i in 0..n {
             let ch = &self.channels[i];
             ch.action.predict(&self.phi_a[i], &mut self.tau_e[i..=i]);
@@ -462,7 +425,7 @@ impl AdpTracker {
             };
             ch.resistance.predict(phi_r, &mut self.dhat[i..=i]);
         }
-        let p = self.settings.preview_steps;
+        let p = self.config.preview_steps();
         self.work
             .copy_from_slice(self.desired.get(obs.reference, k + p));
         self.xd_next
@@ -475,7 +438,7 @@ impl AdpTracker {
             let ch = &self.channels[i];
             ch.identifier.basis.eval(&self.z, &mut self.phi_d[i]);
             let f_hat = ch.identifier.output(&self.phi_d[i]);
-            let base = if self.settings.identifier_increment {
+            let base = if self.config.identifier_increment {
                 self.work[i]
             } else {
                 0.0
@@ -483,17 +446,17 @@ impl AdpTracker {
             self.target[i] = self.xd_next[i] - base - f_hat;
         }
         mat_vec(&self.g_inv, &self.target, &mut self.tau);
-        let noisy = self.settings.noise_amplitude > 0.0 && k < self.settings.noise_until_step;
+        let noisy = self.config.noise_amplitude > 0.0 && k < self.run.noise_until_step;
         for i in 0..n {
             self.tau[i] += self.tau_e[i];
             if noisy {
-                let t = k as Real * self.settings.dt_s;
+                let t = k as Real * self.run.dt_s;
                 const FREQS: [Real; 4] = [1.3, 3.7, 7.1, 13.9];
                 let mut s = 0.0;
                 for (l, f) in FREQS.iter().enumerate() {
                     s += (f * t + self.noise_phases[l] + i as Real).sin();
                 }
-                self.tau[i] += self.settings.noise_amplitude * s;
+                self.tau[i] += self.config.noise_amplitude * s;
             }
         }
     }
@@ -502,7 +465,7 @@ impl AdpTracker {
     /// receive (τ(k − T̂2), saturated to the known limit).
     fn predict(&mut self, x: &[Real]) {
         let n = self.n;
-        let (t1, t2) = self.settings.delay_estimates;
+        let (t1, t2) = self.config.delay_estimates();
         self.states.push(x);
         self.commands.push(&self.tau);
         let x_del = self.states.delayed(t1);
@@ -510,7 +473,7 @@ impl AdpTracker {
         self.z[n..].copy_from_slice(x_del);
         let applied = self.commands.delayed(t2);
         for i in 0..n {
-            self.work[i] = match self.settings.torque_limit {
+            self.work[i] = match self.run.torque_limit {
                 Some(limit) => applied[i].clamp(-limit, limit),
                 None => applied[i],
             };
@@ -521,13 +484,13 @@ impl AdpTracker {
             let ch = &self.channels[i];
             ch.identifier.basis.eval(&self.z, &mut self.phi_d_prev[i]);
             let f_hat = ch.identifier.output(&self.phi_d_prev[i]);
-            let base = if self.settings.identifier_increment {
+            let base = if self.config.identifier_increment {
                 x[i]
             } else {
                 0.0
             };
             self.prediction[i] = base + self.target[i] + f_hat + self.dhat[i]
-                - self.settings.identifier_gain * self.ident_error[i];
+                - self.config.identifier_gain * self.ident_error[i];
         }
     }
 
