@@ -138,6 +138,7 @@ fn every_key_of_the_disturbance_observer_is_documented() {
 #[test]
 fn the_generated_key_tables_are_those_of_the_declarations() {
     use tdadp::config::{Setting, key_table};
+    use tdadp::control::adp_regulator::AdpRegulatorConfig;
     use tdadp::control::adp_tracker::TrackerConfig;
     use tdadp::control::{lqi::LqiConfig, pid::PidConfig, smith_pi::SmithPiConfig};
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/scenario.md");
@@ -147,6 +148,7 @@ fn the_generated_key_tables_are_those_of_the_declarations() {
         ("smith-pi", SmithPiConfig::key_rows("")),
         ("lqi", LqiConfig::key_rows("")),
         ("adp-tracker", TrackerConfig::key_rows("")),
+        ("adp-regulator", AdpRegulatorConfig::key_rows("")),
     ];
     let mut fresh = doc.clone();
     for (name, rows) in &tables {
