@@ -29,7 +29,7 @@ use super::{ControllerSource, RunOptions, RunSummary, fnv1a};
 use crate::config::{parse_table, truncated};
 use crate::error::ConfigError;
 use crate::scenario::{CheckedScenario, Scenario};
-use crate::sim::{Termination, Trajectory};
+use crate::sim::Trajectory;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
@@ -38,26 +38,13 @@ use toml::{Table, Value};
 /// The most runs a sweep may have (each is checked before the first one starts).
 pub const MAX_RUNS: usize = 1_000_000;
 
-/// One axis of a sweep.
-#[derive(Debug, Clone, PartialEq)]
-enum Axis {
-    /// One key over a list of values.
-    Grid(Vec<Value>),
-    /// One key, a uniform random draw in [lo, hi] per run.
-    Uniform(f64, f64),
-    /// Several keys that vary together, one list of values each (equal lengths).
-    Zip(Vec<Vec<Value>>),
-}
+mod axes;
+mod results;
 
-impl Axis {
-    fn len(&self) -> usize {
-        match self {
-            Axis::Grid(v) => v.len(),
-            Axis::Uniform(..) => 1,
-            Axis::Zip(v) => v.first().map_or(1, Vec::len),
-        }
-    }
-}
+pub use results::{aggregate, csv_quote, split_csv};
+
+use axes::{Axis, bad, collect_axes, collect_zips, read_controllers};
+use results::{metric_fields, value_text};
 
 /// A parsed sweep definition.
 #[derive(Debug, Clone)]
@@ -71,195 +58,6 @@ pub struct Sweep {
     sweep_seed: u64,
     trajectories: bool,
     fingerprint: String,
-}
-
-fn bad(key: &str, msg: impl std::fmt::Display) -> ConfigError {
-    ConfigError::Parse {
-        message: format!("sweep: `{}`: {msg}", truncated(key)),
-    }
-}
-
-/// A list of values, or a random draw / integer range given as a table.
-fn read_axis(key: &str, value: &Value) -> Result<Option<Axis>, ConfigError> {
-    Ok(Some(match value {
-        Value::Array(values) if !values.is_empty() => Axis::Grid(values.clone()),
-        Value::Array(_) => return Err(bad(key, "an empty list of values")),
-        Value::Table(t) if t.contains_key("uniform") || t.contains_key("range") => {
-            if t.len() != 1 {
-                return Err(bad(
-                    key,
-                    "exactly one of { uniform = [a, b] } or { range = [a, b] }",
-                ));
-            }
-            let name = if t.contains_key("uniform") {
-                "uniform"
-            } else {
-                "range"
-            };
-            let pair = t[name]
-                .as_array()
-                .filter(|a| a.len() == 2)
-                .ok_or_else(|| bad(key, format!("{name} = [low, high]")))?;
-            let num = |v: &Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
-            let (a, b) = match (num(&pair[0]), num(&pair[1])) {
-                (Some(a), Some(b))
-                    if a.is_finite() && b.is_finite() && a < b && (b - a).is_finite() =>
-                {
-                    (a, b)
-                }
-                _ => {
-                    return Err(bad(
-                        key,
-                        format!("{name} = [low, high] with finite low < high (and a finite span)"),
-                    ));
-                }
-            };
-            if name == "uniform" {
-                Axis::Uniform(a, b)
-            } else {
-                // Integers beyond 2^53 are not exact in the file's numbers (and beyond i64
-                // the range was cut to nothing: an empty sweep).
-                const EXACT: f64 = (1u64 << 53) as f64;
-                if a.fract() != 0.0
-                    || b.fract() != 0.0
-                    || b - a > 1e6
-                    || a.abs() > EXACT
-                    || b.abs() > EXACT
-                {
-                    return Err(bad(
-                        key,
-                        "range = [a, b] with integers a < b (b excluded) within ±2^53, at most 1e6 values",
-                    ));
-                }
-                Axis::Grid((a as i64..b as i64).map(Value::Integer).collect())
-            }
-        }
-        Value::Table(_) => return Ok(None),
-        other => {
-            return Err(bad(
-                key,
-                format!(
-                    "a list of values, {{ uniform = [a, b] }} or {{ range = [a, b] }}, not {}",
-                    other.type_str()
-                ),
-            ));
-        }
-    }))
-}
-
-/// Collects the axes of `[parameters]` (nested tables are dotted keys).
-fn collect_axes(
-    prefix: &str,
-    table: &Table,
-    out: &mut Vec<(Vec<String>, Axis)>,
-) -> Result<(), ConfigError> {
-    for (k, value) in table {
-        let key = crate::config::join(prefix, k);
-        match read_axis(&key, value)? {
-            Some(axis) => out.push((vec![key], axis)),
-            None => collect_axes(&key, value.as_table().expect("a table"), out)?,
-        }
-    }
-    Ok(())
-}
-
-/// The zipped axes of `[zip.NAME]` tables.
-fn collect_zips(table: &Table, out: &mut Vec<(Vec<String>, Axis)>) -> Result<(), ConfigError> {
-    for (name, group) in table {
-        let group = group.as_table().ok_or_else(|| {
-            bad(
-                &format!("zip.{name}"),
-                "a table of keys with lists of values",
-            )
-        })?;
-        let mut keys = Vec::new();
-        let mut lists = Vec::new();
-        for (k, values) in group {
-            let key = format!("zip.{name}.{k}");
-            match values {
-                Value::Array(v) if !v.is_empty() => {
-                    keys.push(k.clone());
-                    lists.push(v.clone());
-                }
-                _ => return Err(bad(&key, "a non-empty list of values")),
-            }
-        }
-        if lists.is_empty() {
-            return Err(bad(&format!("zip.{name}"), "at least one key"));
-        }
-        if lists.iter().any(|l| l.len() != lists[0].len()) {
-            return Err(bad(
-                &format!("zip.{name}"),
-                format!(
-                    "lists of equal length (the keys vary together), not {:?}",
-                    lists.iter().map(Vec::len).collect::<Vec<_>>()
-                ),
-            ));
-        }
-        out.push((keys, Axis::Zip(lists)));
-    }
-    Ok(())
-}
-
-/// The `[controllers]` of a sweep (name → the `[controller]` table of a preset or file), or the
-/// base scenario's own controller.
-fn read_controllers(
-    value: Option<Value>,
-    base: &Scenario,
-    load: &dyn Fn(&str) -> Result<Scenario, ConfigError>,
-) -> Result<Vec<(String, Value)>, ConfigError> {
-    let mut controllers = Vec::new();
-    match value {
-        Some(Value::Table(c)) => {
-            for (name, v) in c {
-                let source = v.as_str().ok_or_else(|| {
-                    bad(
-                        &format!("controllers.{name}"),
-                        "a preset name or scenario file",
-                    )
-                })?;
-                let table = load(source)?.to_table();
-                controllers.push((name, table["controller"].clone()));
-            }
-        }
-        None => {}
-        Some(_) => return Err(bad("controllers", "a table of name = preset or file")),
-    }
-    if controllers.is_empty() {
-        controllers.push((
-            base.controller.kind().to_string(),
-            base.to_table()["controller"].clone(),
-        ));
-    }
-    Ok(controllers)
-}
-
-/// A CSV field, quoted if it needs to be (newlines become spaces).
-pub fn csv_quote(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\"").replace(['\n', '\r'], " "))
-    } else {
-        s.to_string()
-    }
-}
-
-fn value_text(v: &Value) -> String {
-    match v {
-        Value::String(s) => csv_quote(s),
-        Value::Float(f) => format!("{f}"),
-        other => csv_quote(&other.to_string()),
-    }
-}
-
-/// The fields of a CSV line.
-pub fn split_csv(line: &str) -> Option<Vec<String>> {
-    let mut r = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .from_reader(line.as_bytes());
-    r.records()
-        .next()
-        .and_then(|x| x.ok())
-        .map(|rec| rec.iter().map(str::to_string).collect())
 }
 
 /// One run's row of `results.csv`.
@@ -599,76 +397,4 @@ impl Sweep {
         let per = total.div_ceil(shard.1.max(1));
         (shard.0 * per).min(total)..((shard.0 + 1) * per).min(total)
     }
-}
-
-fn metric_fields(s: &RunSummary) -> Vec<String> {
-    let f = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
-    let (status, step) = match &s.termination {
-        Termination::Completed { .. } => ("completed".to_string(), String::new()),
-        Termination::Diverged { step, signal, .. } => {
-            (csv_quote(&format!("diverged: {signal}")), step.to_string())
-        }
-    };
-    let mut out = vec![status, step, s.termination.steps_run().to_string()];
-    out.extend(s.tail_rms.iter().map(|x| f(*x)));
-    out.extend(s.tail_max.iter().map(|x| f(*x)));
-    out.extend(s.rms.iter().map(|x| f(Some(*x))));
-    out.extend(s.iae.iter().map(|x| f(Some(*x))));
-    out.push(format!("{}", s.peak_input));
-    out.push(format!("{}", s.rms_input));
-    out.push(crate::scenario::SCHEMA_VERSION.to_string());
-    out
-}
-
-/// Mean, median and worst of every tail metric and the peak input, per controller, as a
-/// markdown table.
-pub fn aggregate<'a>(header: &str, rows: impl Iterator<Item = &'a SweepRow>) -> String {
-    let cols = split_csv(header).unwrap_or_default();
-    let metric_cols: Vec<usize> = cols
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| c.starts_with("tail_") || *c == "peak_input")
-        .map(|(i, _)| i)
-        .collect();
-    let term = cols.iter().position(|c| c == "termination").unwrap_or(0);
-    let mut by: BTreeMap<String, (Vec<Vec<f64>>, usize, usize)> = BTreeMap::new();
-    for r in rows {
-        let fields = split_csv(&r.line).unwrap_or_default();
-        let entry = by
-            .entry(fields.get(1).cloned().unwrap_or_default())
-            .or_insert_with(|| (vec![Vec::new(); metric_cols.len()], 0, 0));
-        entry.2 += 1;
-        if fields.get(term).is_some_and(|t| t != "completed") {
-            entry.1 += 1;
-            continue;
-        }
-        for (j, c) in metric_cols.iter().enumerate() {
-            if let Some(v) = fields.get(*c).and_then(|s| s.parse::<f64>().ok()) {
-                entry.0[j].push(v);
-            }
-        }
-    }
-    let mut out = String::from(
-        "| controller | metric | mean | median | worst | runs | not completed |\n|---|---|---|---|---|---|---|\n",
-    );
-    for (name, (vals, failed, runs)) in &by {
-        for (j, c) in metric_cols.iter().enumerate() {
-            let mut v = vals[j].clone();
-            v.sort_by(f64::total_cmp);
-            let (mean, median, worst) = if v.is_empty() {
-                ("–".into(), "–".into(), "–".into())
-            } else {
-                (
-                    format!("{:.3e}", v.iter().sum::<f64>() / v.len() as f64),
-                    format!("{:.3e}", v[v.len() / 2]),
-                    format!("{:.3e}", v[v.len() - 1]),
-                )
-            };
-            out.push_str(&format!(
-                "| {name} | {} | {mean} | {median} | {worst} | {runs} | {failed} |\n",
-                cols[*c]
-            ));
-        }
-    }
-    out
 }
