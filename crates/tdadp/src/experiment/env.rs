@@ -42,16 +42,26 @@
 //! that diverges ends the episode (`terminated`) with the cost at the divergence bounds.
 
 use crate::Real;
-use crate::control::adp_tracker::TrackerConfig;
 use crate::control::{Built, Controller, Observation};
 use crate::error::ConfigError;
-use crate::reference::Reference;
 use crate::scenario::CheckedScenario;
 use crate::seed::stream_seed;
 use crate::sim::{RunResult, Simulation, Termination};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use toml::Value;
+
+mod history;
+mod observation;
+mod policy;
+mod reward;
+
+pub use observation::{MEASUREMENT_BOUND, ObservationLayout};
+pub use policy::BuiltinPolicy;
+pub use reward::StageWeights;
+
+use history::History;
+use observation::layout;
 
 /// The seed stream of an environment's episode seeds (after a seeded reset).
 const EPISODES: u64 = 0xE0;
@@ -89,57 +99,6 @@ pub struct EnvOptions {
     pub draws: Vec<ScenarioDraw>,
 }
 
-/// Names and bounds of the observation's components (see the module docs).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ObservationLayout {
-    /// One name per component.
-    pub names: Vec<String>,
-    /// Lower bounds.
-    pub low: Vec<Real>,
-    /// Upper bounds.
-    pub high: Vec<Real>,
-    /// n.
-    pub state_dim: usize,
-    /// m.
-    pub input_dim: usize,
-    /// q, the declared measurements.
-    pub measurement_dim: usize,
-    /// D, the commands in flight.
-    pub in_flight: usize,
-}
-
-impl ObservationLayout {
-    /// The number of components.
-    pub fn len(&self) -> usize {
-        self.names.len()
-    }
-
-    /// Whether there are none (never for a scenario).
-    pub fn is_empty(&self) -> bool {
-        self.names.is_empty()
-    }
-
-    /// Offset of the measured state.
-    pub fn state_offset(&self) -> usize {
-        1
-    }
-
-    /// Offset of the declared measurements.
-    pub fn measurement_offset(&self) -> usize {
-        1 + self.state_dim
-    }
-
-    /// Offset of ξ_d(k) (the four reference blocks follow each other).
-    pub fn reference_offset(&self) -> usize {
-        1 + self.state_dim + self.measurement_dim
-    }
-
-    /// Offset of τ(k − 1) (the commands in flight).
-    pub fn in_flight_offset(&self) -> usize {
-        self.reference_offset() + 4 * self.state_dim
-    }
-}
-
 /// What one step gave.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutcome {
@@ -149,97 +108,6 @@ pub struct StepOutcome {
     pub terminated: bool,
     /// The scenario's steps are done.
     pub truncated: bool,
-}
-
-/// The stage cost's weights (diagonals), per state and per input.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StageWeights {
-    /// p1, p2, p3 per state channel.
-    pub state: [Vec<Real>; 3],
-    /// s1, s2, s3 per input channel.
-    pub input: [Vec<Real>; 3],
-}
-
-impl StageWeights {
-    /// The scenario's tracker weights where they fit the plant, else the tracker's defaults
-    /// for every channel.
-    fn of(checked: &CheckedScenario) -> Self {
-        let s = checked.scenario();
-        let (n, m) = s.plant.dims();
-        let defaults = TrackerConfig::default();
-        let tracker = s.controller.as_any().downcast_ref::<TrackerConfig>();
-        let pick = |own: Option<&Vec<Real>>, default: &[Real], len: usize| -> Vec<Real> {
-            match own {
-                Some(v) if v.len() == len => v.clone(),
-                _ => vec![default[0]; len],
-            }
-        };
-        StageWeights {
-            state: [
-                pick(tracker.map(|t| &t.p1), &defaults.p1, n),
-                pick(tracker.map(|t| &t.p2), &defaults.p2, n),
-                pick(tracker.map(|t| &t.p3), &defaults.p3, n),
-            ],
-            input: [
-                pick(tracker.map(|t| &t.s1), &defaults.s1, m),
-                pick(tracker.map(|t| &t.s2), &defaults.s2, m),
-                pick(tracker.map(|t| &t.s3), &defaults.s3, m),
-            ],
-        }
-    }
-
-    /// r(k) of eq. (20) without the resistance term.
-    pub fn cost(&self, e: &[Real], e_del: &[Real], u: &[Real], u_del: &[Real]) -> Real {
-        let [p1, p2, p3] = &self.state;
-        let [s1, s2, s3] = &self.input;
-        let mut r = 0.0;
-        for i in 0..e.len() {
-            r += p1[i] * e[i] * e[i] + 2.0 * p2[i] * e[i] * e_del[i] + p3[i] * e_del[i] * e_del[i];
-        }
-        for j in 0..u.len() {
-            r += s1[j] * u[j] * u[j] + 2.0 * s2[j] * u[j] * u_del[j] + s3[j] * u_del[j] * u_del[j];
-        }
-        r
-    }
-}
-
-/// A fixed-size history of vectors, the most recent first (no allocation after `new`).
-#[derive(Debug, Clone)]
-struct History {
-    dim: usize,
-    len: usize,
-    head: usize,
-    data: Vec<Real>,
-}
-
-impl History {
-    fn new(dim: usize, len: usize) -> Self {
-        History {
-            dim,
-            len: len.max(1),
-            head: 0,
-            data: vec![0.0; dim * len.max(1)],
-        }
-    }
-
-    fn fill(&mut self, v: &[Real]) {
-        for row in self.data.chunks_mut(self.dim.max(1)) {
-            row[..self.dim].copy_from_slice(v);
-        }
-        self.head = 0;
-    }
-
-    fn push(&mut self, v: &[Real]) {
-        self.head = (self.head + self.len - 1) % self.len;
-        let at = self.head * self.dim;
-        self.data[at..at + self.dim].copy_from_slice(v);
-    }
-
-    /// The vector pushed `lag` pushes ago (0: the last one).
-    fn get(&self, lag: usize) -> &[Real] {
-        let at = ((self.head + lag) % self.len) * self.dim;
-        &self.data[at..at + self.dim]
-    }
 }
 
 /// The controller of an environment's simulation: the agent gives every command.
@@ -623,50 +491,6 @@ impl Env {
     }
 }
 
-/// The observation's names and bounds (see the module docs).
-fn layout(
-    spec: &EnvSpec,
-    measurement_names: &[String],
-    state_bound: Real,
-    command_bound: Real,
-    in_flight: usize,
-) -> ObservationLayout {
-    let (n, m) = (spec.state_dim, spec.input_dim);
-    let mut names = vec!["t_s".to_string()];
-    let mut low = vec![0.0];
-    let mut high = vec![spec.steps as Real * spec.dt_s];
-    let mut block = |prefix: &str, bound: Real, names_of: &[String]| {
-        for s in names_of {
-            names.push(format!("{prefix}{s}"));
-            low.push(-bound);
-            high.push(bound);
-        }
-    };
-    block("y_", state_bound, &spec.state_names);
-    // Declared measurements (wheel angles) grow without bound in principle; a finite box keeps
-    // the space well defined.
-    block("", MEASUREMENT_BOUND, measurement_names);
-    for prefix in ["ref_", "ref_next_", "ref_preview_", "ref_preview_next_"] {
-        block(prefix, state_bound, &spec.state_names);
-    }
-    for j in 1..=in_flight {
-        let lagged: Vec<String> = (1..=m).map(|i| format!("tau{i}_lag{j}")).collect();
-        block("", command_bound, &lagged);
-    }
-    ObservationLayout {
-        names,
-        low,
-        high,
-        state_dim: n,
-        input_dim: m,
-        measurement_dim: measurement_names.len(),
-        in_flight,
-    }
-}
-
-/// The bound declared for the plant's extra measurements in the observation box.
-pub const MEASUREMENT_BOUND: Real = 1e9;
-
 /// A draw's distribution must be one that can be sampled.
 fn check_draw(d: &ScenarioDraw) -> Result<(), ConfigError> {
     let ok = match &d.distribution {
@@ -682,111 +506,5 @@ fn check_draw(d: &ScenarioDraw) -> Result<(), ConfigError> {
             format!("{:?}", d.distribution),
             "a uniform range with finite low ≤ high, an integer range low ≤ high, or a non-empty list of values",
         ))
-    }
-}
-
-/// A built-in controller as a policy on an [`Env`]: the scenario's own `[controller]` (or
-/// another given as a table), built from the same context and seed as in [`super::run`], fed
-/// from the observation. Driven step by step it gives the bits of [`super::run`].
-pub struct BuiltinPolicy {
-    scenario: CheckedScenario,
-    controller: Box<dyn Controller>,
-    reference: Box<dyn Reference>,
-    layout: ObservationLayout,
-    dt_s: Real,
-    last_step: Option<usize>,
-    seed: u64,
-}
-
-impl BuiltinPolicy {
-    /// The controller of `checked` (with its `[controller]` replaced by `controller`, a
-    /// `[controller]` table, if given), seeded with `seed` (None: the scenario's), for the
-    /// observations of `env`.
-    pub fn new(
-        env: &Env,
-        controller: Option<Value>,
-        seed: Option<u64>,
-    ) -> Result<Self, ConfigError> {
-        let base = env.scenario();
-        let scenario = match controller {
-            None => base.clone(),
-            Some(table) => base
-                .scenario()
-                .with_overrides(&[("controller".to_string(), table)])?
-                .check()?,
-        };
-        let seed = seed.unwrap_or(scenario.scenario().seed);
-        let mut policy = BuiltinPolicy {
-            controller: Box::new(External),
-            reference: scenario
-                .scenario()
-                .reference
-                .build(scenario.scenario().dt_s, env.spec().state_dim),
-            scenario,
-            layout: env.layout().clone(),
-            dt_s: env.spec().dt_s,
-            last_step: None,
-            seed,
-        };
-        policy.reset(Some(seed))?;
-        Ok(policy)
-    }
-
-    /// The controller's name.
-    pub fn name(&self) -> &str {
-        self.controller.name()
-    }
-
-    /// The controller (its weights, report).
-    pub fn controller(&self) -> &dyn Controller {
-        self.controller.as_ref()
-    }
-
-    /// A fresh controller for a new episode, seeded with `seed` (None: the last seed).
-    pub fn reset(&mut self, seed: Option<u64>) -> Result<(), ConfigError> {
-        if let Some(s) = seed {
-            self.seed = s;
-        }
-        let checked = self.scenario.with_seed(self.seed);
-        let built = checked.with_context(|ctx| checked.scenario().controller.build(ctx, None))?;
-        if built.resets.is_some() {
-            return Err(ConfigError::invalid(
-                "controller",
-                built.controller.name().to_string(),
-                "a controller without excitation resets (an environment's episode does not re-place the plant)",
-            ));
-        }
-        self.controller = built.controller;
-        self.last_step = None;
-        Ok(())
-    }
-
-    /// The command τ(k) for the observation `obs` of step k. A step 0 after later steps starts
-    /// a fresh controller (a new episode, same seed). Allocates nothing (except that fresh
-    /// start).
-    pub fn act(&mut self, obs: &[Real], command: &mut [Real]) -> Result<(), ConfigError> {
-        let l = &self.layout;
-        if obs.len() != l.len() || command.len() != l.input_dim {
-            return Err(ConfigError::invalid(
-                "observation",
-                format!("{} components", obs.len()),
-                format!("{} components, of this policy's environment", l.len()),
-            ));
-        }
-        let step = (obs[0] / self.dt_s).round().max(0.0) as usize;
-        if step == 0 && self.last_step.is_some_and(|s| s > 0) {
-            self.reset(None)?;
-        }
-        self.last_step = Some(step);
-        let l = &self.layout;
-        let o = Observation {
-            step,
-            state: &obs[l.state_offset()..l.state_offset() + l.state_dim],
-            measurements: &obs[l.measurement_offset()..l.measurement_offset() + l.measurement_dim],
-            reference: self.reference.as_ref(),
-            new_episode: false,
-        };
-        self.controller.control(&o, command);
-        Ok(())
     }
 }
