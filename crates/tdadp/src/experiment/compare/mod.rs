@@ -34,19 +34,25 @@
 //! uncertainty on every evaluation seed: the worst corner is a column of the table.
 
 mod catalogue;
+mod grid;
 pub mod margin;
+mod stat;
 mod table;
 
+pub use grid::OVERLAY_SEEDS;
+pub(crate) use grid::seed_independent;
+pub use stat::{Stat, student_t95};
 pub use table::{Ranked, Verdict};
 
+use grid::{evaluate, run_grid};
+
 use super::tuning::{self, Bench, Family, Protocol, SearchSpace, Tuned};
-use super::{ControllerSource, NoProgress, Progress, RunOptions, RunSummary};
+use super::{ControllerSource, NoProgress, Progress, RunSummary};
 use crate::Real;
 use crate::control::ModelKnowledge;
 use crate::error::ConfigError;
 use crate::scenario::{CheckedScenario, Scenario};
 use crate::sim::RunResult;
-use rayon::prelude::*;
 use serde::Serialize;
 use toml::Value;
 
@@ -100,86 +106,6 @@ pub struct Skipped {
     pub name: String,
     /// Why.
     pub reason: String,
-}
-
-/// Mean, sample standard deviation and 95 % confidence interval of the finite values, and how
-/// many there were.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Stat {
-    /// Mean (None if no value was finite).
-    pub mean: Option<Real>,
-    /// Sample standard deviation (0 for one value).
-    pub std: Option<Real>,
-    /// Half-width of the 95 % confidence interval of the mean, t_{0.975, n−1} · std / √n
-    /// (Student's t; None for fewer than two values).
-    pub ci95: Option<Real>,
-    /// How many finite values.
-    pub n: usize,
-}
-
-/// t_{0.975, df}: the two-sided 95 % quantile of Student's t with `df` degrees of freedom
-/// (tabulated to df = 30, the Cornish–Fisher expansion beyond, within 1e-3 there).
-pub fn student_t95(df: usize) -> Real {
-    const TABLE: [Real; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    match df {
-        0 => Real::INFINITY,
-        1..=30 => TABLE[df - 1],
-        _ => {
-            let (z, n): (Real, Real) = (1.959_964, df as Real);
-            z + (z.powi(3) + z) / (4.0 * n)
-                + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * n * n)
-        }
-    }
-}
-
-impl Stat {
-    /// Of the values given (diverged runs give None and are left out).
-    pub fn of(values: impl Iterator<Item = Option<Real>>) -> Self {
-        let finite: Vec<Real> = values.flatten().filter(|x| x.is_finite()).collect();
-        if finite.is_empty() {
-            return Stat {
-                mean: None,
-                std: None,
-                ci95: None,
-                n: 0,
-            };
-        }
-        let n = finite.len() as Real;
-        let mean = finite.iter().sum::<Real>() / n;
-        let std = if finite.len() > 1 {
-            (finite.iter().map(|x| (x - mean).powi(2)).sum::<Real>() / (n - 1.0)).sqrt()
-        } else {
-            0.0
-        };
-        let ci95 = (finite.len() > 1).then(|| student_t95(finite.len() - 1) * std / n.sqrt());
-        Stat {
-            mean: Some(mean),
-            std: Some(std),
-            ci95,
-            n: finite.len(),
-        }
-    }
-
-    /// The 95 % interval [mean − ci, mean + ci] (a point for one value).
-    pub fn interval(&self) -> Option<(Real, Real)> {
-        let m = self.mean?;
-        let h = self.ci95.unwrap_or(0.0);
-        Some((m - h, m + h))
-    }
-
-    /// As the table prints it: `mean ± ci95` over several seeds, the value alone for one run,
-    /// `–` if none.
-    pub fn text(&self) -> String {
-        match (self.mean, self.ci95) {
-            (Some(m), Some(h)) => format!("{m:.2e} ± {h:.1e}"),
-            (Some(m), None) => format!("{m:.2e}"),
-            _ => "–".into(),
-        }
-    }
 }
 
 /// Finds a stored tuning by (name, fingerprint), e.g. one file of a tunings folder read on
@@ -598,183 +524,4 @@ fn placeholder(name: &str) -> Variant {
         knowledge: ModelKnowledge::Nominal,
         source: VariantSource::Overrides(Vec::new()),
     }
-}
-
-/// The evaluation seeds whose runs are recorded and kept for the overlay figures (the first
-/// ones): what a comparison holds in memory is then these recordings, each within
-/// [`crate::budget::RECORDING_BYTES`], and one row of metrics per other run, however many
-/// seeds.
-pub const OVERLAY_SEEDS: usize = 8;
-
-/// One finished run of a grid: (variant, condition, seed), its row of metrics, and the run
-/// itself if it is kept for the overlays.
-type GridRun = (usize, usize, usize, RunSummary, Option<RunResult>);
-
-/// Runs every variant on every seed under the scenario's own delays (condition 0, the first
-/// [`OVERLAY_SEEDS`] recorded and kept, if `own`) and under each of `corners` (condition
-/// c ≥ 1, not recorded); each run is reduced to its row as it finishes. Sorted by (variant,
-/// condition, seed). A (variant, condition) whose first two seeds give bit-identical runs has
-/// no randomness left: it runs once and is returned once.
-fn run_grid(
-    scenario: &Scenario,
-    variants: &[Variant],
-    seeds: &[u64],
-    corners: &[tuning::Condition],
-    own: bool,
-    options: &CompareOptions,
-    progress: &dyn Progress,
-) -> Result<Vec<GridRun>, ConfigError> {
-    // Job (variant, condition, seed); condition 0 is the scenario itself, c > 0 corner c − 1.
-    let from = usize::from(!own);
-    let pairs: Vec<(usize, usize)> = (0..variants.len())
-        .flat_map(|i| (from..=corners.len()).map(move |c| (i, c)))
-        .collect();
-    progress.start((pairs.len() * seeds.len()) as u64);
-    let run = |&(i, c, s): &(usize, usize, usize)| {
-        let keep = own && c == 0 && s < OVERLAY_SEEDS;
-        let out = run_one(scenario, &variants[i], corners, c, seeds[s], options, keep);
-        progress.advance(1);
-        out.map(|r| (RunSummary::of(&r), keep.then_some(r)))
-            .map_err(|e| e.in_variant(&variants[i].name))
-    };
-    let first = seeds.len().min(2);
-    let jobs: Vec<(usize, usize, usize)> = pairs
-        .iter()
-        .flat_map(|&(i, c)| (0..first).map(move |s| (i, c, s)))
-        .collect();
-    let mut results: Vec<GridRun> = Vec::with_capacity(jobs.len());
-    for (job, r) in jobs
-        .iter()
-        .zip(jobs.par_iter().map(run).collect::<Vec<_>>())
-    {
-        let (summary, kept) = r?;
-        results.push((job.0, job.1, job.2, summary, kept));
-    }
-    // The rest of the seeds, where the first two differ.
-    let mut rest = Vec::new();
-    for (p, &(i, c)) in pairs.iter().enumerate() {
-        let fixed = first == 2 && bit_identical(&results[2 * p].3, &results[2 * p + 1].3);
-        if fixed {
-            progress.advance((seeds.len() - first) as u64);
-            // One run, not two: the second is the same run again.
-            results[2 * p + 1].2 = usize::MAX;
-        } else {
-            rest.extend((first..seeds.len()).map(|s| (i, c, s)));
-        }
-    }
-    for (job, r) in rest
-        .iter()
-        .zip(rest.par_iter().map(run).collect::<Vec<_>>())
-    {
-        let (summary, kept) = r?;
-        results.push((job.0, job.1, job.2, summary, kept));
-    }
-    results.retain(|r| r.2 != usize::MAX);
-    results.sort_by_key(|r| (r.0, r.1, r.2));
-    Ok(results)
-}
-
-/// Whether two runs' summaries are bit-identical (every metric to the last bit).
-fn bit_identical(a: &RunSummary, b: &RunSummary) -> bool {
-    serde_json::to_string(a).ok() == serde_json::to_string(b).ok()
-}
-
-/// Whether `runs` (at least two) are all bit-identical: the runs of a condition that does not
-/// depend on the seed, which a table counts as one run.
-pub(crate) fn seed_independent(runs: &[RunSummary]) -> bool {
-    runs.len() >= 2 && runs.iter().all(|r| bit_identical(&runs[0], r))
-}
-
-/// Runs every variant on every seed (recorded) and at every declared condition (not
-/// recorded), [`run_grid`]: a run that does not depend on the seed counts as one run, not n.
-fn evaluate(
-    scenario: &Scenario,
-    variants: &[Variant],
-    seeds: &[u64],
-    corners: &[tuning::Condition],
-    options: &CompareOptions,
-    progress: &dyn Progress,
-) -> Result<Vec<VariantResult>, ConfigError> {
-    let results = run_grid(scenario, variants, seeds, corners, true, options, progress)?;
-    let lug_models = variants
-        .iter()
-        .map(|v| lug_model(scenario, v, seeds[0]))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut rows: Vec<VariantResult> = variants
-        .iter()
-        .zip(lug_models)
-        .map(|(v, lug_model)| VariantResult {
-            name: v.name.clone(),
-            family: v.family.clone(),
-            learning: v.learning.clone(),
-            knowledge: v.knowledge,
-            lug_model,
-            runs: Vec::with_capacity(seeds.len()),
-            corner_runs: vec![Vec::with_capacity(seeds.len()); corners.len()],
-            recorded: Vec::new(),
-        })
-        .collect();
-    for (i, c, _, summary, kept) in results {
-        if c == 0 {
-            rows[i].runs.push(summary);
-            rows[i].recorded.extend(kept);
-        } else {
-            rows[i].corner_runs[c - 1].push(summary);
-        }
-    }
-    Ok(rows)
-}
-
-/// The lug count `variant`'s controller settings declare (a caller's controller: none).
-fn lug_model(
-    scenario: &Scenario,
-    variant: &Variant,
-    seed: u64,
-) -> Result<Option<u32>, ConfigError> {
-    match &variant.source {
-        VariantSource::Overrides(o) => Ok(with(scenario, o, seed)
-            .map_err(|e| e.in_variant(&variant.name))?
-            .scenario()
-            .controller
-            .lug_model()),
-        VariantSource::Controller(_) => Ok(None),
-    }
-}
-
-/// One run of `variant`: under the scenario's delays (condition 0) or at corner
-/// `condition − 1`; recorded if `record`.
-fn run_one(
-    scenario: &Scenario,
-    variant: &Variant,
-    corners: &[tuning::Condition],
-    condition: usize,
-    seed: u64,
-    options: &CompareOptions,
-    record: bool,
-) -> Result<RunResult, ConfigError> {
-    super::cancel::check()?;
-    let mut o = match &variant.source {
-        VariantSource::Overrides(o) => o.clone(),
-        VariantSource::Controller(_) => Vec::new(),
-    };
-    let record_every = Value::Integer(options.record_every.max(1) as i64);
-    o.push(("output.record_every".into(), record_every));
-    if let Some(n) = options.steps {
-        o.push(("steps".into(), Value::Integer(n as i64)));
-    }
-    if condition > 0 {
-        let delay = Value::try_from(&corners[condition - 1].delay)
-            .expect("a delay configuration serializes to TOML");
-        o.push(("plant.delay".into(), delay));
-    }
-    let c = with(scenario, &o, seed)?;
-    let source = match &variant.source {
-        VariantSource::Overrides(_) => ControllerSource::Scenario,
-        VariantSource::Controller(source) => source.clone(),
-    };
-    let run_options = RunOptions {
-        record,
-        weights: None,
-    };
-    super::run(&c, &source, &run_options).map(|r| r.result)
 }
