@@ -250,7 +250,7 @@ impl AdpRegulatorConfig {
         })
     }
 
-    fn check_resistance(&self, n: usize, m: usize) -> Result<(), ConfigError> {
+    pub(super) fn check_resistance(&self, n: usize, m: usize) -> Result<(), ConfigError> {
         let Some(r) = &self.resistance else {
             return Ok(());
         };
@@ -287,7 +287,7 @@ impl AdpRegulatorConfig {
 
     /// The excitation settings together, the bases' choices and the initial critic's length
     /// (each key's own range is checked by its declaration).
-    fn check_learning(&self, n: usize) -> Result<(), ConfigError> {
+    pub(super) fn check_learning(&self, n: usize) -> Result<(), ConfigError> {
         use BasisChoice as B;
         if self.reset_every > 0 {
             positive("controller.reset_amplitude", self.reset_amplitude)?;

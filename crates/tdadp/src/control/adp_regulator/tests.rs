@@ -2,110 +2,142 @@
 //! cost eq. (20).
 
 use super::*;
-use crate::config::parse_override_value;
-use crate::scenario::{Scenario, presets};
+use crate::config::{Rule, Setting};
 
-/// The message of `tdadp check lq-check --set key=value` (the preset is the regulator's).
-fn error_with(overrides: &[(&str, &str)]) -> String {
-    let base = presets::find("lq-check").unwrap().text();
-    let overrides: Vec<_> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
-        .collect();
-    match Scenario::from_toml(&base, "test", &overrides).and_then(Scenario::check) {
-        Ok(_) => panic!("{overrides:?} was accepted"),
+/// Settings that pass every check on a 2-state, 1-input plant (the `lq-check` preset's).
+fn valid() -> AdpRegulatorConfig {
+    AdpRegulatorConfig {
+        q: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
+        r: vec![vec![1.0]],
+        initial_gain: vec![vec![0.5, 1.0]],
+        ..AdpRegulatorConfig::default()
+    }
+}
+
+fn range_error(change: impl Fn(&mut AdpRegulatorConfig)) -> String {
+    let mut c = valid();
+    change(&mut c);
+    match c.check_value("controller", Rule::ANY) {
+        Ok(()) => panic!("accepted: {c:?}"),
         Err(e) => e.to_string(),
     }
 }
 
-fn accepted(overrides: &[(&str, &str)]) -> bool {
-    let base = presets::find("lq-check").unwrap().text();
-    let overrides: Vec<_> = overrides
-        .iter()
-        .map(|(k, v)| (k.to_string(), parse_override_value(v)))
-        .collect();
-    Scenario::from_toml(&base, "test", &overrides)
-        .and_then(Scenario::check)
-        .is_ok()
-}
-
 #[test]
 fn declared_ranges_are_checked_with_the_declared_words() {
-    // (key, bad value, the words of the key's `Rule` in its declaration)
-    let cases = [
-        ("controller.critic_rate", "1.0", "a learning rate in (0, 1)"),
-        ("controller.action_rate", "0.0", "a learning rate in (0, 1)"),
+    assert!(valid().check_value("controller", Rule::ANY).is_ok());
+    type Change = fn(&mut AdpRegulatorConfig);
+    // (the change, the key it names, the words of the key's `Rule` in its declaration)
+    let cases: [(Change, &str, &str); 13] = [
         (
+            |c| c.critic_rate = 1.0,
+            "controller.critic_rate",
+            "a learning rate in (0, 1)",
+        ),
+        (
+            |c| c.action_rate = 0.0,
+            "controller.action_rate",
+            "a learning rate in (0, 1)",
+        ),
+        (
+            |c| c.actor_residual_gate = -0.5,
             "controller.actor_residual_gate",
-            "-0.5",
             "a finite number ≥ 0",
         ),
-        ("controller.window", "0", "an integer in 1 ..= 100000"),
         (
-            "controller.learning_period",
-            "100001",
+            |c| c.window = 0,
+            "controller.window",
             "an integer in 1 ..= 100000",
         ),
-        ("controller.rbf_count", "10001", "an integer in 1 ..= 10000"),
         (
+            |c| c.learning_period = 100_001,
+            "controller.learning_period",
+            "an integer in 1 ..= 100000",
+        ),
+        (
+            |c| c.rbf_count = 10_001,
+            "controller.rbf_count",
+            "an integer in 1 ..= 10000",
+        ),
+        (
+            |c| c.state_delay_estimate = 100_001,
             "controller.state_delay_estimate",
-            "100001",
             "≤ 100000 samples",
         ),
         (
+            |c| c.input_delay_estimate = 100_001,
             "controller.input_delay_estimate",
-            "100001",
             "≤ 100000 samples",
         ),
-        ("controller.noise_amplitude", "nan", "a finite number ≥ 0"),
-        ("controller.noise_decay_s", "0.0", "a finite number > 0"),
-        ("controller.rbf_width", "-1.0", "a finite number > 0"),
-        ("controller.rbf_box", "inf", "a finite number > 0"),
         (
-            "controller.resistance",
-            "{ q0 = [[1.0, 0.0], [0.0, 1.0]], rate = 1.5 }",
+            |c| c.noise_amplitude = Real::NAN,
+            "controller.noise_amplitude",
+            "a finite number ≥ 0",
+        ),
+        (
+            |c| c.noise_decay_s = Some(0.0),
+            "controller.noise_decay_s",
+            "a finite number > 0",
+        ),
+        (
+            |c| c.rbf_width = -1.0,
+            "controller.rbf_width",
+            "a finite number > 0",
+        ),
+        (
+            |c| c.rbf_box = Real::INFINITY,
+            "controller.rbf_box",
+            "a finite number > 0",
+        ),
+        (
+            |c| {
+                c.resistance = Some(ResistanceNetwork {
+                    q0: vec![vec![1.0, 0.0], vec![0.0, 1.0]],
+                    rate: 1.5,
+                    ..ResistanceNetwork::default()
+                })
+            },
+            "controller.resistance.rate",
             "a learning rate in (0, 1)",
         ),
     ];
-    for (key, value, words) in cases {
-        let msg = error_with(&[(key, value)]);
-        let named = if key == "controller.resistance" {
-            "controller.resistance.rate"
-        } else {
-            key
-        };
+    for (change, key, words) in cases {
+        let msg = range_error(change);
         assert!(
-            msg.contains(&format!("`{named}`")) && msg.contains(words),
-            "{key} = {value}: {msg}"
+            msg.contains(&format!("`{key}`")) && msg.contains(words),
+            "{key}: {msg}"
         );
     }
 }
 
 #[test]
 fn a_resistance_network_without_q0_is_refused_naming_q0() {
-    let msg = error_with(&[("controller.resistance", "{ rate = 0.1 }")]);
+    let mut c = valid();
+    c.resistance = Some(ResistanceNetwork::default());
+    let msg = c.check_resistance(2, 1).unwrap_err().to_string();
     assert!(
         msg.contains("`controller.resistance.q0`") && msg.contains("missing"),
         "{msg}"
     );
-    assert!(accepted(&[(
-        "controller.resistance",
-        "{ q0 = [[10.0, 0.0], [0.0, 10.0]] }"
-    )]));
+    c.resistance = Some(ResistanceNetwork {
+        q0: vec![vec![10.0, 0.0], vec![0.0, 10.0]],
+        ..ResistanceNetwork::default()
+    });
+    assert!(c.check_resistance(2, 1).is_ok());
 }
 
 #[test]
 fn the_reset_amplitude_is_checked_only_when_resets_happen() {
     // A rule across keys, kept as code: a = 0 draws nothing when there are no resets.
-    let msg = error_with(&[("controller.reset_amplitude", "0.0")]);
+    let mut c = valid();
+    c.reset_amplitude = 0.0;
+    let msg = c.check_learning(2).unwrap_err().to_string();
     assert!(
         msg.contains("`controller.reset_amplitude`") && msg.contains("> 0"),
         "{msg}"
     );
-    assert!(accepted(&[
-        ("controller.reset_amplitude", "0.0"),
-        ("controller.reset_every", "0"),
-    ]));
+    c.reset_every = 0;
+    assert!(c.check_learning(2).is_ok());
 }
 
 #[test]
