@@ -67,7 +67,7 @@ fn whole_runs_allocate_nothing_after_set_up() {
         }
     }
     // The ADP servo: learning; with sensor noise and the wheel's lug phase; with the LSTD
-    // critic, probing, linear and gain terms and two ripple harmonics; frozen.
+    // critic, probing, linear and gain terms and two ripple harmonics; frozen; the q law.
     for overrides in [
         vec![],
         vec![
@@ -88,6 +88,12 @@ fn whole_runs_allocate_nothing_after_set_up() {
             ("controller.ripple_harmonics", "2"),
         ],
         vec![("controller.learning", "false")],
+        // The Q-function critic law: windows close (evaluation, improvement, the guards)
+        // from step 2000 on, every 1192 steps.
+        vec![
+            ("controller.critic_law", "{ kind = \"q\" }"),
+            ("steps", "5000"),
+        ],
         // The wheel-angle Fourier basis with its doubles (21 orders, 85 features).
         vec![
             ("plant.soil.lug_phase", "\"wheel\""),

@@ -14,6 +14,7 @@ use crate::control::{
     read_settings,
 };
 use crate::error::{ConfigError, Warning};
+use crate::learning::q_function::QCriticSettings;
 use crate::plant::wmr::WmrModel;
 use crate::reference::RecentDesired;
 use serde::{Deserialize, Serialize};
@@ -124,6 +125,57 @@ impl Default for LstdCriticSettings {
     }
 }
 
+/// The Q-function critic law's settings (docs/servo.md §5b): the data-driven critic of
+/// `learning::q_function` on the measured error, its integral and the register of the
+/// feedback commands sent, its policy the servo's feedback.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QServoSettings {
+    /// σ_e, N·m: the white Gaussian probing added to each feedback torque while learning
+    /// (default 0.05; 0: none, and the critic learns only where the loop excites it).
+    pub probing_std_nm: Real,
+    /// D̄, samples: the declared upper bound of the input delay, the register's length
+    /// (default T̂2 + the identifier's delay uncertainty δ: 14 at the paper's T̂2 = 12; at
+    /// least T̂2, so that the design policy is expressible on the register).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input_delay_bound: Option<usize>,
+    /// N, transitions per policy evaluation (default twice the unknowns
+    /// dim z (dim z + 1) / 2 + 1: 1 192 at D̄ = 14).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub window: Option<usize>,
+    /// Apply the policy improvement K = H_uu⁻¹ H_us after each evaluation (default true;
+    /// false: the frozen twin that probes and evaluates the design policy but never changes
+    /// it).
+    pub improve: bool,
+    /// The critic learns and probes over this first fraction of the run, then its last gain
+    /// is kept (default 0.5: the tail, the last quarter, is free of probing).
+    pub learn_fraction: Real,
+    /// The trust region: an improved gain that moves by more than this fraction
+    /// ‖K_new − K‖_F / ‖K‖_F is rejected (default 0.25; `inf`: no limit).
+    pub max_gain_change: Real,
+    /// The measured-cost guard: a window under a newly improved gain whose mean stage cost
+    /// exceeds (1 + this) × the window before restores the old gain and stops improvement
+    /// (default 0.5; `inf`: no guard).
+    pub cost_guard: Real,
+    /// A scaled error or command beyond this magnitude is divergence (default 1e8).
+    pub divergence_bound: Real,
+}
+
+impl Default for QServoSettings {
+    fn default() -> Self {
+        QServoSettings {
+            probing_std_nm: 0.05,
+            input_delay_bound: None,
+            window: None,
+            improve: true,
+            learn_fraction: 0.5,
+            max_gain_change: 0.25,
+            cost_guard: 0.5,
+            divergence_bound: 1e8,
+        }
+    }
+}
+
 kinded! {
     /// How the critic evaluates the policy (`critic_law`).
     pub enum ServoCriticLaw {
@@ -132,6 +184,10 @@ kinded! {
         "model" => Model(ModelCriticSettings),
         /// LSTD on measured transitions (needs probing; measured biased under delay errors).
         "lstd" => Lstd(LstdCriticSettings),
+        /// The Q-function of the feedback over the measured error, its integral and the
+        /// register of the commands sent, from measured transitions only; the feedback is
+        /// its policy (docs/servo.md §5b).
+        "q" => Q(QServoSettings),
     }
 }
 
@@ -521,6 +577,52 @@ impl ServoConfig {
                 positive("controller.critic_law.ridge", l.ridge)?;
                 count("controller.critic_law.period", l.period, 100_000)?;
             }
+            ServoCriticLaw::Q(q) => {
+                non_negative("controller.critic_law.probing_std_nm", q.probing_std_nm)?;
+                // `inf` switches either off; NaN and non-positive values are errors.
+                if q.max_gain_change.is_nan() || q.max_gain_change <= 0.0 {
+                    return Err(ConfigError::invalid(
+                        "controller.critic_law.max_gain_change",
+                        q.max_gain_change,
+                        "a fraction > 0, or inf (no trust region)",
+                    ));
+                }
+                if q.cost_guard.is_nan() || q.cost_guard < 0.0 {
+                    return Err(ConfigError::invalid(
+                        "controller.critic_law.cost_guard",
+                        q.cost_guard,
+                        "a relative rise ≥ 0, or inf (no guard)",
+                    ));
+                }
+                if !(0.0..=1.0).contains(&q.learn_fraction) {
+                    return Err(ConfigError::invalid(
+                        "controller.critic_law.learn_fraction",
+                        q.learn_fraction,
+                        "a fraction in [0, 1]",
+                    ));
+                }
+                let d_bar = self.q_delay_bound(q);
+                if d_bar < self.input_delay_estimate {
+                    return Err(ConfigError::invalid(
+                        "controller.critic_law.input_delay_bound",
+                        d_bar,
+                        format!(
+                            "at least input_delay_estimate = {} (the design policy acts on the \
+                             commands of the last T̂2 steps)",
+                            self.input_delay_estimate
+                        ),
+                    ));
+                }
+                if self.initial_weights.is_some() {
+                    return Err(ConfigError::invalid(
+                        "controller.initial_weights",
+                        self.initial_weights.as_deref().unwrap_or_default(),
+                        "no initial weights with critic_law = \"q\" (it starts from the design)",
+                    ));
+                }
+                self.q_critic_settings(q, &[1.0; 4], 1.0)
+                    .check("controller.critic_law")?;
+            }
         }
         if let Probing::Gaussian(g) = &self.probing {
             non_negative("controller.probing.std_nm", g.std_nm)?;
@@ -539,6 +641,80 @@ impl ServoConfig {
             positive("controller.error_filter.process_std", f.process_std)?;
         }
         Ok(())
+    }
+
+    /// D̄ of the q law: its setting, or T̂2 + δ (δ the identifier's delay uncertainty).
+    fn q_delay_bound(&self, q: &QServoSettings) -> usize {
+        q.input_delay_bound.unwrap_or_else(|| {
+            self.input_delay_estimate + self.observer_config().delay_uncertainty()
+        })
+    }
+
+    /// The Q-function critic's settings of the q law, in its scaled coordinates: the stage
+    /// weights `state_weights` on the scaled [e; σ] and `torque_weight` r on the command.
+    pub(super) fn q_critic_settings(
+        &self,
+        q: &QServoSettings,
+        state_weights: &[Real; 4],
+        torque_weight: Real,
+    ) -> QCriticSettings {
+        QCriticSettings {
+            state_weights: state_weights.to_vec(),
+            input_weights: vec![torque_weight; 2],
+            input_delay_bound: self.q_delay_bound(q),
+            state_history: 0,
+            window: q.window,
+            // The critic's commands are in units of σ_e (1 without probing).
+            probing_std: if q.probing_std_nm > 0.0 { 1.0 } else { 0.0 },
+            improve: q.improve,
+            max_gain_change: q.max_gain_change.is_finite().then_some(q.max_gain_change),
+            cost_guard: q.cost_guard.is_finite().then_some(q.cost_guard),
+            divergence_bound: q.divergence_bound,
+        }
+    }
+
+    /// The q law, started from the design gain's exact equivalent on the register (the
+    /// actor's start, `actor_scale` included), its stage weights the servo's cost.
+    #[allow(clippy::too_many_arguments)]
+    fn q_law(
+        &self,
+        q: &QServoSettings,
+        settings: &ServoSettings,
+        design: &ServoDesign,
+        model: &NominalWmr,
+        scale: &[Real; 4],
+        ctx: &ControllerContext<'_>,
+        seed: u64,
+    ) -> Result<super::q_law::QLaw, ConfigError> {
+        let d_bar = self.q_delay_bound(q);
+        let l = self.lqi();
+        let k = design.k.map(|row| row.map(|v| l.actor_scale * v));
+        let raw = super::q_law::design_gain_on_register(
+            design,
+            &model.g,
+            ctx.dt_s,
+            settings.d,
+            d_bar,
+            settings.delay_compensation,
+            &k,
+        );
+        // q̄_i / scale_i² on the scaled [e; σ]: the servo's cost over σ_e² (module docs).
+        let weights = [0, 1, 2, 3].map(|i| design.q_bar[i] / (scale[i] * scale[i]));
+        let critic = self.q_critic_settings(q, &weights, design.r);
+        let steps = ctx.steps as Real;
+        super::q_law::QLaw::new(
+            &critic,
+            &raw,
+            *scale,
+            q.probing_std_nm,
+            settings.learn_critic,
+            // From the actor's start: the policy changes only after the start-up transient.
+            (
+                settings.critic_start_step.max(settings.actor_start_step),
+                (q.learn_fraction * steps) as usize,
+            ),
+            crate::seed::stream_seed(seed, 23),
+        )
     }
 
     /// The nominal model as the servo uses it (f̂ and g, or g alone).
@@ -652,6 +828,18 @@ impl ServoConfig {
                         l.ridge,
                     )
                 }
+                ServoCriticLaw::Q(_) => {
+                    let m = ModelCriticSettings::default();
+                    (
+                        CriticChoice::Q,
+                        0,
+                        false,
+                        1,
+                        m.initial_covariance,
+                        m.forgetting,
+                        LstdCriticSettings::default().ridge,
+                    )
+                }
             };
         let (error_filter, process_std, integrate_filtered) = match &self.error_filter {
             ErrorFilter::Kalman(f) => (true, f.process_std, f.integrate_filtered),
@@ -755,7 +943,14 @@ impl ServoConfig {
         };
         let p0 = settings.critic_initial_covariance;
         let (d, t1) = (settings.d, settings.t1);
+        let q_law = match &self.critic_law {
+            ServoCriticLaw::Q(q) => {
+                Some(self.q_law(q, &settings, &design, &model, &scale, ctx, seed)?)
+            }
+            _ => None,
+        };
         let mut servo = AdpServo {
+            q_law,
             lstd: LstdCritic::new(w0, settings.critic_ridge),
             model_critic: ModelCritic::new(
                 w0,
@@ -864,5 +1059,6 @@ plain_setting!(
     KalmanErrorFilter,
     LqiStart,
     LstdCriticSettings,
-    ModelCriticSettings
+    ModelCriticSettings,
+    QServoSettings
 );

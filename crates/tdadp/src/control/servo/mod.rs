@@ -37,11 +37,12 @@
 pub mod config;
 pub mod design;
 pub mod learning;
+mod q_law;
 mod report;
 
 pub use config::{
     ErrorFilter, GaussianProbing, InitialPolicy, KIND, KalmanErrorFilter, LqiStart,
-    LstdCriticSettings, ModelCriticSettings, Probing, ServoConfig, ServoCriticLaw,
+    LstdCriticSettings, ModelCriticSettings, Probing, QServoSettings, ServoConfig, ServoCriticLaw,
 };
 
 use super::diagnostics as names;
@@ -59,6 +60,8 @@ enum CriticChoice {
     Model,
     /// LSTD on measured transitions.
     Lstd,
+    /// The Q-function critic over the register: its policy is the feedback.
+    Q,
 }
 
 /// The settings the controller reads every step, resolved from [`ServoConfig`].
@@ -219,6 +222,8 @@ pub struct AdpServo {
     observer: DisturbanceObserver,
     lstd: LstdCritic,
     model_critic: ModelCritic,
+    /// The Q-function critic law (with `critic_law = { kind = "q" }`).
+    q_law: Option<q_law::QLaw>,
     /// The critic's weights at the start (the design, or what a warm start loaded).
     critic_start: [Real; CRITIC_LEN],
     /// The Riccati value of the nominal reduced model, as critic weights.
@@ -245,7 +250,7 @@ impl AdpServo {
     /// The active critic's weights (scaled coordinates).
     fn critic_weights(&self) -> &[Real; CRITIC_LEN] {
         match self.settings.critic_law {
-            CriticChoice::Model => &self.model_critic.w,
+            CriticChoice::Model | CriticChoice::Q => &self.model_critic.w,
             CriticChoice::Lstd => &self.lstd.w,
         }
     }
@@ -584,7 +589,10 @@ impl AdpServo {
 
     /// Step 6: feedback, probing, saturation; what the register keeps (anti-windup).
     fn feedback(&mut self, k: usize, s_tilde: &[Real; 4], tau_ff: [Real; 2]) -> Command {
-        let u = self.actor.act(s_tilde);
+        let u = match &mut self.q_law {
+            Some(q) => q.feedback(k, self.state.e_filt, self.state.sigma),
+            None => self.actor.act(s_tilde),
+        };
         let s = &self.settings;
         if k < s.probe_until && s.probing_std > 0.0 {
             if k.is_multiple_of(s.hold) {
@@ -757,7 +765,7 @@ impl Controller for AdpServo {
         match self.settings.critic_law {
             CriticChoice::Model => self.learn_model(k, &s_tilde),
             CriticChoice::Lstd if self.observer.has_previous() => self.learn_lstd(k, &s_tilde),
-            CriticChoice::Lstd => {}
+            CriticChoice::Lstd | CriticChoice::Q => {}
         }
         self.refresh_exports();
         let (tau_ff, w_ff) = self.feedforward(obs, phase);
@@ -772,6 +780,12 @@ impl Controller for AdpServo {
             w_ff,
         };
         self.bookkeep(&sample, &cmd);
+        if let Some(q) = &mut self.q_law {
+            q.record_applied(cmd.u_reg);
+            if k == self.log.tail_start {
+                q.snapshot_tail();
+            }
+        }
         command[0] = cmd.tau[0];
         command[1] = cmd.tau[1];
     }
@@ -797,8 +811,16 @@ impl Controller for AdpServo {
 
     fn diagnostics(&self, out: &mut [Real]) {
         let norm = |w: &[Real]| w.iter().map(|x| x * x).sum::<Real>().sqrt();
-        out[0] = norm(self.critic_weights());
-        out[1] = norm(self.actor.k.as_flattened());
+        match &self.q_law {
+            Some(q) => {
+                out[0] = norm(q.critic.q_matrix().as_slice());
+                out[1] = norm(q.critic.gain().as_slice());
+            }
+            None => {
+                out[0] = norm(self.critic_weights());
+                out[1] = norm(self.actor.k.as_flattened());
+            }
+        }
         let id = self.observer.layout.identifier_len();
         for c in 0..2 {
             out[2 + c] = norm(&self.observer.filters[c].theta[..id]);

@@ -273,6 +273,45 @@ impl AdpServo {
         })
     }
 
+    /// The q law's report: the learned gain (raw units: N·m per m/s, rad/s, m, rad and per
+    /// N·m of the register), its start, its relative change from the start and over the
+    /// tail, the windows evaluated and rejected, the probing's cost and the divergence.
+    fn q_report(&self) -> Option<Value> {
+        let q = self.q_law.as_ref()?;
+        let c = &q.critic;
+        let rel = |a: &nalgebra::DMatrix<Real>, b: &nalgebra::DMatrix<Real>| {
+            let n = b.norm();
+            (n > 0.0).then(|| (a - b).norm() / n)
+        };
+        let rows = |m: &nalgebra::DMatrix<Real>| -> Vec<Vec<Real>> {
+            (0..m.nrows())
+                .map(|i| m.row(i).iter().copied().collect())
+                .collect()
+        };
+        let (rejections, last) = c.rejections();
+        let sigma2 = q.u_unit * q.u_unit;
+        Some(json!({
+            "input_delay_bound": c.settings().input_delay_bound,
+            "window": c.window(),
+            "improve": c.settings().improve,
+            "learning_steps": [q.learn_from, q.learn_until],
+            "probing_std_nm": if c.settings().probing_std > 0.0 { q.u_unit } else { 0.0 },
+            "gain": rows(&q.raw_gain(c.gain())),
+            "initial_gain": rows(&q.raw_gain(&q.initial_gain)),
+            "gain_change_from_initial": rel(c.gain(), &q.initial_gain),
+            "gain_change_tail": q.tail_gain_taken.then(|| rel(c.gain(), &q.tail_gain)).flatten(),
+            "evaluations": c.evaluations(),
+            "rejections": rejections,
+            "last_rejection": last.map(|r| format!("{r:?}")),
+            "cost_guard_stopped": c.guard_stopped(),
+            "pivot_ratio": c.pivot_ratio(),
+            // λ and σ_e² tr(H_uu) are in the critic's cost units (the servo's over σ_e²).
+            "average_cost": c.average_cost() * sigma2,
+            "probing_cost_per_step": c.probing_cost() * sigma2,
+            "divergence": q.divergence.map(|d| d.to_string()),
+        }))
+    }
+
     /// The end-of-run report (`controller_report` of `summary.json`).
     pub(super) fn report_map(&self) -> ControllerReport {
         let per_unit = self.ripple_per_unit_lug_term();
@@ -286,13 +325,16 @@ impl AdpServo {
                 "lug_ripple_estimate_per_side": estimate,
             })
         });
-        let report = json!({
+        let mut report = json!({
             "design": self.design_report(),
             "learning": self.learning_report(),
             "critic_test": self.critic_test(),
             "relative_change_tail": self.settling(),
             "ripple": ripple,
         });
+        if let (Some(q), Value::Object(map)) = (self.q_report(), &mut report) {
+            map.insert("q_critic".into(), q);
+        }
         match report {
             Value::Object(map) => ControllerReport(map),
             _ => ControllerReport::default(),

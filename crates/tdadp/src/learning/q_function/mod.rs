@@ -83,6 +83,11 @@ pub enum Rejection {
     IndefiniteActionBlock,
     /// The solve gave a non-finite H or gain.
     NotFinite,
+    /// The improved gain moved further than [`QCriticSettings::max_gain_change`].
+    StepTooLarge,
+    /// The window under a newly improved gain cost more than the guard allows
+    /// ([`QCriticSettings::cost_guard`]): the old gain was restored, improvement stopped.
+    CostIncreased,
 }
 
 /// The Q-function critic and its policy (see the module documentation).
@@ -118,7 +123,9 @@ pub struct QCritic {
     s_now: DVector<Real>,
     s_prev: DVector<Real>,
     z_next: DVector<Real>,
-    /// The command u(k) and the stage cost c(k) of the step, for the next transition.
+    /// The measured y(k), the command u(k) and the stage cost c(k) of the step, for the
+    /// next transition.
+    y_now: Vec<Real>,
     u_now: DVector<Real>,
     cost_prev: Real,
     have_prev: bool,
@@ -132,6 +139,16 @@ pub struct QCritic {
     last_rejection: Option<Rejection>,
     /// The last solve's smallest pivot over its largest.
     pivot_ratio: Real,
+    /// Whether the critic learns and probes (see [`QCritic::set_learning`]).
+    learning: bool,
+    /// The window's summed stage cost; the mean of the window before the last
+    /// improvement; the gain before it; whether the last window closed with an improvement;
+    /// whether the cost guard stopped improvement.
+    window_cost: Real,
+    cost_before_improvement: Real,
+    previous_gain: DMatrix<Real>,
+    just_improved: bool,
+    guard_stopped: bool,
     rng: rand_chacha::ChaCha8Rng,
 }
 
@@ -200,6 +217,7 @@ impl QCritic {
             s_now: DVector::zeros(ds),
             s_prev: DVector::zeros(ds),
             z_next: DVector::zeros(dz),
+            y_now: vec![0.0; n],
             u_now: DVector::zeros(m),
             cost_prev: 0.0,
             have_prev: false,
@@ -211,6 +229,12 @@ impl QCritic {
             rejections: 0,
             last_rejection: None,
             pivot_ratio: 0.0,
+            learning: true,
+            window_cost: 0.0,
+            cost_before_improvement: 0.0,
+            previous_gain: initial_gain.clone(),
+            just_improved: false,
+            guard_stopped: false,
             rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
         })
     }
@@ -239,7 +263,7 @@ impl QCritic {
             }
         }
         self.build_state(measured);
-        if self.have_prev {
+        if self.have_prev && self.learning {
             self.accumulate_transition();
             if self.samples == self.window {
                 self.close_window();
@@ -251,7 +275,7 @@ impl QCritic {
             for j in 0..self.ds {
                 u -= self.gain[(i, j)] * self.s_now[j];
             }
-            if self.settings.probing_std > 0.0 {
+            if self.learning && self.settings.probing_std > 0.0 {
                 u += self.settings.probing_std * self.gaussian();
             }
             if !u.is_finite() || u.abs() > bound {
@@ -260,7 +284,16 @@ impl QCritic {
             self.u_now[i] = u;
         }
         command.copy_from_slice(self.u_now.as_slice());
-        // z(k) = [s(k); u(k)] becomes the next transition's start: its features, its cost.
+        self.y_now.copy_from_slice(measured);
+        self.start_transition();
+        self.s_prev.copy_from(&self.s_now);
+        self.have_prev = true;
+        self.step += 1;
+        Ok(())
+    }
+
+    /// z(k) = [s(k); u(k)] becomes the next transition's start: its features, its cost.
+    fn start_transition(&mut self) {
         self.z_next.rows_mut(0, self.ds).copy_from(&self.s_now);
         self.z_next.rows_mut(self.ds, self.m).copy_from(&self.u_now);
         let f = self.p - 1;
@@ -269,11 +302,51 @@ impl QCritic {
             &mut self.phi_prev.as_mut_slice()[..f],
         );
         self.phi_prev[f] = 1.0;
-        self.cost_prev = self.stage_cost(measured);
-        self.s_prev.copy_from(&self.s_now);
-        self.have_prev = true;
-        self.step += 1;
-        Ok(())
+        self.cost_prev = self.stage_cost();
+    }
+
+    /// Replaces the command of the last [`QCritic::step`] by the one the plant really got
+    /// (a saturated command, or one with something added downstream): the register, the
+    /// transition's action and its stage cost then hold what was applied, so that the
+    /// Bellman equation stays that of the measured loop. Allocation-free; without a call the
+    /// critic assumes its command was applied as computed.
+    ///
+    /// # Panics
+    ///
+    /// Before the first step, or if `applied` is not m long (a caller's bug, not data).
+    pub fn record_applied(&mut self, applied: &[Real]) {
+        assert!(self.have_prev, "record_applied before the first step");
+        assert_eq!(applied.len(), self.m, "applied command length");
+        if applied == self.u_now.as_slice() {
+            return;
+        }
+        self.u_now.copy_from_slice(applied);
+        self.start_transition();
+    }
+
+    /// Switches learning (the transitions' accumulation, the window's evaluation and
+    /// improvement) and the probing on or off; the gain is kept and the command is still
+    /// `−K s(k)`. Switching off drops the window under way; switching on starts a fresh one.
+    /// Allocation-free.
+    pub fn set_learning(&mut self, on: bool) {
+        if on != self.learning {
+            self.factor_r.fill(0.0);
+            self.factor_rhs.fill(0.0);
+            self.samples = 0;
+            self.window_cost = 0.0;
+            self.just_improved = false;
+        }
+        self.learning = on;
+    }
+
+    /// Whether the cost guard stopped improvement ([`QCriticSettings::cost_guard`]).
+    pub fn guard_stopped(&self) -> bool {
+        self.guard_stopped
+    }
+
+    /// Whether the critic learns and probes ([`QCritic::set_learning`]).
+    pub fn is_learning(&self) -> bool {
+        self.learning
     }
 
     /// s(k) from y(k), the previous state's history and the command register.
@@ -321,19 +394,33 @@ impl QCritic {
             self.cost_prev,
             self.p,
         );
+        self.window_cost += self.cost_prev;
         self.samples += 1;
     }
 
     /// Policy evaluation (solve for H and λ) and improvement (K = H_uu⁻¹ H_us); then a
     /// fresh window. A failed solve keeps the gain and is counted.
     fn close_window(&mut self) {
-        let outcome = self.evaluate().and_then(|()| {
-            if self.settings.improve {
-                self.improve()
-            } else {
-                Ok(())
-            }
-        });
+        let mean_cost = self.window_cost / self.samples.max(1) as Real;
+        let guard_tripped = match self.settings.cost_guard {
+            Some(g) => self.just_improved && mean_cost > (1.0 + g) * self.cost_before_improvement,
+            None => false,
+        };
+        let outcome = if guard_tripped {
+            // The new gain measured worse than the old: restore it, improve no more.
+            self.gain.copy_from(&self.previous_gain);
+            self.guard_stopped = true;
+            Err(Rejection::CostIncreased)
+        } else {
+            self.evaluate().and_then(|()| {
+                if self.settings.improve && !self.guard_stopped {
+                    self.improve(mean_cost)
+                } else {
+                    Ok(())
+                }
+            })
+        };
+        self.just_improved = outcome.is_ok() && self.settings.improve && !self.guard_stopped;
         if let Err(reason) = outcome {
             self.rejections += 1;
             self.last_rejection = Some(reason);
@@ -341,6 +428,7 @@ impl QCritic {
         self.factor_r.fill(0.0);
         self.factor_rhs.fill(0.0);
         self.samples = 0;
+        self.window_cost = 0.0;
     }
 
     /// Solves the window's least squares into H, λ and the evaluated gain.
@@ -370,8 +458,9 @@ impl QCritic {
         Ok(())
     }
 
-    /// K ← H_uu⁻¹ H_us from the learned H.
-    fn improve(&mut self) -> Result<(), Rejection> {
+    /// K ← H_uu⁻¹ H_us from the learned H (within the trust region, if any); `mean_cost`
+    /// is the closing window's mean stage cost, the old gain's, for the cost guard.
+    fn improve(&mut self, mean_cost: Real) -> Result<(), Rejection> {
         let ds = self.ds;
         self.h_uu
             .copy_from(&self.h.view((ds, ds), (self.m, self.m)));
@@ -386,13 +475,25 @@ impl QCritic {
         if self.h_us.iter().any(|v| !v.is_finite()) {
             return Err(Rejection::NotFinite);
         }
+        if let Some(limit) = self.settings.max_gain_change {
+            let (mut diff, mut norm) = (0.0, 0.0);
+            for (new, old) in self.h_us.iter().zip(self.gain.iter()) {
+                diff += (new - old) * (new - old);
+                norm += old * old;
+            }
+            if diff > limit * limit * norm {
+                return Err(Rejection::StepTooLarge);
+            }
+        }
+        self.previous_gain.copy_from(&self.gain);
+        self.cost_before_improvement = mean_cost;
         self.gain.copy_from(&self.h_us);
         Ok(())
     }
 
     /// c(k) = yᵀ diag(q) y + uᵀ diag(r) u, with the command as sent (probing included).
-    fn stage_cost(&self, measured: &[Real]) -> Real {
-        let cy: Real = self.q.iter().zip(measured).map(|(q, y)| q * y * y).sum();
+    fn stage_cost(&self) -> Real {
+        let cy: Real = self.q.iter().zip(&self.y_now).map(|(q, y)| q * y * y).sum();
         let cu: Real = self
             .r
             .iter()

@@ -44,6 +44,17 @@ pub struct QCriticSettings {
     /// Apply the policy improvement `K = Q_uu⁻¹ Q_us` after each evaluation (default true;
     /// false: evaluate the initial policy only).
     pub improve: bool,
+    /// The trust region of an improvement: a new gain whose relative change
+    /// ‖K_new − K‖_F / ‖K‖_F exceeds this is rejected and the gain kept (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_gain_change: Option<Real>,
+    /// The measured-cost guard: when the window run under a newly improved gain measured a
+    /// mean stage cost above (1 + this) times the window before it (the old gain's), the old
+    /// gain is restored and improvement stops for the rest of the run (default: none). Under
+    /// a white probe the window's mean cost estimates the policy's average cost, which an
+    /// exact policy improvement can only lower (docs/q_learning.md §4b).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost_guard: Option<Real>,
     /// A measured signal or command beyond this magnitude is divergence (default 1e8, at
     /// most 1e12: the regression squares the quadratic features).
     pub divergence_bound: Real,
@@ -59,6 +70,8 @@ impl Default for QCriticSettings {
             window: None,
             probing_std: 0.1,
             improve: true,
+            max_gain_change: None,
+            cost_guard: None,
             divergence_bound: 1e8,
         }
     }
@@ -162,6 +175,12 @@ impl QCriticSettings {
             }
         }
         non_negative(&key("probing_std"), self.probing_std)?;
+        if let Some(m) = self.max_gain_change {
+            positive(&key("max_gain_change"), m)?;
+        }
+        if let Some(g) = self.cost_guard {
+            non_negative(&key("cost_guard"), g)?;
+        }
         positive(&key("divergence_bound"), self.divergence_bound)?;
         if self.divergence_bound > 1e12 {
             // Features are products of two signals; the factor's rotations square them.
