@@ -87,6 +87,11 @@ pub const CASES: &[BenchCase] = &[
         overrides: &[("controller.learning", "false")],
     },
     BenchCase {
+        label: "adp-servo, q critic law (D̄ = 14, 596 unknowns)",
+        preset: "paper-servo",
+        overrides: &[("controller.critic_law", "{ kind = \"q\" }")],
+    },
+    BenchCase {
         label: "adp-servo, wheel-fourier ripple (11 orders)",
         preset: "paper-servo-wheel-harmonics",
         overrides: &[("controller.ripple_basis", "{ kind = \"wheel-fourier\" }")],

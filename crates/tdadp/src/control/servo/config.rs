@@ -147,8 +147,9 @@ pub struct QServoSettings {
     /// false: the frozen twin that probes and evaluates the design policy but never changes
     /// it).
     pub improve: bool,
-    /// The critic learns and probes over this first fraction of the run, then its last gain
-    /// is kept (default 0.5: the tail, the last quarter, is free of probing).
+    /// The critic learns and probes from max(`critic_start_step`, `actor_start_step`) to this
+    /// fraction of the run, then its last gain is kept (default 0.5: the tail, the last
+    /// quarter, is free of probing).
     pub learn_fraction: Real,
     /// The trust region: an improved gain that moves by more than this fraction
     /// ‖K_new − K‖_F / ‖K‖_F is rejected (default 0.25; `inf`: no limit).
