@@ -90,7 +90,7 @@ fn at_the_nominal_delay_the_learned_gain_is_the_design_optimum() {
     // linearization and the unmodelled state delay. The critic, learning from measured
     // transitions with its guards off, must find that the policy cannot be improved: every
     // window evaluated and improved without rejection, and the gain within 1 % of its start
-    // (1 %: the accuracy target for a learned gain; measured 0.2 % over 6 windows).
+    // (1 %: the accuracy target for a learned gain; measured 0.1 % over 3 windows).
     let r = constant_delay(
         "12",
         "12000",
@@ -121,8 +121,8 @@ fn beyond_the_declared_delay_the_guards_keep_learning_from_hurting() {
     // At T2 = T̂2 + 3 (outside the declared ±2 and beyond D̄ = 14) the loop's data are not
     // those of a linear plant in the critic's state: the identifier's bias estimate feeds the
     // feedforward (a loop the register does not hold) and u(k − 15) is not in the register.
-    // The improved gains are wrong (measured: a first step of 240 % that destabilizes the
-    // loop, tail v 8.7e2 against 9.6e-5 frozen). The trust region (25 %) rejects such steps
+    // The improved gains are wrong (measured with both guards off: a first step of 78 % that
+    // destabilizes the loop, tail v 0.59 against 9.6e-5 frozen). The trust region (25 %) rejects such steps
     // and the cost guard restores the old gain after one window; either way the tail must be
     // that of the frozen twin within the "learning must not hurt" factor 1.1.
     let steps = "10000";
