@@ -57,6 +57,9 @@ use crate::plant::Model;
 use crate::plant::wmr::{WmrModel, WmrParams};
 use nalgebra::{DMatrix, DVector};
 
+/// What the controller needs of the plant: a WMR, for its nominal model.
+const NEEDS: &str = "its nominal model";
+
 /// The `lqi` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
     name: "lqi",
@@ -173,7 +176,7 @@ impl ControllerSettings for LqiConfig {
         ModelKnowledge::Nominal
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
-        let model = wmr_model(ctx, "lqi")?;
+        let model = wmr_model(ctx, KIND.name, NEEDS)?;
         self.check_settings()?;
         LqiDesign::new(self, model, self.operating_point_in(ctx))?;
         check_observer(self.disturbance_observer.as_ref(), ctx)?;
@@ -189,7 +192,7 @@ impl ControllerSettings for LqiConfig {
         ctx: &ControllerContext<'_>,
         _weights: Option<&Weights>,
     ) -> Result<Built, ConfigError> {
-        let model = wmr_model(ctx, "lqi")?;
+        let model = wmr_model(ctx, KIND.name, NEEDS)?;
         self.check_settings()?;
         let design = LqiDesign::new(self, model, self.operating_point_in(ctx))?;
         let lqi = Built::new(Box::new(Lqi::new(

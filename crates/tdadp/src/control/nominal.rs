@@ -59,11 +59,13 @@ impl Feedforward {
     }
 }
 
-/// The WMR model a baseline of kind `kind` needs (its feedback acts in the coordinates of
-/// ξ = [v, ω]); an error naming `controller.kind` on any other plant.
+/// The WMR model a controller of kind `kind` needs (its feedback acts in the coordinates of
+/// ξ = [v, ω]); on any other plant an error naming `controller.kind` and what the controller
+/// needs of the WMR (`needs`, e.g. "its nominal model").
 pub(crate) fn wmr_model<'a>(
     ctx: &ControllerContext<'a>,
     kind: &str,
+    needs: &str,
 ) -> Result<&'a WmrModel, ConfigError> {
     ctx.model
         .and_then(|m| m.as_any().downcast_ref::<WmrModel>())
@@ -72,7 +74,7 @@ pub(crate) fn wmr_model<'a>(
                 "controller.kind",
                 format!("\"{kind}\""),
                 format!(
-                    "\"{kind}\" needs plant.kind = \"wmr\" (its nominal model), not \"{}\"",
+                    "\"{kind}\" needs plant.kind = \"wmr\" ({needs}), not \"{}\"",
                     ctx.plant_kind
                 ),
             )

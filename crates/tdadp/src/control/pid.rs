@@ -24,6 +24,9 @@ use crate::control::disturbance::{ObserverConfig, check_observer, with_observer}
 use crate::error::{ConfigError, Warning};
 use crate::plant::wmr::WmrParams;
 
+/// What the controller needs of the plant: a WMR, for its nominal model.
+const NEEDS: &str = "its nominal model";
+
 /// The `pid` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
     name: "pid",
@@ -97,7 +100,7 @@ impl ControllerSettings for PidConfig {
         }
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
-        wmr_model(ctx, "pid")?;
+        wmr_model(ctx, KIND.name, NEEDS)?;
         self.check_value("controller", Rule::ANY)?;
         check_observer(self.disturbance_observer.as_ref(), ctx)?;
         Ok(Vec::new())
@@ -112,7 +115,7 @@ impl ControllerSettings for PidConfig {
         ctx: &ControllerContext<'_>,
         _weights: Option<&Weights>,
     ) -> Result<Built, ConfigError> {
-        let model = wmr_model(ctx, "pid")?;
+        let model = wmr_model(ctx, KIND.name, NEEDS)?;
         let pid = Built::new(Box::new(Pid::new(
             self.clone(),
             model.params.clone(),

@@ -44,6 +44,9 @@ use crate::error::{ConfigError, Warning};
 use crate::plant::Model;
 use crate::plant::wmr::WmrModel;
 
+/// What the controller needs of the plant: a WMR, for its nominal model.
+const NEEDS: &str = "its nominal model";
+
 /// The `smith-pi` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
     name: "smith-pi",
@@ -95,7 +98,7 @@ impl ControllerSettings for SmithPiConfig {
         ModelKnowledge::Nominal
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
-        wmr_model(ctx, "smith-pi")?;
+        wmr_model(ctx, KIND.name, NEEDS)?;
         self.check_settings()?;
         check_observer(self.disturbance_observer.as_ref(), ctx)?;
         Ok(Vec::new())
@@ -110,7 +113,7 @@ impl ControllerSettings for SmithPiConfig {
         ctx: &ControllerContext<'_>,
         _weights: Option<&Weights>,
     ) -> Result<Built, ConfigError> {
-        let model = wmr_model(ctx, "smith-pi")?;
+        let model = wmr_model(ctx, KIND.name, NEEDS)?;
         self.check_settings()?;
         let smith = Built::new(Box::new(SmithPi::new(
             self.clone(),

@@ -15,7 +15,6 @@ use crate::control::{
 };
 use crate::error::{ConfigError, Warning};
 use crate::learning::q_function::QCriticSettings;
-use crate::plant::wmr::WmrModel;
 use crate::reference::RecentDesired;
 use serde::{Deserialize, Serialize};
 
@@ -206,22 +205,6 @@ impl Default for ServoConfig {
     }
 }
 
-/// The WMR model the servo needs (its design, feedforward and identifier are the WMR's).
-fn wmr_model<'a>(ctx: &ControllerContext<'a>) -> Result<&'a WmrModel, ConfigError> {
-    ctx.model
-        .and_then(|m| m.as_any().downcast_ref::<WmrModel>())
-        .ok_or_else(|| {
-            ConfigError::invalid(
-                "controller.kind",
-                "\"adp-servo\"",
-                format!(
-                    "\"adp-servo\" needs plant.kind = \"wmr\" (its nominal model and lug phases), not \"{}\"",
-                    ctx.plant_kind
-                ),
-            )
-        })
-}
-
 impl ServoConfig {
     /// The recipe's settings.
     fn lqi(&self) -> &LqiStart {
@@ -408,7 +391,7 @@ impl ServoConfig {
 
 impl ControllerSettings for ServoConfig {
     fn kind(&self) -> &'static str {
-        "adp-servo"
+        KIND.name
     }
     /// The feedforward, the identifier's prediction and the linearization use the nominal
     /// model's drift f̂ and input gain g; under `g-only` only g.

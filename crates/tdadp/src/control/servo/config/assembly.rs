@@ -83,7 +83,8 @@ impl ServoConfig {
         &self,
         ctx: &ControllerContext<'_>,
     ) -> Result<NominalWmr, ConfigError> {
-        let model = wmr_model(ctx)?;
+        let model =
+            crate::control::nominal::wmr_model(ctx, KIND.name, "its nominal model and lug phases")?;
         Ok(NominalWmr::new(
             model.params.clone(),
             ctx.dt_s,
