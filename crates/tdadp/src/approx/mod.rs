@@ -9,9 +9,11 @@
 //! - [`Linear`]: `φ(x) = x` (the LQ action: `u = Wᵀ x`);
 //! - [`Stacked`]: several bases side by side (e.g. quadratic + Gaussian).
 
+mod choice;
 mod halton;
 
 pub use crate::kernels::exp_poly;
+pub use choice::BasisChoice;
 pub use halton::halton_points;
 
 use crate::Real;

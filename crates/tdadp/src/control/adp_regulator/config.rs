@@ -6,7 +6,7 @@
 
 use super::{AdpRegulator, RegulatorParts, StageCost};
 use crate::Real;
-use crate::approx::Basis;
+use crate::approx::{Basis, BasisChoice};
 use crate::config::{Rule, Setting, check_definite, check_matrix, check_vector, matrix, positive};
 use crate::control::{
     Built, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge, Weights,
@@ -16,26 +16,6 @@ use crate::delay::MAX_DELAY_STEPS;
 use crate::error::{ConfigError, Warning};
 use crate::learning::curvature::ActorNormalization;
 use nalgebra::DMatrix;
-
-/// Basis choices of a scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum BasisChoice {
-    /// All monomials x_i x_j (critic).
-    #[serde(rename = "quadratic")]
-    Quadratic,
-    /// φ(x) = x (action, resistance).
-    #[serde(rename = "linear")]
-    Linear,
-    /// Zero-shifted Gaussian RBFs on a Halton set.
-    #[serde(rename = "rbf")]
-    Rbf,
-    /// Quadratic terms and zero-shifted RBFs.
-    #[serde(rename = "quadratic+rbf")]
-    QuadraticRbf,
-    /// Linear terms and zero-shifted RBFs.
-    #[serde(rename = "linear+rbf")]
-    LinearRbf,
-}
 
 /// The regulator's critic law (`controller.critic_law`, docs/method.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -150,7 +130,7 @@ settings! {
     }
 }
 
-plain_setting!(BasisChoice, RegulatorCriticLaw, ActorNormalization);
+plain_setting!(RegulatorCriticLaw, ActorNormalization);
 
 /// The `adp-regulator` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
@@ -457,27 +437,17 @@ fn build_regulator(
     )
 }
 
-/// Builds a basis on ℝⁿ from a choice.
+/// Builds a basis on ℝⁿ from a choice, its Gaussians on the regulator's box.
 pub fn make_basis(choice: BasisChoice, n: usize, cfg: &AdpRegulatorConfig) -> Box<dyn Basis> {
-    use crate::approx::{GaussianRbf, Linear, Quadratic, Stacked};
-    let rbf = || {
+    choice.build(n, || {
         let lo = vec![-cfg.rbf_box; n];
         let hi = vec![cfg.rbf_box; n];
-        Box::new(GaussianRbf::on_halton(
+        Box::new(crate::approx::GaussianRbf::on_halton(
             cfg.rbf_count,
             &lo,
             &hi,
             cfg.rbf_width,
             true,
-        )) as Box<dyn Basis>
-    };
-    match choice {
-        BasisChoice::Quadratic => Box::new(Quadratic::new(n)),
-        BasisChoice::Linear => Box::new(Linear::new(n)),
-        BasisChoice::Rbf => rbf(),
-        BasisChoice::QuadraticRbf => {
-            Box::new(Stacked::new(vec![Box::new(Quadratic::new(n)), rbf()]))
-        }
-        BasisChoice::LinearRbf => Box::new(Stacked::new(vec![Box::new(Linear::new(n)), rbf()])),
-    }
+        ))
+    })
 }

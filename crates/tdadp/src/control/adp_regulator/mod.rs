@@ -28,9 +28,9 @@ mod cost;
 #[cfg(test)]
 mod tests;
 
-pub use config::{
-    AdpRegulatorConfig, BasisChoice, KIND, RegulatorCriticLaw, ResistanceNetwork, make_basis,
-};
+/// The basis choices (now in [`crate::approx`]; re-exported at their old path).
+pub use crate::approx::BasisChoice;
+pub use config::{AdpRegulatorConfig, KIND, RegulatorCriticLaw, ResistanceNetwork, make_basis};
 pub use cost::StageCost;
 
 use super::{Controller, ControllerReport, EpisodeResets, Observation, mat_vec};

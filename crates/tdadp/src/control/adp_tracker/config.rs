@@ -5,9 +5,9 @@
 use super::{AdpTracker, TrackerChannel, TrackerParts, TrackerRun};
 use super::{TrackingCost, resets_seed};
 use crate::Real;
-use crate::approx::{Basis, GaussianRbf, Linear, Quadratic, Stacked};
+use crate::approx::BasisChoice;
+use crate::approx::{Basis, GaussianRbf};
 use crate::config::{NoSettings, Rule, Setting, positive};
-use crate::control::adp_regulator::BasisChoice;
 use crate::control::design::{fit, max_square_norm, mean_desired, value_shares};
 use crate::control::{
     Built, ControllerContext, ControllerKind, ControllerSettings, EpisodeResets, ModelKnowledge,

@@ -74,15 +74,7 @@ impl TrackerConfig {
                 .with_library_exp(self.libm_exp);
             Box::new(if flat { g.flat_at_zero() } else { g }) as Box<dyn Basis>
         };
-        match choice {
-            BasisChoice::Rbf => rbf(),
-            BasisChoice::Quadratic => Box::new(Quadratic::new(n)),
-            BasisChoice::Linear => Box::new(Linear::new(n)),
-            BasisChoice::QuadraticRbf => {
-                Box::new(Stacked::new(vec![Box::new(Quadratic::new(n)), rbf()]))
-            }
-            BasisChoice::LinearRbf => Box::new(Stacked::new(vec![Box::new(Linear::new(n)), rbf()])),
-        }
+        choice.build(n, rbf)
     }
 
     /// The identifier's box for z = [ξ(k); ξ(k − T̂1)]: the state box twice.
@@ -109,13 +101,8 @@ impl TrackerConfig {
                 .with_library_exp(self.libm_exp),
             ) as Box<dyn Basis>
         };
-        match self.identifier_terms {
-            BasisChoice::Linear => Box::new(Linear::new(2 * n)),
-            BasisChoice::LinearRbf => {
-                Box::new(Stacked::new(vec![Box::new(Linear::new(2 * n)), rbf()]))
-            }
-            _ => rbf(),
-        }
+        // The identifier acts on z = [ξ(k); ξ(k − T̂1)] (its terms exclude the quadratic ones).
+        self.identifier_terms.build(2 * n, rbf)
     }
 
     /// The critic law; the least-squares covariance trace is capped at its initial value (no
