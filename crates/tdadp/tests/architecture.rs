@@ -71,8 +71,14 @@ fn edges() -> BTreeMap<String, BTreeSet<String>> {
                 .chars()
                 .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
                 .collect();
-            // `crate::Real` and other items of the crate root are not modules.
-            if !name.is_empty() && name.chars().next().unwrap().is_lowercase() && name != module {
+            // `crate::Real` and other items of the crate root are not modules, nor are the
+            // exported macros (`crate::settings!`), which live at the root too.
+            let macro_call = text[i + 7 + name.len()..].starts_with('!');
+            if !name.is_empty()
+                && name.chars().next().unwrap().is_lowercase()
+                && name != module
+                && !macro_call
+            {
                 uses.insert(name);
             }
         }

@@ -24,16 +24,7 @@ pub enum BasisChoice {
     LinearRbf,
 }
 
-/// A plain choice: its key's rule is the settings section's (nothing of its own to check).
-impl crate::config::Setting for BasisChoice {
-    fn check_value(
-        &self,
-        _key: &str,
-        _rule: crate::config::Rule,
-    ) -> Result<(), crate::error::ConfigError> {
-        Ok(())
-    }
-}
+crate::plain_setting!(BasisChoice);
 
 impl BasisChoice {
     /// The basis on ℝⁿ with these terms; `rbf` makes its Gaussian part when it has one.

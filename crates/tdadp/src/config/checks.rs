@@ -24,6 +24,20 @@ pub fn positive(key: &str, v: Real) -> Result<(), ConfigError> {
     }
 }
 
+/// The half-width `a` of a uniform draw on [−a, a]: a finite number > 0 whose span 2a is finite
+/// too (a = 1.7e308 passes `positive`, and its draw overflowed to ∞ and panicked).
+pub fn half_width(key: &str, a: Real) -> Result<(), ConfigError> {
+    positive(key, a)?;
+    if a > Real::MAX / 2.0 {
+        return Err(ConfigError::invalid(
+            key,
+            a,
+            "a finite number > 0 whose double is finite (≤ 8.9e307)",
+        ));
+    }
+    Ok(())
+}
+
 /// `v` is finite and ≥ 0.
 pub fn non_negative(key: &str, v: Real) -> Result<(), ConfigError> {
     if v.is_finite() && v >= 0.0 {

@@ -448,6 +448,17 @@ pub fn set_dotted(table: &mut Table, key: &str, value: Value) -> Result<(), Conf
 mod tests {
     use super::*;
 
+    /// The span 2a of a uniform draw on [−a, a] is finite exactly when a ≤ f64::MAX / 2
+    /// (≈ 8.99e307): 8e307 passes; 1.7e308 (finite, but 2a = ∞), 0 and NaN are refused by key.
+    #[test]
+    fn a_half_width_is_refused_when_its_span_overflows() {
+        assert!(half_width("k", 8e307).is_ok());
+        for bad in [1.7e308, 0.0, f64::NAN] {
+            let e = half_width("controller.reset_amplitude", bad).unwrap_err();
+            assert_eq!(e.key(), Some("controller.reset_amplitude"), "{bad}: {e}");
+        }
+    }
+
     settings! {
         /// A test section.
         struct Wave {

@@ -7,7 +7,9 @@
 use super::{AdpRegulator, RegulatorParts, StageCost};
 use crate::Real;
 use crate::approx::{Basis, BasisChoice};
-use crate::config::{Rule, Setting, check_definite, check_matrix, check_vector, matrix, positive};
+use crate::config::{
+    Rule, Setting, check_definite, check_matrix, check_vector, half_width, matrix,
+};
 use crate::control::{
     Built, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge, Weights,
     read_settings,
@@ -270,15 +272,7 @@ impl AdpRegulatorConfig {
     pub(super) fn check_learning(&self, n: usize) -> Result<(), ConfigError> {
         use BasisChoice as B;
         if self.reset_every > 0 {
-            positive("controller.reset_amplitude", self.reset_amplitude)?;
-            // The draw is uniform on [−a, a]: its span 2a must be finite (a = 1.8e308 panicked).
-            if self.reset_amplitude > Real::MAX / 2.0 {
-                return Err(ConfigError::invalid(
-                    "controller.reset_amplitude",
-                    self.reset_amplitude,
-                    "a finite number > 0 whose double is finite (≤ 8.9e307)",
-                ));
-            }
+            half_width("controller.reset_amplitude", self.reset_amplitude)?;
         }
         if matches!(self.critic_basis, B::Linear | B::LinearRbf) {
             return Err(ConfigError::invalid(

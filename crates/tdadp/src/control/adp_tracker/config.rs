@@ -7,7 +7,7 @@ use super::{TrackingCost, resets_seed};
 use crate::Real;
 use crate::approx::BasisChoice;
 use crate::approx::{Basis, GaussianRbf};
-use crate::config::{NoSettings, Rule, Setting, positive};
+use crate::config::{NoSettings, Rule, Setting, half_width};
 use crate::control::design::{fit, max_square_norm, mean_desired, value_shares};
 use crate::control::{
     Built, ControllerContext, ControllerKind, ControllerSettings, EpisodeResets, ModelKnowledge,

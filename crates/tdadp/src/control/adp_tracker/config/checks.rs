@@ -111,15 +111,7 @@ impl TrackerConfig {
     /// by its declaration).
     pub(super) fn check_learning(&self) -> Result<(), ConfigError> {
         if self.reset_every > 0 {
-            positive("controller.reset_amplitude", self.reset_amplitude)?;
-            // The draw is uniform on [−a, a]: its span 2a must be finite (a = 1.8e308 panicked).
-            if self.reset_amplitude > Real::MAX / 2.0 {
-                return Err(ConfigError::invalid(
-                    "controller.reset_amplitude",
-                    self.reset_amplitude,
-                    "a finite number > 0 whose double is finite (≤ 8.9e307)",
-                ));
-            }
+            half_width("controller.reset_amplitude", self.reset_amplitude)?;
         }
         if matches!(
             self.critic_terms,
