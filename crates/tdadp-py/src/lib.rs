@@ -9,6 +9,7 @@
 
 #![deny(missing_docs)]
 
+mod arrays;
 mod convert;
 mod env;
 mod results;
@@ -194,10 +195,14 @@ impl Scenario {
             .collect()
     }
 
-    /// Pickles as its resolved TOML (a scenario is immutable).
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
-        let make = py.get_type::<Scenario>().getattr("from_toml")?;
-        Ok((make, (self.to_toml(),)))
+    /// Pickles as its resolved table, a dict (a scenario is immutable): unpickling makes it
+    /// from that table, no TOML text in between.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyAny>,))> {
+        let make = py.get_type::<Scenario>().into_any();
+        Ok((make, (self.to_dict(py)?,)))
     }
 
     fn __copy__(&self) -> Self {

@@ -204,6 +204,12 @@ impl RunResult {
         .map_err(os_error)
     }
 
+    /// The trajectory as a NumPy structured array: one float64 field per column (named as
+    /// `trajectory.csv`'s), one row per recorded step.
+    fn to_numpy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::arrays::trajectory(self.result.trajectory.as_ref()).into_numpy(py)
+    }
+
     /// As a pandas DataFrame (needs pandas; `tdadp.to_pandas`).
     fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.py()
@@ -337,6 +343,13 @@ impl Comparison {
         .map_err(os_error)
     }
 
+    /// The rows of `compare.csv` as a NumPy structured array with its columns (strings for
+    /// the names, int64 `seed` and `schema_version`, float64 metrics with NaN where the CSV
+    /// field is empty), built from the comparison's values.
+    fn to_numpy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::arrays::comparison(&self.comparison).into_numpy(py)
+    }
+
     /// As a pandas DataFrame (needs pandas; `tdadp.to_pandas`).
     fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.py()
@@ -394,6 +407,8 @@ fn compare(
 #[pyclass(module = "tdadp", frozen)]
 pub struct SweepResult {
     header: String,
+    /// How many swept keys (columns after `run` and `controller`).
+    swept_keys: usize,
     rows: Vec<SweepRow>,
 }
 
@@ -413,6 +428,13 @@ impl SweepResult {
     /// Mean, median and worst of every tail metric per controller, as markdown.
     fn aggregate(&self) -> String {
         aggregate(&self.header, self.rows.iter())
+    }
+
+    /// The rows of `results.csv` as a NumPy structured array with its columns (`run` and
+    /// `steps_run` int64, `controller` and `termination` strings, each swept key typed by its
+    /// values, the metrics float64 with NaN where the CSV field is empty).
+    fn to_numpy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::arrays::sweep(&self.header, self.swept_keys, &self.rows).into_numpy(py)
     }
 
     /// As a pandas DataFrame (needs pandas; `tdadp.to_pandas`).
@@ -502,6 +524,7 @@ fn sweep(py: Python<'_>, definition: &str, jobs: usize, progress: bool) -> PyRes
     rows.sort_by_key(|r| r.run);
     Ok(SweepResult {
         header: sweep.header(),
+        swept_keys: sweep.keys().len(),
         rows,
     })
 }

@@ -3,9 +3,14 @@
 The library (Rust) runs everything; this package is a thin layer over it:
 
 - ``tdadp.run(scenario, seed=..., overrides=...)`` -> :class:`RunResult` (trajectory as NumPy
-  arrays or a pandas DataFrame, summary dict, learned weights, ``.plot()``, the LQ check's
+  arrays, a structured array ``.to_numpy()`` or a pandas DataFrame, the summary as a typed
+  dict (:class:`tdadp.types.Summary`), learned weights, ``.plot()``, the LQ check's
   ``value_matrix`` P and ``gain`` K);
-- ``tdadp.compare(...)`` -> :class:`Comparison`, ``tdadp.sweep(...)`` -> :class:`SweepResult`;
+- ``tdadp.compare(...)`` -> :class:`Comparison`, ``tdadp.sweep(...)`` -> :class:`SweepResult`,
+  their rows as NumPy structured arrays (``.to_numpy()``: named fields, float64/int64 and
+  string columns) and pandas DataFrames;
+- :mod:`tdadp.types`: the TypedDicts of every result (``Summary``, ``RunRecord``,
+  ``ComparisonDocument``, ``SoilCurve``, …);
 - ``tdadp.scenario.list()`` / ``tdadp.scenario.show(name)``, :class:`Scenario`;
 - ``tdadp.soil_curve(soil, radius_m=..., width_m=..., load_n=...)``: the field plant's
   wheel–soil curve (sinkage, DP/W, T/(W r_s), R_C against slip) as a dict of NumPy arrays;
@@ -20,7 +25,7 @@ Errors in scenarios and arguments raise :class:`ScenarioError` (a ``ValueError``
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, Optional, Union
 
 from . import _tdadp
 from ._tdadp import (
@@ -32,8 +37,9 @@ from ._tdadp import (
     __version__,
     soil_curve,
 )
-from . import scenario
+from . import scenario, types
 from .evaluate import evaluate
+from .types import ComparisonDocument, RunRecord, SoilCurve, Summary
 
 __all__ = [
     "Comparison",
@@ -41,6 +47,10 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "SweepResult",
+    "ComparisonDocument",
+    "RunRecord",
+    "SoilCurve",
+    "Summary",
     "compare",
     "evaluate",
     "run",
@@ -48,6 +58,7 @@ __all__ = [
     "soil_curve",
     "sweep",
     "to_pandas",
+    "types",
     "__version__",
 ]
 
@@ -102,18 +113,16 @@ def sweep(definition: str, *, jobs: int = 0, progress: bool = True) -> SweepResu
     return _tdadp.sweep(str(definition), jobs=jobs, progress=progress)
 
 
-def to_pandas(result: Any):
+def to_pandas(result: Union[RunResult, Comparison, SweepResult]) -> Any:
     """A :class:`RunResult`'s trajectory, a :class:`Comparison`'s or a :class:`SweepResult`'s
-    CSV as a pandas DataFrame (pandas is needed only for this)."""
+    rows as a pandas DataFrame (pandas is needed only for this): the columns of
+    ``trajectory.csv``, ``compare.csv`` or ``results.csv``, made from ``result.to_numpy()``
+    (the structured array of the library's values, no CSV text in between)."""
     try:
         import pandas as pd
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("to_pandas needs pandas: pip install pandas") from e
-    if isinstance(result, RunResult):
-        return pd.DataFrame(result.data, columns=result.columns)
-    import io
-
-    return pd.read_csv(io.StringIO(result.csv()))
+    return pd.DataFrame(result.to_numpy())
 
 
 # Registers tdadp/WMR-v0 with Gymnasium.
