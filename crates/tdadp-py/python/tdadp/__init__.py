@@ -25,7 +25,7 @@ Errors in scenarios and arguments raise :class:`ScenarioError` (a ``ValueError``
 
 from __future__ import annotations
 
-from typing import Any, Optional, Union
+from typing import Any, Dict, List, Optional, Union
 
 from . import _tdadp
 from ._tdadp import (
@@ -67,7 +67,7 @@ def run(
     scenario: Any = "paper",
     *,
     seed: Optional[int] = None,
-    overrides: Optional[dict] = None,
+    overrides: Optional[Dict[str, Any]] = None,
     record: bool = True,
     progress: bool = False,
 ) -> RunResult:
@@ -85,10 +85,10 @@ def compare(
     scenario: Any = "paper",
     *,
     seeds: int = 1,
-    variants: Optional[list] = None,
+    variants: Optional[List[str]] = None,
     corners: bool = True,
     seed: Optional[int] = None,
-    overrides: Optional[dict] = None,
+    overrides: Optional[Dict[str, Any]] = None,
     record_every: int = 10,
     progress: bool = True,
 ) -> Comparison:

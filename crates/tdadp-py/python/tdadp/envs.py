@@ -24,7 +24,7 @@ at the bounds), ``truncated`` at the scenario's ``steps``. ``info``: ``tracking_
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, Dict, Optional, Tuple
 
 import gymnasium as gym
 import numpy as np
@@ -39,7 +39,7 @@ ENV_ID = "tdadp/WMR-v0"
 __all__ = ["ENV_ID", "WMREnv", "WMRVectorEnv", "register_envs"]
 
 
-def _refuse_unknown(what: str, unknown: dict) -> None:
+def _refuse_unknown(what: str, unknown: Dict[str, Any]) -> None:
     """A :class:`tdadp.ScenarioError` naming the first keyword argument ``what`` does not take
     (``.key`` is its name), rather than a silently ignored setting."""
     if unknown:
@@ -52,7 +52,7 @@ def _refuse_unknown(what: str, unknown: dict) -> None:
         raise err
 
 
-def _spaces(core, normalized: bool) -> "tuple[spaces.Box, spaces.Box]":
+def _spaces(core: Any, normalized: bool) -> Tuple[spaces.Box, spaces.Box]:
     obs = spaces.Box(
         low=np.asarray(core.observation_low, dtype=np.float64),
         high=np.asarray(core.observation_high, dtype=np.float64),
@@ -82,9 +82,9 @@ class WMREnv(gym.Env):
         self,
         scenario: Any = "paper",
         *,
-        overrides: Optional[dict] = None,
+        overrides: Optional[Dict[str, Any]] = None,
         normalized_actions: bool = False,
-        draws: Optional[dict] = None,
+        draws: Optional[Dict[str, Any]] = None,
         record: bool = False,
         render_mode: Optional[str] = None,
         **unknown: Any,
@@ -105,22 +105,24 @@ class WMREnv(gym.Env):
         self.delay_estimates = self.core.delay_estimates
         self.render_mode = None
 
-    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
+    ) -> Tuple[np.ndarray, Any]:
         """Start an episode: ``seed`` gives that run of the scenario bit for bit; without it,
         the next seed of the last seeded reset's stream (the scenario's seed at first)."""
         super().reset(seed=seed)
         return self.core.reset(seed)
 
-    def step(self, action):
+    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Any]:
         """Apply ``action`` as τ(k): (obs, reward, terminated, truncated, info)."""
         return self.core.step(action)
 
-    def finish(self):
+    def finish(self) -> "_tdadp.RunResult":
         """End the episode: its :class:`tdadp.RunResult` (metrics; the trajectory and
         ``.plot()`` if made with ``record=True``)."""
         return self.core.finish()
 
-    def close(self):
+    def close(self) -> None:
         pass
 
 
@@ -139,9 +141,9 @@ class WMRVectorEnv(VectorEnv):
         num_envs: int = 1,
         scenario: Any = "paper",
         *,
-        overrides: Optional[dict] = None,
+        overrides: Optional[Dict[str, Any]] = None,
         normalized_actions: bool = False,
-        draws: Optional[dict] = None,
+        draws: Optional[Dict[str, Any]] = None,
         render_mode: Optional[str] = None,
         **unknown: Any,
     ):
@@ -164,19 +166,23 @@ class WMRVectorEnv(VectorEnv):
         self.observation_names = self.core.observation_names
         self.render_mode = None
 
-    def reset(self, *, seed: Any = None, options: Optional[dict] = None):
+    def reset(
+        self, *, seed: Any = None, options: Optional[Dict[str, Any]] = None
+    ) -> Tuple[np.ndarray, Dict[str, Any]]:
         """Reset every environment (``seed``: an int, env i gets seed + i; or a list)."""
         super().reset(seed=seed if isinstance(seed, int) else None)
         obs, errors = self.core.reset(seed)
         return obs, {"tracking_error": errors}
 
-    def step(self, actions):
+    def step(
+        self, actions: Any
+    ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Dict[str, Any]]:
         """Step every environment: (obs, rewards, terminations, truncations, infos)."""
         a = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
         obs, rewards, terminated, truncated, errors = self.core.step(a)
         return obs, rewards, terminated, truncated, {"tracking_error": errors}
 
-    def close_extras(self, **kwargs: Any):
+    def close_extras(self, **kwargs: Any) -> None:
         pass
 
 

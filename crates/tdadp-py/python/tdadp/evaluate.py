@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Callable, Iterable, Optional, Union
+from typing import Any, Callable, Dict, Iterable, List, Optional, Union
 
 import numpy as np
 
@@ -17,10 +17,10 @@ def evaluate(
     seeds: Union[int, Iterable[int]] = 1,
     *,
     name: str = "policy",
-    against: Optional[list] = None,
+    against: Union[List[str], str, None] = None,
     corners: bool = True,
     learning: str = "–",
-    overrides: Optional[dict] = None,
+    overrides: Optional[Dict[str, Any]] = None,
     record_every: int = 10,
 ) -> "_tdadp.Comparison":
     """Evaluate ``policy(obs) -> action`` on ``scenario`` as ``compare`` evaluates a built-in
@@ -57,5 +57,5 @@ def evaluate(
             if terminated or truncated:
                 break
         plan.record(i, env)
-    builtin = None if against == "all" else list(against or [])
+    builtin = None if against == "all" else [str(a) for a in (against or [])]
     return plan.comparison(name, builtin=builtin, learning=learning)

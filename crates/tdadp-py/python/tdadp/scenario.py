@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import List, Tuple
+from typing import Any, List, Tuple
 
 from ._tdadp import Scenario, preset_list, preset_show
 
@@ -19,7 +19,7 @@ def show(name: str) -> str:
     return preset_show(name)
 
 
-def load(source, **overrides) -> Scenario:
+def load(source: Any, **overrides: Any) -> Scenario:
     """A :class:`Scenario` from a preset name, a path or a dict, with dotted-key overrides
     given as keyword arguments with ``__`` for dots (``plant__soil__k_rc=0.2``)."""
     o = {k.replace("__", "."): v for k, v in overrides.items()}

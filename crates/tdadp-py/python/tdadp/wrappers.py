@@ -4,7 +4,7 @@ observation delay, both of a fixed number of steps, filled at reset with a given
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Optional
+from typing import Any, Deque, Dict, Optional, Tuple
 
 import gymnasium as gym
 import numpy as np
@@ -21,13 +21,14 @@ class ActionDelay(gym.ActionWrapper):
         if delay < 0:
             raise ValueError("delay: an integer ≥ 0")
         self.delay = int(delay)
-        shape = env.action_space.shape
-        self._initial = (
-            np.zeros(shape, dtype=env.action_space.dtype) if initial is None else np.asarray(initial)
-        )
-        self._queue: deque = deque()
+        shape: Tuple[int, ...] = tuple(env.action_space.shape or ())
+        dtype = env.action_space.dtype if env.action_space.dtype is not None else np.float64
+        self._initial = np.zeros(shape, dtype=dtype) if initial is None else np.asarray(initial)
+        self._queue: Deque[np.ndarray] = deque()
 
-    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
+    ) -> Tuple[Any, Dict[str, Any]]:
         self._queue = deque([self._initial.copy() for _ in range(self.delay)])
         return self.env.reset(seed=seed, options=options)
 
@@ -47,9 +48,11 @@ class ObservationDelay(gym.ObservationWrapper):
         if delay < 0:
             raise ValueError("delay: an integer ≥ 0")
         self.delay = int(delay)
-        self._queue: deque = deque()
+        self._queue: Deque[np.ndarray] = deque()
 
-    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
+    ) -> Tuple[Any, Dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
         self._queue = deque([np.array(obs, copy=True) for _ in range(self.delay)])
         return np.array(obs, copy=True), info
