@@ -125,7 +125,9 @@ def test_a_comparison_document_and_rows_are_their_typed_dicts(comparison):
         check(rows, typing.List[typing.List[types.RunRecord]], f"corner_runs[{name}]")
 
 
-def test_a_sweep_row_and_the_soil_curve_and_the_step_info_are_typed(swept):
+# A sweep's rows have no dict form: their types are the structured array's dtype, checked in
+# test_a_sweep_as_numpy_types_its_columns.
+def test_the_soil_curve_and_the_step_info_are_their_typed_dicts():
     check(tdadp.soil_curve("lunar", points=5), types.SoilCurve, "soil_curve")
     env = tdadp.envs.WMREnv("paper-pid")
     check(env.reset(seed=1)[1], types.StepInfo, "reset info")
