@@ -102,12 +102,21 @@ fn comparison_status(t: &Termination) -> String {
     }
 }
 
+/// One row of `compare.csv`: a variant's run at a delay condition and seed.
+struct ComparisonRow<'a> {
+    variant: &'a str,
+    model: String,
+    delays: &'a str,
+    seed: u64,
+    run: &'a RunSummary,
+}
+
 /// The rows of `compare.csv` (one per variant, delay condition and seed, in its order) with
 /// its columns: `variant`, `model`, `delays` and `termination` strings, `seed` and
 /// `schema_version` int64, the per-channel `tail_rms_*`, `tail_max_*`, `rms_*` and
 /// `peak_input`, `rms_input` float64 (NaN where the CSV field is empty: a diverged run's tail).
 pub(crate) fn comparison(c: &LibComparison) -> Columns {
-    let mut rows: Vec<(&str, String, &str, u64, &RunSummary)> = Vec::new();
+    let mut rows: Vec<ComparisonRow<'_>> = Vec::new();
     for v in &c.variants {
         let conditions = std::iter::once(("scenario", &v.runs)).chain(
             c.corners
@@ -115,27 +124,35 @@ pub(crate) fn comparison(c: &LibComparison) -> Columns {
                 .map(String::as_str)
                 .zip(v.corner_runs.iter()),
         );
-        for (condition, runs) in conditions {
+        for (delays, runs) in conditions {
             for (run, seed) in runs.iter().zip(&c.seeds) {
-                rows.push((&v.name, v.knowledge_label(), condition, *seed, run));
+                rows.push(ComparisonRow {
+                    variant: &v.name,
+                    model: v.knowledge_label(),
+                    delays,
+                    seed: *seed,
+                    run,
+                });
             }
         }
     }
     let mut out = Columns::new(rows.len());
-    let text = |f: &dyn Fn(&(&str, String, &str, u64, &RunSummary)) -> String| {
-        Column::Text(rows.iter().map(f).collect())
-    };
-    out.push("variant", text(&|r| r.0.to_string()));
-    out.push("model", text(&|r| r.1.clone()));
-    out.push("delays", text(&|r| r.2.to_string()));
+    let text =
+        |f: &dyn Fn(&ComparisonRow<'_>) -> String| Column::Text(rows.iter().map(f).collect());
+    out.push("variant", text(&|r| r.variant.to_string()));
+    out.push("model", text(&|r| r.model.clone()));
+    out.push("delays", text(&|r| r.delays.to_string()));
     // Evaluation seeds are at most 2^63 − 1 (the budget on `seed=`).
     out.push(
         "seed",
-        Column::Int(rows.iter().map(|r| r.3 as i64).collect()),
+        Column::Int(rows.iter().map(|r| r.seed as i64).collect()),
     );
-    out.push("termination", text(&|r| comparison_status(&r.4.termination)));
-    per_channel(&mut out, &c.channels, &rows, |r| r.4);
-    let summaries: Vec<&RunSummary> = rows.iter().map(|r| r.4).collect();
+    out.push(
+        "termination",
+        text(&|r| comparison_status(&r.run.termination)),
+    );
+    let summaries: Vec<&RunSummary> = rows.iter().map(|r| r.run).collect();
+    per_channel(&mut out, &c.channels, &summaries);
     effort(&mut out, &summaries);
     out.push(
         "schema_version",
@@ -145,12 +162,7 @@ pub(crate) fn comparison(c: &LibComparison) -> Columns {
 }
 
 /// `tail_rms_*`, `tail_max_*` and `rms_*` of every channel, as float64 columns.
-fn per_channel<R>(
-    out: &mut Columns,
-    channels: &[String],
-    rows: &[R],
-    summary: impl Fn(&R) -> &RunSummary,
-) {
+fn per_channel(out: &mut Columns, channels: &[String], rows: &[&RunSummary]) {
     type Pick = fn(&RunSummary, usize) -> Option<f64>;
     let metrics: [(&str, Pick); 3] = [
         ("tail_rms", |s, i| s.tail_rms.get(i).copied().flatten()),
@@ -159,7 +171,7 @@ fn per_channel<R>(
     ];
     for (metric, pick) in metrics {
         for (i, ch) in channels.iter().enumerate() {
-            let values = rows.iter().map(|r| or_nan(pick(summary(r), i))).collect();
+            let values = rows.iter().map(|s| or_nan(pick(s, i))).collect();
             out.push(format!("{metric}_{ch}"), Column::Float(values));
         }
     }
