@@ -2,6 +2,7 @@
 results key by key, so the stubs cannot drift from the Rust side), comparisons and sweeps are
 NumPy structured arrays with names, and pandas is built from those arrays."""
 
+import csv
 import io
 import pickle
 import typing
@@ -188,6 +189,31 @@ def test_a_run_as_numpy_is_its_trajectory():
     assert list(a.dtype.names) == r.columns and len(a) == 200
     for j, name in enumerate(r.columns):
         assert a[name].tobytes() == np.ascontiguousarray(r.data[:, j]).tobytes()
+
+
+def same_as_csv(array, text):
+    """Every field of the CSV ``text`` equals the array's value: numbers parsed by ``float``
+    (exact: the CSV prints floats shortest round-trip; an empty field is NaN), the rest as
+    strings. Needs no pandas."""
+    rows = list(csv.reader(io.StringIO(text)))
+    assert tuple(rows[0]) == array.dtype.names and len(rows) - 1 == len(array)
+    for i, fields in enumerate(rows[1:]):
+        for name, field in zip(rows[0], fields):
+            value = array[name][i]
+            where = f"row {i}, {name}"
+            if array.dtype[name].kind in "fi":
+                want = float(field) if field else np.nan
+                assert float(value) == want or (np.isnan(want) and np.isnan(value)), where
+            elif array.dtype[name].kind == "b":
+                assert str(bool(value)).lower() == field, where
+            else:
+                assert str(value) == field, where
+
+
+@pytest.mark.parametrize("which", ["comparison", "sweep"])
+def test_the_arrays_hold_the_csv_values(which, comparison, swept):
+    result = comparison if which == "comparison" else swept
+    same_as_csv(result.to_numpy(), result.csv())
 
 
 @pytest.mark.parametrize("which", ["comparison", "sweep"])
