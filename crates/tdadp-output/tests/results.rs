@@ -116,7 +116,7 @@ fn tuned_baselines_stay_within_twice_their_headline_at_every_constant_delay_of_p
         let bound: Vec<f64> = (0..2)
             .map(|ch| 2.0 * headline.mean_tail_rms(ch).expect("headline diverged"))
             .collect();
-        let table = Bench::new(&t.protocol, &base).controller_table(&t.family, t.a, t.rho);
+        let settings = Bench::new(&t.protocol, &base).controller_settings(&t.family, t.a, t.rho);
         for t1 in 16..=20 {
             for t2 in 10..=14 {
                 // A constant delay and no sensor noise: nothing random is left in a baseline's
@@ -125,8 +125,7 @@ fn tuned_baselines_stay_within_twice_their_headline_at_every_constant_delay_of_p
                 s.delay = constant_delay(&base.delay, t1, t2);
                 // The headline's run length (its tail window).
                 s.steps = steps.unwrap_or(base.steps);
-                let checked = s
-                    .with_overrides(&[("controller".into(), table.clone())])
+                let checked = tdadp::experiment::with_controller(&s, settings.clone())
                     .and_then(|s| s.check())
                     .unwrap();
                 let out = run(
@@ -167,17 +166,16 @@ fn lqi_with_and_without_the_observer(ripple: &str) -> Vec<(String, [f64; 2])> {
         .iter()
         .map(|record| {
             let t = &record.tuned;
-            let table = Bench::new(&t.protocol, &base).controller_table(&t.family, t.a, t.rho);
+            let settings =
+                Bench::new(&t.protocol, &base).controller_settings(&t.family, t.a, t.rho);
             let mut s = base.clone();
             s.steps = steps.unwrap_or(base.steps);
             let checked = s
-                .with_overrides(&[
-                    ("controller".into(), table),
-                    (
-                        "plant.soil.lug_ripple".into(),
-                        tdadp::scenario::parse_override_value(ripple),
-                    ),
-                ])
+                .with_overrides(&[(
+                    "plant.soil.lug_ripple".into(),
+                    tdadp::scenario::parse_override_value(ripple),
+                )])
+                .and_then(|s| tdadp::experiment::with_controller(&s, settings))
                 .and_then(|s| s.check())
                 .unwrap();
             let out = run(

@@ -346,3 +346,46 @@ fn a_callers_observer_sees_every_step_once_after_one_start() {
     assert_eq!(counter.last_error.len(), 2);
     assert!(result.metrics.tracking[0].whole.max_abs >= counter.last_error[0].abs());
 }
+
+/// The stored tunings of the scenarios published in docs/results.md keep their fingerprints:
+/// recomputed from the tuning's scenario (a preset), protocol and family with the published
+/// search (the start and space of `tdadp results`), every baseline of every published scenario
+/// has a stored file whose fingerprint is the one recomputed (a tuning is reused only where it
+/// matches, so a change of what the fingerprint reads, the scenario's table, the model or the
+/// family's text, would make them all stale at once). The folder also holds tunings of earlier
+/// versions (the scenarios docs/results.md says are to be tuned again, and older files of
+/// published ones), whose fingerprints do not match by design.
+#[test]
+fn the_published_stored_tunings_keep_their_fingerprints() {
+    use std::collections::{BTreeMap, BTreeSet};
+    use tdadp::experiment::tuning::{Bench, START, SearchSpace, Tuned};
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let results = std::fs::read_to_string(format!("{root}/docs/results.md")).unwrap();
+    // The headings "## `NAME` — …" of the generated sections.
+    let published: BTreeSet<String> = results
+        .lines()
+        .filter_map(|l| l.strip_prefix("## `")?.split('`').next().map(String::from))
+        .collect();
+    assert!(published.contains("paper") && published.contains("paper-servo"));
+    // (scenario, baseline) → whether one of its files matches.
+    let mut matched: BTreeMap<(String, String), bool> = BTreeMap::new();
+    for entry in std::fs::read_dir(format!("{root}/docs/results/tunings")).unwrap() {
+        let path = entry.unwrap().path();
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let t: Tuned = serde_json::from_value(json["tuning"].clone()).unwrap();
+        if !published.contains(&t.scenario) {
+            continue;
+        }
+        let s = tdadp::scenario::presets::load(&t.scenario).unwrap();
+        let fingerprint =
+            Bench::new(&t.protocol, &s).fingerprint(&t.family, START, &SearchSpace::default());
+        *matched
+            .entry((t.scenario.clone(), t.name.clone()))
+            .or_default() |= fingerprint == t.fingerprint;
+    }
+    // paper's four baselines, and paper-servo's two -dob ones, at least.
+    assert!(matched.len() >= 6, "{matched:?}");
+    let stale: Vec<_> = matched.iter().filter(|(_, ok)| !**ok).collect();
+    assert!(stale.is_empty(), "no stored tuning matches: {stale:?}");
+}

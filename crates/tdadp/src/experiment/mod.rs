@@ -37,9 +37,9 @@ pub mod vector_env;
 
 pub use summary::RunSummary;
 
-use crate::control::{Built, ControllerContext, Weights};
+use crate::control::{Built, ControllerContext, ControllerSettings, ModelKnowledge, Weights};
 use crate::error::ConfigError;
-use crate::scenario::CheckedScenario;
+use crate::scenario::{CheckedScenario, Scenario};
 use crate::sim::RunResult;
 use std::sync::Arc;
 
@@ -178,6 +178,26 @@ pub struct RunOutput {
 }
 
 /// FNV-1a, for stable fingerprints (of a sweep definition, of a tuning).
+/// `s` with the controller `settings` in place of its own, as a `[controller]` table of these
+/// settings would give it: the scenario's nominal model stays for a controller that uses one
+/// (the plant's default model if the scenario has none) and goes for one that uses none. Not
+/// checked yet (the variants of a comparison and the candidates of a tuning check it with
+/// their other changes).
+pub fn with_controller(
+    s: &Scenario,
+    settings: Box<dyn ControllerSettings>,
+) -> Result<Scenario, ConfigError> {
+    let model = match (settings.knowledge(), &s.model) {
+        (ModelKnowledge::None, _) => None,
+        (_, Some(model)) => Some(model.clone()),
+        (_, None) => Some(s.plant.read_model(None, "controller.model")?),
+    };
+    let mut out = s.clone();
+    out.controller = settings;
+    out.model = model;
+    Ok(out)
+}
+
 pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
         (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3)

@@ -34,7 +34,9 @@
 
 use super::{ControllerSource, RunOptions, RunSummary};
 use crate::Real;
+use crate::control::ControllerSettings;
 use crate::control::disturbance::ObserverConfig;
+use crate::control::{lqi::LqiConfig, pid::PidConfig, smith_pi::SmithPiConfig};
 use crate::delay::{DelayConfig, DelayProfile};
 use crate::error::ConfigError;
 use crate::plant::wmr::WmrModelConfig;
@@ -100,42 +102,36 @@ pub enum Family {
 }
 
 impl Family {
-    /// The `[controller]` table of parameters (a, ρ) per channel, with the nominal `model`
-    /// table the scenario declares (if any). `input_gain` is b_i = ‖row i of Γ‖ of that model
-    /// (the LQ servo's weights from bandwidths: q_e,i = (ω_p,i / b_i)², q_σ,i = (ω_I,i / b_i)²
-    /// with r = 1, [`crate::control::lqi::LqiConfig::set_bandwidths`]).
-    pub fn table(
+    /// The controller settings of parameters (a, ρ) per channel. `input_gain` is b_i = ‖row i
+    /// of Γ‖ of the scenario's nominal model (the LQ servo's weights from bandwidths:
+    /// q_e,i = (ω_p,i / b_i)², q_σ,i = (ω_I,i / b_i)² with r = 1,
+    /// [`crate::control::lqi::LqiConfig::set_bandwidths`]); every other key at its default.
+    pub fn settings(
         &self,
         a: [Real; 2],
         rho: [Real; 2],
-        model: Option<&toml::Table>,
         input_gain: [Real; 2],
-    ) -> Value {
+    ) -> Box<dyn ControllerSettings> {
         let second = [rho[0] * a[0], rho[1] * a[1]];
-        let arr = |x: [Real; 2]| Value::Array(vec![Value::Float(x[0]), Value::Float(x[1])]);
-        let mut t = toml::Table::new();
+        let disturbance_observer = self.observer().cloned();
         match self {
-            Family::Pid { preview_steps } => {
-                t.insert("kind".into(), Value::String(self.kind().into()));
-                t.insert("kp".into(), arr(a));
-                t.insert("ki".into(), arr(second));
-                t.insert(
-                    "preview_steps".into(),
-                    Value::Integer(*preview_steps as i64),
-                );
-            }
+            Family::Pid { preview_steps } => Box::new(PidConfig {
+                kp: a,
+                ki: second,
+                preview_steps: *preview_steps,
+                disturbance_observer,
+                ..PidConfig::default()
+            }),
             Family::SmithPi {
                 input_delay_estimate,
                 ..
-            } => {
-                t.insert("kind".into(), Value::String("smith-pi".into()));
-                t.insert("kp".into(), arr(a));
-                t.insert("ki".into(), arr(second));
-                t.insert(
-                    "input_delay_estimate".into(),
-                    Value::Integer(*input_delay_estimate as i64),
-                );
-            }
+            } => Box::new(SmithPiConfig {
+                kp: a,
+                ki: second,
+                input_delay_estimate: *input_delay_estimate,
+                disturbance_observer,
+                ..SmithPiConfig::default()
+            }),
             Family::Lqi {
                 input_delay_estimate,
                 ..
@@ -146,24 +142,16 @@ impl Family {
                         (w[1] / input_gain[1]).powi(2),
                     ]
                 };
-                t.insert("kind".into(), Value::String("lqi".into()));
-                t.insert("q_e".into(), arr(q(a)));
-                t.insert("q_sigma".into(), arr(q(second)));
-                t.insert("r".into(), Value::Float(1.0));
-                t.insert(
-                    "input_delay_estimate".into(),
-                    Value::Integer(*input_delay_estimate as i64),
-                );
+                Box::new(LqiConfig {
+                    q_e: q(a),
+                    q_sigma: q(second),
+                    r: 1.0,
+                    input_delay_estimate: *input_delay_estimate,
+                    disturbance_observer,
+                    ..LqiConfig::default()
+                })
             }
         }
-        if let Some(o) = self.observer() {
-            let table = Value::try_from(o).expect("observer settings serialize to TOML");
-            t.insert("disturbance_observer".into(), table);
-        }
-        if let Some(m) = model {
-            t.insert("model".into(), Value::Table(m.clone()));
-        }
-        Value::Table(t)
     }
 
     /// The family as the fingerprint reads it: its `Debug` form from before the observer
@@ -262,7 +250,6 @@ pub struct Bench {
     conditions: Vec<Condition>,
     /// Per condition: the scenarios (the declared plant, the condition's delays, a seed).
     runs: Vec<Vec<Scenario>>,
-    model: Option<toml::Table>,
     input_gain: [Real; 2],
 }
 
@@ -310,7 +297,6 @@ impl Bench {
             declared,
             conditions,
             runs,
-            model: s.model.as_ref().map(|m| m.to_table()),
             input_gain: [b(0), b(1)],
         }
     }
@@ -339,6 +325,7 @@ impl Bench {
             "output",
             "controller",
             "tuning",
+            "reward",
         ] {
             t.remove(k);
         }
@@ -348,9 +335,10 @@ impl Bench {
         let text = format!(
             "{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
             toml::to_string(&t).unwrap_or_default(),
-            self.model
+            self.base
+                .model
                 .as_ref()
-                .map(|m| toml::to_string(m).unwrap_or_default()),
+                .map(|m| toml::to_string(&m.to_table()).unwrap_or_default()),
             self.conditions,
             self.base.tuning.seeds,
             self.protocol,
@@ -393,9 +381,14 @@ impl Bench {
         out
     }
 
-    /// The `[controller]` table of `family` at (a, ρ), with the scenario's nominal model.
-    pub fn controller_table(&self, family: &Family, a: [Real; 2], rho: [Real; 2]) -> Value {
-        family.table(a, rho, self.model.as_ref(), self.input_gain)
+    /// The controller settings of `family` at (a, ρ) on the scenario's nominal model.
+    pub fn controller_settings(
+        &self,
+        family: &Family,
+        a: [Real; 2],
+        rho: [Real; 2],
+    ) -> Box<dyn ControllerSettings> {
+        family.settings(a, rho, self.input_gain)
     }
 
     /// The scenario `s` with the controller of `family` at (a, ρ), checked.
@@ -406,8 +399,7 @@ impl Bench {
         a: [Real; 2],
         rho: [Real; 2],
     ) -> Result<CheckedScenario, ConfigError> {
-        let table = self.controller_table(family, a, rho);
-        s.with_overrides(&[("controller".into(), table)])?.check()
+        super::with_controller(s, self.controller_settings(family, a, rho))?.check()
     }
 
     /// Scores the candidate (a, ρ) of `family` (a candidate that cannot be built scores like

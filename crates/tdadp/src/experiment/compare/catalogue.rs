@@ -3,15 +3,15 @@
 //! feedforward alone (for a `wmr` plant), and the variants that do not apply, with the reason.
 
 use super::{Skipped, Variant, VariantSource};
-use crate::Real;
-use crate::config::parse_override_value;
-use crate::control::ModelKnowledge;
-use crate::control::adp_tracker::TrackerConfig;
+use crate::control::adp_tracker::{
+    CriticLawConfig, CriticStart, InitialPolicy, LeastSquaresCritic, TrackerConfig,
+};
 use crate::control::disturbance::ObserverConfig;
+use crate::control::pid::PidConfig;
 use crate::control::servo::ServoConfig;
+use crate::control::{ControllerSettings, ModelKnowledge};
 use crate::experiment::tuning::Family;
 use crate::scenario::Scenario;
-use toml::Value;
 
 /// The catalogue of a scenario: variants run as they are, baselines to tune, and the skipped.
 pub(super) struct Catalogue {
@@ -25,78 +25,76 @@ pub(super) struct Catalogue {
     pub skipped: Vec<Skipped>,
 }
 
-fn v(text: &str) -> Value {
-    parse_override_value(text)
-}
-
-/// `[c, c, …]` for n channels, as TOML.
-fn per_channel(c: Real, n: usize) -> Value {
-    Value::Array(vec![Value::Float(c); n])
-}
-
-fn overrides(name: &str, learning: &str, overrides: Vec<(String, Value)>) -> Variant {
+/// A variant of the figure family `family` whose controller has the settings `settings`.
+fn variant(
+    name: &str,
+    family: &str,
+    learning: &str,
+    settings: Box<dyn ControllerSettings>,
+) -> Variant {
     Variant {
         name: name.into(),
-        family: "adp".into(),
+        family: family.into(),
         learning: learning.into(),
         knowledge: ModelKnowledge::Nominal,
-        source: VariantSource::Overrides(overrides),
+        source: VariantSource::Settings(settings),
     }
 }
 
-/// The ADP tracker's variants (for a scenario whose controller is the tracker).
-fn tracker_variants(n: usize) -> Vec<Variant> {
-    let off = |k: &str| (format!("controller.learn_{k}"), v("false"));
+/// The ADP tracker's variants of the scenario's tracker `own` on `n` state channels.
+fn tracker_variants(own: &TrackerConfig, n: usize) -> Vec<Variant> {
+    let with = |change: &dyn Fn(&mut TrackerConfig)| {
+        let mut t = own.clone();
+        change(&mut t);
+        Box::new(t)
+    };
+    let tracker = |name: &str, learning: &str, change: &dyn Fn(&mut TrackerConfig)| {
+        variant(name, "adp", learning, with(change))
+    };
+    // One network's learning switched off.
+    let off = |t: &mut TrackerConfig, net: &str| match net {
+        "critic" => t.learn_critic = false,
+        "action" => t.learn_action = false,
+        "resistance" => t.learn_resistance = false,
+        _ => t.learn_identifier = false,
+    };
     let mut out = vec![
-        overrides("adp", "all", vec![]),
-        overrides(
-            "adp-ls",
-            "all (least-squares critic)",
-            vec![
-                (
-                    "controller.critic_law".into(),
-                    v("{ kind = \"least-squares\", initial_covariance = 1e4 }"),
-                ),
-                ("controller.learning_period".into(), v("100")),
-                (
-                    "controller.initial_policy.critic".into(),
-                    per_channel(0.0, n),
-                ),
-                ("controller.actor_start_step".into(), v("5000")),
-            ],
-        ),
-        overrides(
-            "adp-frozen",
-            "none",
-            vec![
-                off("critic"),
-                off("action"),
-                off("resistance"),
-                off("identifier"),
-            ],
-        ),
-        overrides(
-            "adp-identifier-only",
-            "identifier",
-            vec![off("critic"), off("action"), off("resistance")],
-        ),
+        tracker("adp", "all", &|_| {}),
+        tracker("adp-ls", "all (least-squares critic)", &|t| {
+            t.critic_law = CriticLawConfig::LeastSquares(LeastSquaresCritic {
+                initial_covariance: 1e4,
+                ..LeastSquaresCritic::default()
+            });
+            t.learning_period = 100;
+            match &mut t.initial_policy {
+                InitialPolicy::Paper(start) => start.critic = vec![0.0; n],
+                InitialPolicy::Lqr(start) => start.critic = CriticStart::Constant(vec![0.0; n]),
+            }
+            t.actor_start_step = 5000;
+        }),
+        tracker("adp-frozen", "none", &|t| {
+            for net in ["critic", "action", "resistance", "identifier"] {
+                off(t, net);
+            }
+        }),
+        tracker("adp-identifier-only", "identifier", &|t| {
+            for net in ["critic", "action", "resistance"] {
+                off(t, net);
+            }
+        }),
     ];
     for net in ["critic", "action", "resistance", "identifier"] {
-        out.push(overrides(
+        out.push(tracker(
             &format!("adp-no-{net}-learning"),
             "all but one",
-            vec![off(net)],
+            &|t| off(t, net),
         ));
     }
-    out.push(overrides(
-        "adp-no-delay-comp",
-        "all",
-        vec![
-            ("controller.state_delay_estimate".into(), v("0")),
-            ("controller.input_delay_estimate".into(), v("0")),
-            ("controller.preview".into(), v("false")),
-        ],
-    ));
+    out.push(tracker("adp-no-delay-comp", "all", &|t| {
+        t.state_delay_estimate = 0;
+        t.input_delay_estimate = 0;
+        t.preview = false;
+    }));
     out
 }
 
@@ -110,51 +108,34 @@ pub(super) const SERVO_FAMILY: &str = "adp-servo";
 /// The scenario's own servo if its controller is one; otherwise the servo's defaults with the
 /// delay estimates T̂1, T̂2 = the middles of the declared bounds (what the designer was told,
 /// as for the baselines) and the scenario's `[controller.model]`.
-fn servo_variants(scenario: &Scenario, model: Option<&toml::Table>) -> Vec<Variant> {
-    let mut base = Vec::new();
-    if scenario
-        .controller
-        .as_any()
-        .downcast_ref::<ServoConfig>()
-        .is_none()
-    {
+fn servo_variants(scenario: &Scenario) -> Vec<Variant> {
+    let own = scenario.controller.as_any().downcast_ref::<ServoConfig>();
+    let base = own.cloned().unwrap_or_else(|| {
         let declared = scenario.tuning.declared(&scenario.delay);
-        let mut t = toml::Table::new();
-        t.insert("kind".into(), Value::String("adp-servo".into()));
-        let mid = |lo: usize, hi: usize| Value::Integer(((lo + hi) / 2) as i64);
-        t.insert(
-            "state_delay_estimate".into(),
-            mid(declared.state_min, declared.state_max),
-        );
-        t.insert(
-            "input_delay_estimate".into(),
-            mid(declared.input_min, declared.input_max),
-        );
-        if let Some(m) = model {
-            t.insert("model".into(), Value::Table(m.clone()));
+        ServoConfig {
+            state_delay_estimate: (declared.state_min + declared.state_max) / 2,
+            input_delay_estimate: (declared.input_min + declared.input_max) / 2,
+            ..ServoConfig::default()
         }
-        base.push(("controller".to_string(), Value::Table(t)));
-    }
-    let mut frozen = base.clone();
-    frozen.push(("controller.learning".into(), v("false")));
-    let mut observer = base.clone();
-    observer.push(("controller.learn_critic".into(), v("false")));
-    observer.push(("controller.learn_actor".into(), v("false")));
-    let variant = |name: &str, learning: &str, overrides| Variant {
-        name: name.into(),
-        family: SERVO_FAMILY.into(),
-        learning: learning.into(),
-        knowledge: ModelKnowledge::Nominal,
-        source: VariantSource::Overrides(overrides),
+    });
+    let frozen = ServoConfig {
+        learning: false,
+        ..base.clone()
+    };
+    let observer = ServoConfig {
+        learn_critic: false,
+        learn_actor: false,
+        ..base.clone()
     };
     vec![
-        variant("adp-servo", "all", base),
+        variant("adp-servo", SERVO_FAMILY, "all", Box::new(base)),
         variant(
             "adp-servo-observer",
+            SERVO_FAMILY,
             "identifier and resistance (critic and actor frozen)",
-            observer,
+            Box::new(observer),
         ),
-        variant("adp-servo-frozen", "none", frozen),
+        variant("adp-servo-frozen", SERVO_FAMILY, "none", Box::new(frozen)),
     ]
 }
 
@@ -174,22 +155,14 @@ fn same_observer(scenario: &Scenario, declared: &crate::delay::DelayConfig) -> O
 }
 
 /// The feedforward alone: the PID with zero gains and the preview `preview`.
-fn feedforward_only(preview: usize, model: Option<&toml::Table>) -> Variant {
-    let mut t = toml::Table::new();
-    t.insert("kind".into(), Value::String("pid".into()));
-    t.insert("kp".into(), per_channel(0.0, 2));
-    t.insert("ki".into(), per_channel(0.0, 2));
-    t.insert("preview_steps".into(), Value::Integer(preview as i64));
-    if let Some(m) = model {
-        t.insert("model".into(), Value::Table(m.clone()));
-    }
-    Variant {
-        name: "feedforward-only".into(),
-        family: "baseline".into(),
-        learning: "–".into(),
-        knowledge: ModelKnowledge::Nominal,
-        source: VariantSource::Overrides(vec![("controller".into(), Value::Table(t))]),
-    }
+fn feedforward_only(preview: usize) -> Variant {
+    let pid = PidConfig {
+        kp: [0.0; 2],
+        ki: [0.0; 2],
+        preview_steps: preview,
+        ..PidConfig::default()
+    };
+    variant("feedforward-only", "baseline", "–", Box::new(pid))
 }
 
 /// The names of the ADP servo's variants (for a `wmr` plant), in catalogue order.
@@ -216,13 +189,8 @@ pub(super) fn catalogue(scenario: &Scenario, observer_baselines: bool) -> Catalo
         fixed: Vec::new(),
         skipped: Vec::new(),
     };
-    if scenario
-        .controller
-        .as_any()
-        .downcast_ref::<TrackerConfig>()
-        .is_some()
-    {
-        c.adp.extend(tracker_variants(n));
+    if let Some(own) = scenario.controller.as_any().downcast_ref::<TrackerConfig>() {
+        c.adp.extend(tracker_variants(own, n));
     } else {
         c.skipped.push(Skipped {
             name: "adp-*".into(),
@@ -254,9 +222,8 @@ pub(super) fn catalogue(scenario: &Scenario, observer_baselines: bool) -> Catalo
         }
         return c;
     }
-    let model = scenario.model.as_ref().map(|m| m.to_table());
     if scenario.registry.controller(SERVO_FAMILY).is_some() {
-        c.adp.extend(servo_variants(scenario, model.as_ref()));
+        c.adp.extend(servo_variants(scenario));
     } else {
         for name in SERVO {
             c.skipped.push(Skipped {
@@ -329,6 +296,6 @@ pub(super) fn catalogue(scenario: &Scenario, observer_baselines: bool) -> Catalo
             });
         }
     }
-    c.fixed.push(feedforward_only(estimate, model.as_ref()));
+    c.fixed.push(feedforward_only(estimate));
     c
 }

@@ -142,14 +142,21 @@ pub(super) fn lug_model(
     variant: &Variant,
     seed: u64,
 ) -> Result<Option<u32>, ConfigError> {
-    match &variant.source {
-        VariantSource::Overrides(o) => Ok(with(scenario, o, seed)
-            .map_err(|e| e.in_variant(&variant.name))?
-            .scenario()
-            .controller
-            .lug_model()),
-        VariantSource::Controller(_) => Ok(None),
-    }
+    let checked = match &variant.source {
+        VariantSource::Settings(settings) => {
+            crate::experiment::with_controller(scenario, settings.clone()).and_then(|mut s| {
+                s.seed = seed;
+                s.check()
+            })
+        }
+        VariantSource::Overrides(o) => with(scenario, o, seed),
+        VariantSource::Controller(_) => return Ok(None),
+    };
+    Ok(checked
+        .map_err(|e| e.in_variant(&variant.name))?
+        .scenario()
+        .controller
+        .lug_model())
 }
 
 /// One run of `variant`: under the scenario's delays (condition 0) or at corner
@@ -164,23 +171,40 @@ pub(super) fn run_one(
     record: bool,
 ) -> Result<RunResult, ConfigError> {
     crate::experiment::cancel::check()?;
-    let mut o = match &variant.source {
-        VariantSource::Overrides(o) => o.clone(),
-        VariantSource::Controller(_) => Vec::new(),
+    let delay = (condition > 0).then(|| &corners[condition - 1].delay);
+    let c = match &variant.source {
+        VariantSource::Overrides(o) => {
+            let mut o = o.clone();
+            let record_every = Value::Integer(options.record_every.max(1) as i64);
+            o.push(("output.record_every".into(), record_every));
+            if let Some(n) = options.steps {
+                o.push(("steps".into(), Value::Integer(n as i64)));
+            }
+            if let Some(delay) = delay {
+                let delay =
+                    Value::try_from(delay).expect("a delay configuration serializes to TOML");
+                o.push(("plant.delay".into(), delay));
+            }
+            with(scenario, &o, seed)?
+        }
+        VariantSource::Settings(_) | VariantSource::Controller(_) => {
+            let mut s = match &variant.source {
+                VariantSource::Settings(settings) => {
+                    crate::experiment::with_controller(scenario, settings.clone())?
+                }
+                _ => scenario.clone(),
+            };
+            s.seed = seed;
+            s.output.record_every = options.record_every.max(1);
+            s.steps = options.steps.unwrap_or(s.steps);
+            if let Some(delay) = delay {
+                s.delay = delay.clone();
+            }
+            s.check()?
+        }
     };
-    let record_every = Value::Integer(options.record_every.max(1) as i64);
-    o.push(("output.record_every".into(), record_every));
-    if let Some(n) = options.steps {
-        o.push(("steps".into(), Value::Integer(n as i64)));
-    }
-    if condition > 0 {
-        let delay = Value::try_from(&corners[condition - 1].delay)
-            .expect("a delay configuration serializes to TOML");
-        o.push(("plant.delay".into(), delay));
-    }
-    let c = with(scenario, &o, seed)?;
     let source = match &variant.source {
-        VariantSource::Overrides(_) => ControllerSource::Scenario,
+        VariantSource::Settings(_) | VariantSource::Overrides(_) => ControllerSource::Scenario,
         VariantSource::Controller(source) => source.clone(),
     };
     let run_options = RunOptions {

@@ -49,7 +49,7 @@ use grid::{evaluate, run_grid};
 use super::tuning::{self, Bench, Family, Protocol, SearchSpace, Tuned};
 use super::{ControllerSource, NoProgress, Progress, RunSummary};
 use crate::Real;
-use crate::control::ModelKnowledge;
+use crate::control::{ControllerSettings, ModelKnowledge};
 use crate::error::ConfigError;
 use crate::scenario::{CheckedScenario, Scenario};
 use crate::sim::RunResult;
@@ -59,8 +59,11 @@ use toml::Value;
 /// How a variant is made from the scenario.
 #[derive(Debug, Clone)]
 pub enum VariantSource {
-    /// The scenario with these `(key, value)` overrides (the scenario's own controller, or
-    /// another given as a `controller` table).
+    /// The scenario with these controller settings in place of its own
+    /// ([`crate::experiment::with_controller`]): every variant of the catalogue.
+    Settings(Box<dyn ControllerSettings>),
+    /// The scenario with these `(key, value)` overrides, as `--set` gives them (the scenario's
+    /// own controller, or another given as a `controller` table).
     Overrides(Vec<(String, Value)>),
     /// A controller of the caller's on the scenario's plant, delays and reference.
     Controller(ControllerSource),
@@ -470,10 +473,7 @@ pub fn compare_with_progress(
             family: "baseline".into(),
             learning: "–".into(),
             knowledge: ModelKnowledge::Nominal,
-            source: VariantSource::Overrides(vec![(
-                "controller".into(),
-                bench.controller_table(&t.family, t.a, t.rho),
-            )]),
+            source: VariantSource::Settings(bench.controller_settings(&t.family, t.a, t.rho)),
         });
     }
     variants.extend(cat.fixed);

@@ -45,3 +45,29 @@ fn a_diverged_run_scores_finite_and_worse_the_earlier_it_diverged() {
     );
     assert!(late[0].is_finite() && early[0] > late[0] && late[0] > 1e6);
 }
+
+#[test]
+fn a_family_makes_the_settings_of_its_parameters_and_keeps_its_observer() {
+    use crate::control::{pid::PidConfig, smith_pi::SmithPiConfig};
+    let s = crate::scenario::presets::load("paper").unwrap();
+    let bench = Bench::new(&Protocol::default(), &s);
+    // Kp = a, Ki = ρ a (the module docs): a = [50, 20], ρ = [3, 10] give Ki = [150, 200].
+    let (a, rho) = ([50.0, 20.0], [3.0, 10.0]);
+    let pid = bench.controller_settings(&Family::Pid { preview_steps: 7 }, a, rho);
+    let pid = pid.as_any().downcast_ref::<PidConfig>().unwrap();
+    assert_eq!((pid.kp, pid.ki, pid.preview_steps), (a, [150.0, 200.0], 7));
+    assert_eq!(pid.anti_windup, PidConfig::default().anti_windup);
+    let observer = ObserverConfig {
+        input_delay_estimate: 9,
+        ..ObserverConfig::default()
+    };
+    let family = Family::SmithPi {
+        input_delay_estimate: 11,
+        observer: Some(observer.clone()),
+    };
+    let smith = bench.controller_settings(&family, a, rho);
+    let smith = smith.as_any().downcast_ref::<SmithPiConfig>().unwrap();
+    assert_eq!((smith.kp, smith.ki), (a, [150.0, 200.0]));
+    assert_eq!(smith.input_delay_estimate, 11);
+    assert_eq!(smith.disturbance_observer.as_ref(), Some(&observer));
+}
