@@ -11,12 +11,15 @@
 //!   ([`curvature::NewtonCritic`]);
 //! - [`identifier::IdentifierChannel`]: the online identifier of the internal dynamics,
 //!   eq. (61)–(65), behind the feedforward eq. (66);
+//! - [`cost::StageCost`]: the stage cost r(k) of eq. (20) and eq. (46) every law above learns
+//!   from (full-matrix or diagonal weights);
 //! - [`q_function::QCritic`]: a data-driven Q-function critic and its policy iteration
 //!   (LSTD-Q on measured transitions, no model; docs/q_learning.md).
 //!
 //! Every law is applied with the causal, lagged timing of RESOLVED-7.12: at step k a learner
 //! uses the sample k − 1 and the measured ξ(k) (see `docs/method.md`).
 
+pub mod cost;
 pub mod critic;
 pub mod curvature;
 pub mod identifier;

@@ -2,8 +2,8 @@
 //! checks, and its assembly, including the initial-policy recipe (TDADP-2) and the automatic
 //! P0 (TDADP-3).
 
+use super::resets_seed;
 use super::{AdpTracker, TrackerChannel, TrackerParts, TrackerRun};
-use super::{TrackingCost, resets_seed};
 use crate::Real;
 use crate::approx::BasisChoice;
 use crate::approx::{Basis, GaussianRbf};
@@ -14,6 +14,7 @@ use crate::control::{
     Weights, read_settings,
 };
 use crate::error::{ConfigError, Warning};
+use crate::learning::cost::{Diagonal, StageCost};
 use crate::learning::critic::{Critic, CriticLaw};
 use crate::learning::identifier::IdentifierChannel;
 use crate::learning::regression::TargetRegression;
@@ -418,10 +419,11 @@ impl ControllerSettings for TrackerConfig {
             seed,
             dt_s: ctx.dt_s,
         };
-        let cost = TrackingCost {
-            p: [self.p1.clone(), self.p2.clone(), self.p3.clone()],
-            s: [self.s1.clone(), self.s2.clone(), self.s3.clone()],
-            p0: vec![p0; n],
+        let diagonal = |w: &Vec<Real>| Diagonal(w.clone());
+        let cost = StageCost {
+            q: [&self.p1, &self.p2, &self.p3].map(diagonal),
+            r: [&self.s1, &self.s2, &self.s3].map(diagonal),
+            q0: Some(Diagonal(vec![p0; n])),
         };
         let mut tracker = AdpTracker::new(
             self.clone(),

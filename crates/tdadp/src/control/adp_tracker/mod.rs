@@ -26,7 +26,7 @@ pub use config::{
     CriticLawConfig, CriticStart, InitialPolicy, KIND, LeastSquaresCritic, LqrStart, MAX_NODES,
     NominalModel, P0, PaperStart, TrackerConfig,
 };
-pub use parts::{TrackerChannel, TrackerParts, TrackerRun, TrackingCost};
+pub use parts::{TrackerChannel, TrackerParts, TrackerRun};
 
 use super::diagnostics as names;
 use super::{Controller, Observation, Weights, mat_vec};
@@ -34,6 +34,7 @@ use crate::Real;
 use crate::approx::Basis;
 use crate::delay::DelayLine;
 use crate::error::ConfigError;
+use crate::learning::cost::StageCost;
 use crate::learning::critic::Critic;
 use crate::learning::identifier::IdentifierChannel;
 use crate::learning::regression::TargetRegression;
@@ -49,7 +50,7 @@ fn resets_seed(seed: u64) -> u64 {
 pub struct AdpTracker {
     config: TrackerConfig,
     run: TrackerRun,
-    cost: TrackingCost,
+    cost: StageCost,
     channels: Vec<TrackerChannel>,
     n: usize,
     g: DMatrix<Real>,
@@ -107,7 +108,7 @@ impl AdpTracker {
         let n = parts.g.nrows();
         let h2 = DMatrix::from_fn(n, n, |i, j| {
             if i == j {
-                parts.cost.s[0][i] + 2.0 * parts.cost.s[1][i] + parts.cost.s[2][i]
+                parts.cost.held_input_curvature(i)
             } else {
                 0.0
             }
@@ -293,7 +294,7 @@ impl AdpTracker {
         // 7. Resistance-e, eq. (59), toward +½ P0⁻¹ ∇Ĵ_e.
         if s.learn_resistance {
             for i in 0..n {
-                let t = 0.5 * self.grad[i] / self.cost.p0[i];
+                let t = 0.5 * self.grad[i] / self.cost.resistance_weight(i);
                 let ch = &mut self.channels[i];
                 let hist = if ch.resistance_shares_action_basis {
                     &self.phi_a_hist[i]

@@ -1,32 +1,7 @@
-//! What the tracker is assembled from: the tracking cost eq. (46), the channels' networks, the
-//! run's own facts.
+//! What the tracker is assembled from: the tracking cost eq. (46) (diagonal: one cost per
+//! channel, [`StageCost::channel`]), the channels' networks, the run's own facts.
 
 use super::*;
-
-/// Per-channel weights of the tracking cost eq. (46), diagonal: channel i takes `e_i`, `e_i(k−T̂1)`,
-/// `τ_e,i`, `τ_e,i(k−T̂2)` and `Δ̂_e,i`.
-#[derive(Debug, Clone)]
-pub struct TrackingCost {
-    /// P1, P2, P3 diagonals.
-    pub p: [Vec<Real>; 3],
-    /// S1, S2, S3 diagonals.
-    pub s: [Vec<Real>; 3],
-    /// P0 diagonal.
-    pub p0: Vec<Real>,
-}
-
-impl TrackingCost {
-    /// r_e,i of eq. (46) for channel i.
-    pub fn channel(&self, i: usize, e: Real, e_del: Real, u: Real, u_del: Real, d: Real) -> Real {
-        self.p[0][i] * e * e
-            + 2.0 * self.p[1][i] * e * e_del
-            + self.p[2][i] * e_del * e_del
-            + self.s[0][i] * u * u
-            + 2.0 * self.s[1][i] * u * u_del
-            + self.s[2][i] * u_del * u_del
-            - self.p0[i] * d * d
-    }
-}
 
 /// One channel's networks.
 #[derive(Debug)]
@@ -69,6 +44,6 @@ pub struct TrackerParts {
     pub channels: Vec<TrackerChannel>,
     /// The known input gain g (n × n, invertible).
     pub g: DMatrix<Real>,
-    /// The cost weights.
-    pub cost: TrackingCost,
+    /// The weights of the tracking cost eq. (46): P1–P3, S1–S3 and P0 diagonals.
+    pub cost: StageCost,
 }
