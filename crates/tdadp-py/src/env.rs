@@ -260,10 +260,10 @@ impl Env {
         let w = s.env.weights();
         let d = PyDict::new(py);
         for (i, name) in ["p1", "p2", "p3"].iter().enumerate() {
-            d.set_item(name, PyArray1::from_slice(py, &w.state[i]))?;
+            d.set_item(name, PyArray1::from_slice(py, &w.q[i]))?;
         }
         for (i, name) in ["s1", "s2", "s3"].iter().enumerate() {
-            d.set_item(name, PyArray1::from_slice(py, &w.input[i]))?;
+            d.set_item(name, PyArray1::from_slice(py, &w.r[i]))?;
         }
         Ok(d)
     }

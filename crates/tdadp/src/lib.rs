@@ -45,7 +45,7 @@
 //! | eq. (70)–(71) | [`plant::wmr`] (M, A, G, B, F_R, Υ, Γ, Ω), [`plant::terrain`] (T_De) |
 //! | eq. (72)–(73) | [`plant::wmr::Discretization`] |
 //! | eq. (16)–(18), eq. (49)–(52) | [`approx`] bases, [`learning::critic::Critic::value`] |
-//! | eq. (20), eq. (46) | [`control::adp_regulator::StageCost`], [`control::adp_tracker::TrackingCost`] |
+//! | eq. (20), eq. (46) | [`learning::cost::StageCost`] (the regulator's full matrices, the tracker's and the reward's diagonals) |
 //! | eq. (21)–(22), eq. (53) | [`learning::critic::Critic::update`] |
 //! | eq. (26)–(28), eq. (55)–(56) | [`learning::regression::TargetRegression`] (action) |
 //! | eq. (34)–(37), eq. (58)–(59) | [`learning::regression::TargetRegression`] (resistance) |

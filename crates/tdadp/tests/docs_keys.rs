@@ -150,6 +150,7 @@ fn the_generated_key_tables_are_those_of_the_declarations() {
         ("adp-tracker", TrackerConfig::key_rows("")),
         ("wmr", tdadp::plant::wmr::WmrParams::key_rows("")),
         ("adp-regulator", AdpRegulatorConfig::key_rows("")),
+        ("reward", tdadp::scenario::RewardConfig::key_rows("")),
     ];
     let mut fresh = doc.clone();
     for (name, rows) in &tables {

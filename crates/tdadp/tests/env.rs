@@ -130,8 +130,8 @@ fn observation_holds_state_reference_and_commands_in_flight_and_reward_is_eq_20(
     let mut sent: Vec<[Real; 2]> = Vec::new();
     let w = env.weights().clone();
     // The paper tracker's weights: p1 = 1, p3 = 0.1, s1 = 0.002, the others 0.
-    assert_eq!(w.state[0], vec![1.0, 1.0]);
-    assert_eq!(w.input[0], vec![0.002, 0.002]);
+    assert_eq!(w.q[0].0, vec![1.0, 1.0]);
+    assert_eq!(w.r[0].0, vec![0.002, 0.002]);
     for k in 0..40usize {
         assert_eq!(obs[0], k as Real * 0.001);
         assert_eq!(&obs[1..3], env.true_state(), "no sensor noise in paper");

@@ -389,3 +389,75 @@ fn the_published_stored_tunings_keep_their_fingerprints() {
     let stale: Vec<_> = matched.iter().filter(|(_, ok)| !**ok).collect();
     assert!(stale.is_empty(), "no stored tuning matches: {stale:?}");
 }
+
+/// `[reward] torque_weight` changes an environment's reward exactly as the formula says: with
+/// s2 = s3 = 0 the torque weight enters r(k) only as s1 Σ_j τ_j², so on the same trajectory (the
+/// reward does not act on the plant) the two rewards of every step differ by
+/// (s1' − s1) Σ_j τ_j², up to the rounding of the sums (a few ulps of |r|).
+#[test]
+fn a_reward_section_sets_the_torque_weight_of_the_environment() {
+    use tdadp::experiment::env::{Env, EnvOptions};
+    let preset = tdadp::scenario::presets::find("paper-pid").unwrap();
+    let steps = |extra: &[(&str, &str)]| -> Vec<Real> {
+        let mut o = vec![("steps", "50")];
+        o.extend_from_slice(extra);
+        let checked = preset.checked_with(&o).unwrap();
+        let mut env = Env::new(&checked, &EnvOptions::default()).unwrap();
+        let mut obs = vec![0.0; env.layout().len()];
+        env.reset(Some(3), &mut obs).unwrap();
+        (0..40)
+            .map(|k| {
+                let tau = [2.0 + 0.1 * k as Real, -1.5];
+                env.step(&tau, &mut obs).unwrap().reward
+            })
+            .collect()
+    };
+    // paper-pid's controller is not the tracker: s1 is the section's constant 0.01.
+    let (default, weighted) = (
+        steps(&[]),
+        steps(&[("reward.torque_weight", "[0.5, 0.25]")]),
+    );
+    for (k, (a, b)) in default.iter().zip(&weighted).enumerate() {
+        let tau = [2.0 + 0.1 * k as Real, -1.5];
+        let expected = (0.5 - 0.01) * tau[0] * tau[0] + (0.25 - 0.01) * tau[1] * tau[1];
+        let tolerance = 8.0 * Real::EPSILON * (a.abs() + b.abs());
+        assert!(
+            ((a - b) - expected).abs() <= tolerance,
+            "step {k}: {a} − {b} vs {expected}"
+        );
+    }
+}
+
+/// Without `[reward]` the environment of a tracker's scenario rewards with the tracker's own
+/// weights (paper: s1 = 0.002), as before the section existed; given keys replace them; an
+/// unknown key or a list of the wrong length is refused, naming it.
+#[test]
+fn the_reward_follows_the_tracker_unless_given_and_refuses_unknown_keys() {
+    use tdadp::experiment::env::{Env, EnvOptions};
+    let paper = tdadp::scenario::presets::find("paper").unwrap();
+    let env = |o: &[(&str, &str)]| {
+        Env::new(&paper.checked_with(o).unwrap(), &EnvOptions::default()).unwrap()
+    };
+    let own = env(&[]);
+    assert_eq!(own.weights().r[0].0, vec![0.002, 0.002]);
+    assert_eq!(own.weights().q[2].0, vec![0.1, 0.1]);
+    let given = env(&[("reward.torque_weight", "[0.5, 0.5]")]);
+    assert_eq!(given.weights().r[0].0, vec![0.5, 0.5]);
+    assert_eq!(given.weights().q[0].0, own.weights().q[0].0);
+    let err = paper.checked_with(&[("reward.nope", "1")]).unwrap_err();
+    assert!(err.to_string().contains("reward.nope"), "{err}");
+    let err = paper
+        .checked_with(&[("reward.torque_weight", "[0.5]")])
+        .unwrap_err();
+    assert!(err.to_string().contains("reward.torque_weight"), "{err}");
+    // A resolved scenario writes the section only when a key is given, and reads it back.
+    assert!(!paper.load().unwrap().to_toml().contains("[reward]"));
+    let s = paper
+        .load_with(&[(
+            "reward.divergence_cost".into(),
+            tdadp::scenario::parse_override_value("1e9"),
+        )])
+        .unwrap();
+    let again = Scenario::from_toml(&s.to_toml(), "resolved", &[]).unwrap();
+    assert_eq!(again.reward.divergence_cost, Some(1e9));
+}

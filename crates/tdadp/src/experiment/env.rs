@@ -36,14 +36,19 @@
 //! r(k) = Σ_i [p1 e_i² + 2 p2 e_i e_i(k−T̂1) + p3 e_i(k−T̂1)²] + Σ_j [s1 τ_j² + 2 s2 τ_j τ_j(k−T̂2) + s3 τ_j(k−T̂2)²]
 //! ```
 //!
-//! with the weights P1–P3, S1–S3 of the scenario's ADP tracker (`controller.p1` …), or for a
-//! scenario with another controller the tracker's defaults (p1 = 1, p3 = 0.1, s1 = 0.01, the
-//! others 0). Errors before k = 0 are e(0); commands before 0 are the input history. A step
-//! that diverges ends the episode (`terminated`) with the cost at the divergence bounds.
+//! ([`crate::learning::cost::StageCost`]) with the weights of the scenario's `[reward]`
+//! ([`crate::scenario::RewardConfig`]: `error_weight` = p1, `error_cross_weight` = p2,
+//! `delayed_error_weight` = p3, `torque_weight` = s1, `torque_cross_weight` = s2,
+//! `delayed_torque_weight` = s3). A weight left out is the scenario's ADP tracker's
+//! (`controller.p1` …) when its controller is the tracker, else the section's constant (p1 = 1,
+//! p3 = 0.1, s1 = 0.01, the others 0). Errors before k = 0 are e(0); commands before 0 are the
+//! input history. A step that diverges ends the episode (`terminated`) with the reward
+//! −`reward.divergence_cost` (by default the cost at the divergence bounds).
 
 use crate::Real;
 use crate::control::{Built, Controller, Observation};
 use crate::error::ConfigError;
+use crate::learning::cost::StageCost;
 use crate::scenario::CheckedScenario;
 use crate::seed::stream_seed;
 use crate::sim::{RunResult, Simulation, Termination};
@@ -58,7 +63,6 @@ mod reward;
 
 pub use observation::{MEASUREMENT_BOUND, ObservationLayout};
 pub use policy::BuiltinPolicy;
-pub use reward::StageWeights;
 
 use history::History;
 use observation::layout;
@@ -149,7 +153,7 @@ pub struct Env {
     record: bool,
     spec: EnvSpec,
     layout: ObservationLayout,
-    weights: StageWeights,
+    weights: StageCost,
     divergence_cost: Real,
     command_bound: Real,
     sim: Option<Simulation>,
@@ -199,13 +203,8 @@ impl Env {
             s.limits.command_abs_max,
             in_flight,
         );
-        let weights = StageWeights::of(checked);
-        let worst_e = vec![s.limits.state_abs_max; n];
-        let worst_u = vec![s.limits.command_abs_max; m];
-        let divergence_cost = weights
-            .cost(&worst_e, &worst_e, &worst_u, &worst_u)
-            .abs()
-            .min(Real::MAX);
+        let weights = reward::stage_cost(checked);
+        let divergence_cost = reward::divergence_cost(checked, &weights);
         for d in &options.draws {
             check_draw(d)?;
         }
@@ -277,8 +276,8 @@ impl Env {
         &self.layout
     }
 
-    /// The reward's weights.
-    pub fn weights(&self) -> &StageWeights {
+    /// The reward's stage cost (its diagonal weights, no resistance term).
+    pub fn weights(&self) -> &StageCost {
         &self.weights
     }
 
@@ -425,7 +424,9 @@ impl Env {
             0 => &self.command[..],
             _ => self.commands.get(t2 - 1),
         };
-        let cost = self.weights.cost(&self.error, e_del, &self.command, u_del);
+        let cost = self
+            .weights
+            .by_channel(&self.error, e_del, &self.command, u_del);
         let running = sim.step_commanded(&self.command);
         let terminated = !running && sim.termination().is_some_and(Termination::diverged);
         let truncated = !terminated && sim.steps_done() >= self.spec.steps;

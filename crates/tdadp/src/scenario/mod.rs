@@ -20,11 +20,13 @@
 mod checked;
 pub mod presets;
 mod read;
+mod reward;
 mod tuning;
 mod upgrade;
 
 pub use checked::CheckedScenario;
 pub use read::Registry;
+pub use reward::RewardConfig;
 pub use tuning::{DeclaredDelay, MAX_TUNING_SEEDS, TuningConfig};
 
 pub use upgrade::upgrade;
@@ -151,6 +153,8 @@ pub struct Scenario {
     pub limits: LimitsConfig,
     /// How a comparison tunes its baselines here (`[tuning]`).
     pub tuning: TuningConfig,
+    /// The weights of an environment's reward (`[reward]`).
+    pub reward: RewardConfig,
     /// What is recorded.
     pub output: OutputConfig,
     /// The kinds the scenario was read with (its variants are read with them too).
@@ -197,6 +201,9 @@ impl Scenario {
         t.insert("output".into(), value(&self.output));
         if self.tuning != TuningConfig::default() {
             t.insert("tuning".into(), value(&self.tuning));
+        }
+        if self.reward != RewardConfig::default() {
+            t.insert("reward".into(), value(&self.reward));
         }
         tables_last(t)
     }
@@ -268,6 +275,7 @@ impl Scenario {
         }
         self.reference.check(n)?;
         self.tuning.check()?;
+        self.reward.check(n, m)?;
         if let Some(model) = &self.model {
             model.check("controller.model")?;
         }

@@ -52,7 +52,7 @@ impl Default for Registry {
     }
 }
 
-const TOP_KEYS: [&str; 14] = [
+const TOP_KEYS: [&str; 15] = [
     "schema",
     "name",
     "description",
@@ -67,6 +67,7 @@ const TOP_KEYS: [&str; 14] = [
     "limits",
     "output",
     "tuning",
+    "reward",
 ];
 
 /// Removes `key` from a table section and deserializes it (None if absent).
@@ -231,6 +232,7 @@ impl Scenario {
         let limits = take_section(&mut t, "limits", "")?.unwrap_or_default();
         let output = take_section(&mut t, "output", "")?.unwrap_or_default();
         let tuning = take_section(&mut t, "tuning", "")?.unwrap_or_default();
+        let reward = take_section(&mut t, "reward", "")?.unwrap_or_default();
         Ok(Scenario {
             name,
             description,
@@ -247,6 +249,7 @@ impl Scenario {
             limits,
             output,
             tuning,
+            reward,
             registry,
         })
     }

@@ -1,58 +1,51 @@
-//! The reward's weights: the diagonals of P1–P3 and S1–S3 of the stage cost on the tracking
-//! error (the module docs of [`super`] give the formula).
+//! The reward's stage cost: the weights of the scenario's `[reward]`
+//! ([`crate::scenario::RewardConfig`]), each left out taken from the scenario's ADP tracker
+//! (the cost that controller minimizes) or else the section's constant (the module docs of
+//! [`super`] give the formula).
 
 use crate::Real;
 use crate::control::adp_tracker::TrackerConfig;
-use crate::scenario::CheckedScenario;
+use crate::learning::cost::{Diagonal, StageCost};
+use crate::scenario::{CheckedScenario, RewardConfig};
 
-/// The stage cost's weights (diagonals), per state and per input.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StageWeights {
-    /// p1, p2, p3 per state channel.
-    pub state: [Vec<Real>; 3],
-    /// s1, s2, s3 per input channel.
-    pub input: [Vec<Real>; 3],
+/// The stage cost of the reward of `checked` (no resistance term: Δ is not measured).
+pub(super) fn stage_cost(checked: &CheckedScenario) -> StageCost {
+    let s = checked.scenario();
+    let (n, m) = s.plant.dims();
+    let tracker = s.controller.as_any().downcast_ref::<TrackerConfig>();
+    let (given_error, given_torque) = s.reward.weights();
+    let (error_constants, torque_constants) = RewardConfig::CONSTANTS;
+    let own_error = tracker.map(|t| [&t.p1, &t.p2, &t.p3]);
+    let own_torque = tracker.map(|t| [&t.s1, &t.s2, &t.s3]);
+    // The given weight, else the tracker's where it fits the plant, else the constant.
+    let pick = |given: Option<&Vec<Real>>, own: Option<&Vec<Real>>, constant: Real, len: usize| {
+        Diagonal(match (given, own) {
+            (Some(w), _) => w.clone(),
+            (None, Some(w)) if w.len() == len => w.clone(),
+            _ => vec![constant; len],
+        })
+    };
+    let block =
+        |given: [Option<&Vec<Real>>; 3], own: Option<[&Vec<Real>; 3]>, c: [Real; 3], len| {
+            [0, 1, 2].map(|i| pick(given[i], own.map(|o| o[i]), c[i], len))
+        };
+    StageCost {
+        q: block(given_error, own_error, error_constants, n),
+        r: block(given_torque, own_torque, torque_constants, m),
+        q0: None,
+    }
 }
 
-impl StageWeights {
-    /// The scenario's tracker weights where they fit the plant, else the tracker's defaults
-    /// for every channel.
-    pub(super) fn of(checked: &CheckedScenario) -> Self {
-        let s = checked.scenario();
+/// The reward of a step that diverges is minus this: `reward.divergence_cost`, or the stage
+/// cost with every error and command at its divergence bound (finite).
+pub(super) fn divergence_cost(checked: &CheckedScenario, cost: &StageCost) -> Real {
+    let s = checked.scenario();
+    s.reward.divergence_cost.unwrap_or_else(|| {
         let (n, m) = s.plant.dims();
-        let defaults = TrackerConfig::default();
-        let tracker = s.controller.as_any().downcast_ref::<TrackerConfig>();
-        let pick = |own: Option<&Vec<Real>>, default: &[Real], len: usize| -> Vec<Real> {
-            match own {
-                Some(v) if v.len() == len => v.clone(),
-                _ => vec![default[0]; len],
-            }
-        };
-        StageWeights {
-            state: [
-                pick(tracker.map(|t| &t.p1), &defaults.p1, n),
-                pick(tracker.map(|t| &t.p2), &defaults.p2, n),
-                pick(tracker.map(|t| &t.p3), &defaults.p3, n),
-            ],
-            input: [
-                pick(tracker.map(|t| &t.s1), &defaults.s1, m),
-                pick(tracker.map(|t| &t.s2), &defaults.s2, m),
-                pick(tracker.map(|t| &t.s3), &defaults.s3, m),
-            ],
-        }
-    }
-
-    /// r(k) of eq. (20) without the resistance term.
-    pub fn cost(&self, e: &[Real], e_del: &[Real], u: &[Real], u_del: &[Real]) -> Real {
-        let [p1, p2, p3] = &self.state;
-        let [s1, s2, s3] = &self.input;
-        let mut r = 0.0;
-        for i in 0..e.len() {
-            r += p1[i] * e[i] * e[i] + 2.0 * p2[i] * e[i] * e_del[i] + p3[i] * e_del[i] * e_del[i];
-        }
-        for j in 0..u.len() {
-            r += s1[j] * u[j] * u[j] + 2.0 * s2[j] * u[j] * u_del[j] + s3[j] * u_del[j] * u_del[j];
-        }
-        r
-    }
+        let worst_e = vec![s.limits.state_abs_max; n];
+        let worst_u = vec![s.limits.command_abs_max; m];
+        cost.by_channel(&worst_e, &worst_e, &worst_u, &worst_u)
+            .abs()
+            .min(Real::MAX)
+    })
 }
