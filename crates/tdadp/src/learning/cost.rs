@@ -196,6 +196,7 @@ mod tests {
             (by_channel - by_hand).abs() <= 1e-13,
             "{by_channel} vs {by_hand}"
         );
-        assert_eq!(c.held_input_curvature(0), 0.01 + 0.006 + 0.04);
+        // s1 + 2 s2 + s3 = 0.01 + 0.006 + 0.04, up to the rounding of two additions.
+        assert!((c.held_input_curvature(0) - 0.056).abs() <= 1e-16);
     }
 }

@@ -41,13 +41,16 @@ settings! {
     }
 }
 
+/// Three weights of a block as given ([p1, p2, p3] or [s1, s2, s3]; None: left out).
+pub type GivenWeights<'a> = [Option<&'a Vec<Real>>; 3];
+
 impl RewardConfig {
     /// The constants of a weight left out on a scenario whose controller is not the tracker:
     /// [p1, p2, p3], [s1, s2, s3].
     pub const CONSTANTS: ([Real; 3], [Real; 3]) = ([1.0, 0.0, 0.1], [0.01, 0.0, 0.0]);
 
     /// The given weights, [p1, p2, p3] then [s1, s2, s3].
-    pub fn weights(&self) -> ([Option<&Vec<Real>>; 3], [Option<&Vec<Real>>; 3]) {
+    pub fn weights(&self) -> (GivenWeights<'_>, GivenWeights<'_>) {
         (
             [
                 self.error_weight.as_ref(),
