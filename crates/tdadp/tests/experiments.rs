@@ -346,3 +346,118 @@ fn a_callers_observer_sees_every_step_once_after_one_start() {
     assert_eq!(counter.last_error.len(), 2);
     assert!(result.metrics.tracking[0].whole.max_abs >= counter.last_error[0].abs());
 }
+
+/// The stored tunings of the scenarios published in docs/results.md keep their fingerprints:
+/// recomputed from the tuning's scenario (a preset), protocol and family with the published
+/// search (the start and space of `tdadp results`), every baseline of every published scenario
+/// has a stored file whose fingerprint is the one recomputed (a tuning is reused only where it
+/// matches, so a change of what the fingerprint reads, the scenario's table, the model or the
+/// family's text, would make them all stale at once). The folder also holds tunings of earlier
+/// versions (the scenarios docs/results.md says are to be tuned again, and older files of
+/// published ones), whose fingerprints do not match by design.
+#[test]
+fn the_published_stored_tunings_keep_their_fingerprints() {
+    use std::collections::{BTreeMap, BTreeSet};
+    use tdadp::experiment::tuning::{Bench, START, SearchSpace, Tuned};
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let results = std::fs::read_to_string(format!("{root}/docs/results.md")).unwrap();
+    // The headings "## `NAME` — …" of the generated sections.
+    let published: BTreeSet<String> = results
+        .lines()
+        .filter_map(|l| l.strip_prefix("## `")?.split('`').next().map(String::from))
+        .collect();
+    assert!(published.contains("paper") && published.contains("paper-servo"));
+    // (scenario, baseline) → whether one of its files matches.
+    let mut matched: BTreeMap<(String, String), bool> = BTreeMap::new();
+    for entry in std::fs::read_dir(format!("{root}/docs/results/tunings")).unwrap() {
+        let path = entry.unwrap().path();
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let t: Tuned = serde_json::from_value(json["tuning"].clone()).unwrap();
+        if !published.contains(&t.scenario) {
+            continue;
+        }
+        let s = tdadp::scenario::presets::load(&t.scenario).unwrap();
+        let fingerprint =
+            Bench::new(&t.protocol, &s).fingerprint(&t.family, START, &SearchSpace::default());
+        *matched
+            .entry((t.scenario.clone(), t.name.clone()))
+            .or_default() |= fingerprint == t.fingerprint;
+    }
+    // paper's four baselines, and paper-servo's two -dob ones, at least.
+    assert!(matched.len() >= 6, "{matched:?}");
+    let stale: Vec<_> = matched.iter().filter(|(_, ok)| !**ok).collect();
+    assert!(stale.is_empty(), "no stored tuning matches: {stale:?}");
+}
+
+/// `[reward] torque_weight` changes an environment's reward exactly as the formula says: with
+/// s2 = s3 = 0 the torque weight enters r(k) only as s1 Σ_j τ_j², so on the same trajectory (the
+/// reward does not act on the plant) the two rewards of every step differ by
+/// (s1' − s1) Σ_j τ_j², up to the rounding of the sums (a few ulps of |r|).
+#[test]
+fn a_reward_section_sets_the_torque_weight_of_the_environment() {
+    use tdadp::experiment::env::{Env, EnvOptions};
+    let preset = tdadp::scenario::presets::find("paper-pid").unwrap();
+    let steps = |extra: &[(&str, &str)]| -> Vec<Real> {
+        let mut o = vec![("steps", "50")];
+        o.extend_from_slice(extra);
+        let checked = preset.checked_with(&o).unwrap();
+        let mut env = Env::new(&checked, &EnvOptions::default()).unwrap();
+        let mut obs = vec![0.0; env.layout().len()];
+        env.reset(Some(3), &mut obs).unwrap();
+        (0..40)
+            .map(|k| {
+                let tau = [2.0 + 0.1 * k as Real, -1.5];
+                env.step(&tau, &mut obs).unwrap().reward
+            })
+            .collect()
+    };
+    // paper-pid's controller is not the tracker: s1 is the section's constant 0.01.
+    let (default, weighted) = (
+        steps(&[]),
+        steps(&[("reward.torque_weight", "[0.5, 0.25]")]),
+    );
+    for (k, (a, b)) in default.iter().zip(&weighted).enumerate() {
+        let tau = [2.0 + 0.1 * k as Real, -1.5];
+        let expected = (0.5 - 0.01) * tau[0] * tau[0] + (0.25 - 0.01) * tau[1] * tau[1];
+        let tolerance = 8.0 * Real::EPSILON * (a.abs() + b.abs());
+        assert!(
+            ((a - b) - expected).abs() <= tolerance,
+            "step {k}: {a} − {b} vs {expected}"
+        );
+    }
+}
+
+/// Without `[reward]` the environment of a tracker's scenario rewards with the tracker's own
+/// weights (paper: s1 = 0.002), as before the section existed; given keys replace them; an
+/// unknown key or a list of the wrong length is refused, naming it.
+#[test]
+fn the_reward_follows_the_tracker_unless_given_and_refuses_unknown_keys() {
+    use tdadp::experiment::env::{Env, EnvOptions};
+    let paper = tdadp::scenario::presets::find("paper").unwrap();
+    let env = |o: &[(&str, &str)]| {
+        Env::new(&paper.checked_with(o).unwrap(), &EnvOptions::default()).unwrap()
+    };
+    let own = env(&[]);
+    assert_eq!(own.weights().r[0].0, vec![0.002, 0.002]);
+    assert_eq!(own.weights().q[2].0, vec![0.1, 0.1]);
+    let given = env(&[("reward.torque_weight", "[0.5, 0.5]")]);
+    assert_eq!(given.weights().r[0].0, vec![0.5, 0.5]);
+    assert_eq!(given.weights().q[0].0, own.weights().q[0].0);
+    let err = paper.checked_with(&[("reward.nope", "1")]).unwrap_err();
+    assert!(err.to_string().contains("reward.nope"), "{err}");
+    let err = paper
+        .checked_with(&[("reward.torque_weight", "[0.5]")])
+        .unwrap_err();
+    assert!(err.to_string().contains("reward.torque_weight"), "{err}");
+    // A resolved scenario writes the section only when a key is given, and reads it back.
+    assert!(!paper.load().unwrap().to_toml().contains("[reward]"));
+    let s = paper
+        .load_with(&[(
+            "reward.divergence_cost".into(),
+            tdadp::scenario::parse_override_value("1e9"),
+        )])
+        .unwrap();
+    let again = Scenario::from_toml(&s.to_toml(), "resolved", &[]).unwrap();
+    assert_eq!(again.reward.divergence_cost, Some(1e9));
+}
