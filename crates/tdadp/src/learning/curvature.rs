@@ -45,7 +45,7 @@
 use crate::Real;
 use nalgebra::DMatrix;
 
-mod dense;
+pub(crate) mod dense;
 mod hessian;
 mod newton_critic;
 #[cfg(test)]

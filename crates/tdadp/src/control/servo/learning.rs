@@ -112,39 +112,15 @@ pub fn positive_definite(p: &[[Real; 4]; 4]) -> bool {
 /// Unknowns of the LSTD system: the critic weights and the average cost λ.
 const LS: usize = CRITIC_LEN + 1;
 
-/// Solves `m x = b` (Gaussian elimination with partial pivoting) in place; false if singular.
+/// Solves `m x = b` in place (nalgebra's LU with partial pivoting on the stack: LS is a
+/// constant); false if singular or the solution is not finite.
 fn solve(m: &mut [[Real; LS]; LS], b: &mut [Real; LS]) -> bool {
-    const N: usize = LS;
-    for col in 0..N {
-        let mut piv = col;
-        for r in col + 1..N {
-            if m[r][col].abs() > m[piv][col].abs() {
-                piv = r;
-            }
-        }
-        let pivot = m[piv][col].abs();
-        if pivot.is_nan() || pivot == 0.0 {
-            return false;
-        }
-        m.swap(col, piv);
-        b.swap(col, piv);
-        for r in col + 1..N {
-            let f = m[r][col] / m[col][col];
-            if f != 0.0 {
-                for c in col..N {
-                    m[r][c] -= f * m[col][c];
-                }
-                b[r] -= f * b[col];
-            }
-        }
+    let lu = nalgebra::SMatrix::<Real, LS, LS>::from_fn(|i, j| m[i][j]).lu();
+    let mut x = nalgebra::SVector::<Real, LS>::from_column_slice(b);
+    if !lu.solve_mut(&mut x) {
+        return false;
     }
-    for col in (0..N).rev() {
-        let mut acc = b[col];
-        for c in col + 1..N {
-            acc -= m[col][c] * b[c];
-        }
-        b[col] = acc / m[col][col];
-    }
+    b.copy_from_slice(x.as_slice());
     b.iter().all(|x| x.is_finite())
 }
 

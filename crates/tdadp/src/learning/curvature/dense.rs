@@ -1,51 +1,77 @@
-//! Small dense factorizations on row-major slices, allocation-free: Cholesky (the Newton
-//! critic's solve, the Lyapunov certificate) and the symmetric eigen-decomposition (the
-//! actor's curvature).
+//! Small dense algebra of the learning steps, allocation-free: the Cholesky factorization
+//! shared by the Newton critic's solve, the Lyapunov certificate and the Q-function's policy
+//! improvement, and the symmetric eigen-decomposition (the actor's curvature).
+//!
+//! The triangular solves are nalgebra's. The factorization is written here, on a borrowed
+//! nalgebra matrix or view: nalgebra's `Cholesky::new` takes its matrix by value (and drops it
+//! when the matrix is not positive definite, so a reused buffer would be freed on that path),
+//! while the regulator's certificate factors a borrowed slice; one routine on a view serves
+//! every caller without allocating. It reads the entries in the order nalgebra's own
+//! factorization does (the same products, subtracted in the same order), so its factor is
+//! that of `Cholesky::new` to the bit (tested).
 
 use crate::Real;
+use nalgebra::{DMatrixViewMut, DVectorViewMut, Dim, Dyn, Matrix, Storage, StorageMut};
 
-/// Cholesky factorization `a = C Cᵀ` of the symmetric `n × n` matrix `a` in place (row-major,
-/// C in the lower triangle); false (a partly overwritten) if `a` is not positive definite or
-/// holds NaN.
-pub(super) fn cholesky_in_place(a: &mut [Real], n: usize) -> bool {
+/// Factors the symmetric matrix `a` as `L Lᵀ` in place: L in the lower triangle (only the
+/// lower triangle is read; the strict upper triangle is left as it was). False (a partly
+/// overwritten) if `a` is not positive definite or holds NaN.
+pub(crate) fn cholesky_in_place<S>(a: &mut Matrix<Real, Dyn, Dyn, S>) -> bool
+where
+    S: StorageMut<Real, Dyn, Dyn>,
+{
+    let n = a.nrows();
+    debug_assert_eq!(a.ncols(), n);
     for j in 0..n {
-        let mut d = a[j * n + j];
+        // Column j below the diagonal less the projections on the columns already factored.
         for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
+            let l_jk = a[(j, k)];
+            for i in j..n {
+                let l_ik = a[(i, k)];
+                a[(i, j)] -= l_jk * l_ik;
+            }
         }
-        // `d > 0` fails for NaN too.
-        if d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        let pivot = a[(j, j)];
+        // `pivot > 0` fails for NaN too.
+        if pivot.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return false;
         }
-        let d = d.sqrt();
-        a[j * n + j] = d;
+        let l_jj = pivot.sqrt();
+        a[(j, j)] = l_jj;
         for i in (j + 1)..n {
-            let mut v = a[i * n + j];
-            for k in 0..j {
-                v -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = v / d;
+            a[(i, j)] /= l_jj;
         }
     }
     true
 }
 
-/// Solves `C Cᵀ x = v` in place with the factor of [`cholesky_in_place`].
-pub(super) fn cholesky_solve(c: &[Real], n: usize, v: &mut [Real]) {
-    for i in 0..n {
-        let mut s = v[i];
-        for k in 0..i {
-            s -= c[i * n + k] * v[k];
-        }
-        v[i] = s / c[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = v[i];
-        for k in (i + 1)..n {
-            s -= c[k * n + i] * v[k];
-        }
-        v[i] = s / c[i * n + i];
-    }
+/// Solves `L Lᵀ x = b` in place for every column of `b`, L the factor of
+/// [`cholesky_in_place`] (nalgebra's forward and backward substitutions). `factor` and `b`
+/// must have unit row stride (a column-major matrix or view): nalgebra 0.35's `axpy` on a
+/// view with a row stride above 1 walks past the view's end (it takes the length of the
+/// strided slice as the number of rows), which corrupted the heap in a first version.
+pub(crate) fn cholesky_solve<S, C, SB>(
+    factor: &Matrix<Real, Dyn, Dyn, S>,
+    b: &mut Matrix<Real, Dyn, C, SB>,
+) where
+    S: Storage<Real, Dyn, Dyn>,
+    C: Dim,
+    SB: StorageMut<Real, Dyn, C>,
+{
+    debug_assert!(factor.strides().0 == 1 && b.strides().0 == 1);
+    factor.solve_lower_triangular_unchecked_mut(b);
+    factor.ad_solve_lower_triangular_unchecked_mut(b);
+}
+
+/// The `n × n` row-major slice `a` as a matrix view (entry `(i, j)` at `a[i n + j]`).
+pub(super) fn row_major_view(a: &mut [Real], n: usize) -> DMatrixViewMut<'_, Real, Dyn, Dyn> {
+    DMatrixViewMut::from_slice_with_strides_mut(a, n, n, n, 1)
+}
+
+/// The slice `v` as a column vector view.
+pub(super) fn column_view(v: &mut [Real]) -> DVectorViewMut<'_, Real> {
+    let n = v.len();
+    DVectorViewMut::from_slice(v, n)
 }
 
 /// Whether the symmetric `n × n` matrix `a` (row-major, overwritten by its Cholesky factor)
@@ -53,7 +79,7 @@ pub(super) fn cholesky_solve(c: &[Real], n: usize, v: &mut [Real]) {
 /// `P ≻ 0` that satisfies the Bellman equation `xᵀPx = r + x⁺ᵀPx⁺` with `r > 0` proves the
 /// policy that produced the transitions stabilizing). No allocation.
 pub fn is_positive_definite(a: &mut [Real], n: usize) -> bool {
-    cholesky_in_place(a, n)
+    cholesky_in_place(&mut row_major_view(a, n))
 }
 
 /// Eigen-decomposition of the symmetric `m × m` matrix `a` (row-major, overwritten) by cyclic

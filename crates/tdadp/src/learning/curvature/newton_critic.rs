@@ -1,8 +1,9 @@
 //! The critic's step of eq. (22) normalized by (G + I)⁻¹ instead of ‖G + I‖_F: a damped
 //! Gauss–Newton step on the windowed Bellman residual.
 
-use super::dense::{cholesky_in_place, cholesky_solve};
+use super::dense::{cholesky_in_place, cholesky_solve, column_view};
 use crate::Real;
+use nalgebra::DMatrixViewMut;
 
 /// The critic's step of eq. (22) with its normalizer taken as the matrix instead of its norm
 /// (docs/method.md §3, "the critic's step"): over the window of columns `(Δφ_i, r_i)`, with
@@ -123,9 +124,13 @@ impl NewtonCritic {
             self.factor[i * l + i] += 1.0;
         }
         // G + I ⪰ I: the factorization cannot fail.
-        let factored = cholesky_in_place(&mut self.factor, l);
+        // G is symmetric to the bit (its (i, j) and (j, i) entries add the same products), so
+        // its row-major buffer read column-major is G itself; a contiguous column-major view
+        // keeps nalgebra's triangular solves on unit strides.
+        let mut factor = DMatrixViewMut::from_slice(&mut self.factor, l, l);
+        let factored = cholesky_in_place(&mut factor);
         debug_assert!(factored);
-        cholesky_solve(&self.factor, l, &mut self.rhs);
+        cholesky_solve(&factor, &mut column_view(&mut self.rhs));
         for (w, d) in weights.iter_mut().zip(&self.rhs) {
             *w -= rate * d;
         }

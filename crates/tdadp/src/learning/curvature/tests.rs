@@ -258,3 +258,34 @@ fn jacobi_eigen_decomposes() {
         assert!((back - &s).norm() < 1e-12 * s.norm().max(1.0));
     }
 }
+
+#[test]
+fn the_shared_cholesky_is_nalgebras_to_the_bit_and_solves() {
+    // The in-place factor must equal nalgebra's `Cholesky::new` exactly (same products in the
+    // same order: the byte-identical outputs rest on it), on a column-major matrix and on the
+    // row-major view of the regulator's slices; the solve must invert L Lᵀ to rounding
+    // (κ ≤ ~1e2 here, so 1e-12 relative leaves four orders of margin over n ε κ).
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for n in [1usize, 2, 3, 7, 15] {
+        let a0 = random(&mut rng, n, n);
+        let a = &a0 * a0.transpose() + DMatrix::identity(n, n) * 0.5;
+        let want = a.clone().cholesky().unwrap().l();
+        let mut col_major = a.clone();
+        assert!(dense::cholesky_in_place(&mut col_major));
+        let mut row_major: Vec<Real> = (0..n * n).map(|k| a[(k / n, k % n)]).collect();
+        assert!(dense::cholesky_in_place(&mut dense::row_major_view(
+            &mut row_major,
+            n
+        )));
+        for i in 0..n {
+            for j in 0..=i {
+                assert_eq!(col_major[(i, j)].to_bits(), want[(i, j)].to_bits());
+                assert_eq!(row_major[i * n + j].to_bits(), want[(i, j)].to_bits());
+            }
+        }
+        let b = random(&mut rng, n, 3);
+        let mut x = b.clone();
+        dense::cholesky_solve(&col_major, &mut x);
+        assert!((&a * &x - &b).norm() < 1e-12 * b.norm());
+    }
+}

@@ -38,8 +38,9 @@ pub use settings::{MAX_AUGMENTED_DIM, QCriticSettings};
 
 use crate::Real;
 use crate::error::ConfigError;
+use crate::learning::curvature::dense::{cholesky_in_place, cholesky_solve};
 use nalgebra::{DMatrix, DVector};
-use solve::{SolveFailure, back_substitute, cholesky_solve_in_place, givens_add_row};
+use solve::{SolveFailure, back_substitute, givens_add_row};
 
 /// Which signal of the loop left its bound.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -434,10 +435,7 @@ impl QCritic {
     /// Solves the window's least squares into H, λ and the evaluated gain.
     fn evaluate(&mut self) -> Result<(), Rejection> {
         self.pivot_ratio = back_substitute(&self.factor_r, self.factor_rhs.as_mut_slice(), self.p)
-            .map_err(|e| match e {
-                SolveFailure::Singular => Rejection::NotExcited,
-                SolveFailure::NotPositiveDefinite => Rejection::IndefiniteActionBlock,
-            })?;
+            .map_err(|SolveFailure::Singular| Rejection::NotExcited)?;
         let theta = &self.factor_rhs;
         if theta.iter().any(|v| !v.is_finite()) {
             return Err(Rejection::NotFinite);
@@ -465,13 +463,10 @@ impl QCritic {
         self.h_uu
             .copy_from(&self.h.view((ds, ds), (self.m, self.m)));
         self.h_us.copy_from(&self.h.view((ds, 0), (self.m, ds)));
-        cholesky_solve_in_place(
-            self.h_uu.as_mut_slice(),
-            self.h_us.as_mut_slice(),
-            self.m,
-            ds,
-        )
-        .map_err(|_| Rejection::IndefiniteActionBlock)?;
+        if !cholesky_in_place(&mut self.h_uu) {
+            return Err(Rejection::IndefiniteActionBlock);
+        }
+        cholesky_solve(&self.h_uu, &mut self.h_us);
         if self.h_us.iter().any(|v| !v.is_finite()) {
             return Err(Rejection::NotFinite);
         }

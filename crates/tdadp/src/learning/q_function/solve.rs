@@ -1,7 +1,7 @@
-//! The dense linear algebra of a policy-iteration step, in place on preallocated buffers (the
-//! factorizations of nalgebra allocate): the evaluation's least squares as a triangular
-//! factor updated one row at a time by Givens rotations, its back substitution, and the
-//! policy improvement's `H_uu⁻¹ H_us` by Cholesky.
+//! The policy evaluation's least squares, in place on preallocated buffers: a triangular
+//! factor updated one row at a time by Givens rotations, and its back substitution. (The
+//! policy improvement's `H_uu⁻¹ H_us` is the shared Cholesky of
+//! [`crate::learning::curvature`].)
 
 use crate::Real;
 
@@ -10,8 +10,6 @@ use crate::Real;
 pub(super) enum SolveFailure {
     /// A pivot fell below the rounding level of the matrix: the system is singular.
     Singular,
-    /// The symmetric block has a non-positive pivot: it is not positive definite.
-    NotPositiveDefinite,
 }
 
 /// Adds the row `(row, target)` to the least-squares problem `min ‖Ψ θ − c‖` held as its
@@ -77,55 +75,4 @@ pub(super) fn back_substitute(
         rhs[i] = v / r_i[i];
     }
     Ok(smallest / largest)
-}
-
-/// Solves `s X = rhs` for the symmetric positive definite `m × m` column-major `s`
-/// (overwritten by its Cholesky factor) and the `m × c` column-major `rhs` (overwritten by
-/// `X`). Fails, leaving `rhs` partly overwritten, when `s` is not positive definite.
-pub(super) fn cholesky_solve_in_place(
-    s: &mut [Real],
-    rhs: &mut [Real],
-    m: usize,
-    c: usize,
-) -> Result<(), SolveFailure> {
-    debug_assert_eq!(s.len(), m * m);
-    debug_assert_eq!(rhs.len(), m * c);
-    // s = L Lᵀ, L in the lower triangle.
-    for j in 0..m {
-        let mut d = s[j * m + j];
-        for k in 0..j {
-            d -= s[k * m + j] * s[k * m + j];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return Err(SolveFailure::NotPositiveDefinite);
-        }
-        let l_jj = d.sqrt();
-        s[j * m + j] = l_jj;
-        for i in (j + 1)..m {
-            let mut v = s[j * m + i];
-            for k in 0..j {
-                v -= s[k * m + i] * s[k * m + j];
-            }
-            s[j * m + i] = v / l_jj;
-        }
-    }
-    for col in 0..c {
-        let x = &mut rhs[col * m..(col + 1) * m];
-        // L y = r, then Lᵀ x = y.
-        for i in 0..m {
-            let mut v = x[i];
-            for k in 0..i {
-                v -= s[k * m + i] * x[k];
-            }
-            x[i] = v / s[i * m + i];
-        }
-        for i in (0..m).rev() {
-            let mut v = x[i];
-            for k in (i + 1)..m {
-                v -= s[i * m + k] * x[k];
-            }
-            x[i] = v / s[i * m + i];
-        }
-    }
-    Ok(())
 }
