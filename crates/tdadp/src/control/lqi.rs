@@ -42,23 +42,21 @@
 //! Model knowledge: `nominal model` whatever the feedforward, since A is the Jacobian of the
 //! nominal drift.
 
-use super::nominal::{Feedforward, saturate, wmr_model};
-use super::{
-    Built, Controller, ControllerContext, ControllerKind, ControllerReport, ControllerSettings,
-    ModelKnowledge, Observation, Weights, read_settings,
+use super::baseline::{IntegratorWindup, WindupLaw, baseline_model, build_on_wmr};
+use super::controller::{Controller, ControllerReport, Observation, Weights};
+use super::nominal::{Feedforward, saturate};
+use super::registry::{
+    Built, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge, read_settings,
 };
 use crate::Real;
 use crate::config::{NoSettings, Rule, Setting};
-use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
+use crate::control::disturbance::{ObserverConfig, check_observer};
 use crate::delay::MAX_DELAY_STEPS;
 use crate::error::{ConfigError, Warning};
 use crate::lq;
 use crate::plant::Model;
 use crate::plant::wmr::{WmrModel, WmrParams};
 use nalgebra::{DMatrix, DVector};
-
-/// What the controller needs of the plant: a WMR, for its nominal model.
-const NEEDS: &str = "its nominal model";
 
 /// The `lqi` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
@@ -176,7 +174,7 @@ impl ControllerSettings for LqiConfig {
         ModelKnowledge::Nominal
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
-        let model = wmr_model(ctx, KIND.name, NEEDS)?;
+        let model = baseline_model(ctx, KIND.name)?;
         self.check_settings()?;
         LqiDesign::new(self, model, self.operating_point_in(ctx))?;
         check_observer(self.disturbance_observer.as_ref(), ctx)?;
@@ -192,16 +190,21 @@ impl ControllerSettings for LqiConfig {
         ctx: &ControllerContext<'_>,
         _weights: Option<&Weights>,
     ) -> Result<Built, ConfigError> {
-        let model = wmr_model(ctx, KIND.name, NEEDS)?;
-        self.check_settings()?;
-        let design = LqiDesign::new(self, model, self.operating_point_in(ctx))?;
-        let lqi = Built::new(Box::new(Lqi::new(
-            self.clone(),
-            model.clone(),
-            design,
-            ctx.input_limit,
-        )));
-        with_observer(self.disturbance_observer.as_ref(), ctx, model, lqi)
+        build_on_wmr(
+            ctx,
+            KIND.name,
+            self.disturbance_observer.as_ref(),
+            |model| {
+                self.check_settings()?;
+                let design = LqiDesign::new(self, model, self.operating_point_in(ctx))?;
+                Ok(Box::new(Lqi::new(
+                    self.clone(),
+                    model.clone(),
+                    design,
+                    ctx.input_limit,
+                )))
+            },
+        )
     }
 }
 
@@ -332,7 +335,8 @@ pub struct Lqi {
     model: WmrModel,
     design: LqiDesign,
     torque_limit_nm: Option<Real>,
-    sigma: [Real; 2],
+    /// σ, the integral of the error, with its anti-windup.
+    sigma: IntegratorWindup,
     /// ũ(k−1) … ũ(k−D); the slot of ũ(k−1) at `newest`, flattened pairs.
     register: Vec<Real>,
     newest: usize,
@@ -348,12 +352,18 @@ impl Lqi {
         torque_limit_nm: Option<Real>,
     ) -> Self {
         let slots = design.delay.max(1);
+        let law = match config.anti_windup {
+            LqiAntiWindup::Freeze(_) => WindupLaw::Freeze,
+            LqiAntiWindup::None(_) => WindupLaw::None,
+        };
+        // σ(k+1) = σ + T e: the integrator of unit gain.
+        let sigma = IntegratorWindup::new(law, [1.0; 2], model.dt_s, torque_limit_nm);
         Lqi {
             config,
             model,
             design,
             torque_limit_nm,
-            sigma: [0.0; 2],
+            sigma,
             register: vec![0.0; 2 * slots],
             newest: 0,
         }
@@ -381,8 +391,10 @@ impl Controller for Lqi {
         let mut u = [0.0; 2];
         for i in 0..2 {
             let row = &k[i * n..(i + 1) * n];
-            let mut acc =
-                row[0] * e[0] + row[1] * e[1] + row[2] * self.sigma[0] + row[3] * self.sigma[1];
+            let mut acc = row[0] * e[0]
+                + row[1] * e[1]
+                + row[2] * self.sigma.state[0]
+                + row[3] * self.sigma.state[1];
             for j in 0..d {
                 // Register entry j holds ũ(k−1−j).
                 let s = (self.newest + slots - j) % slots;
@@ -397,19 +409,12 @@ impl Controller for Lqi {
             .torque(&self.model, obs.reference, obs.step + d);
         let tau = [ff[0] + u[0], ff[1] + u[1]];
         let applied = saturate(tau, self.torque_limit_nm);
-        let saturating = self
-            .torque_limit_nm
-            .is_some_and(|l| tau[0].abs() > l || tau[1].abs() > l);
         if d > 0 {
             self.newest = (self.newest + 1) % slots;
             self.register[2 * self.newest] = applied[0] - ff[0];
             self.register[2 * self.newest + 1] = applied[1] - ff[1];
         }
-        let freeze = matches!(self.config.anti_windup, LqiAntiWindup::Freeze(_));
-        if !(saturating && freeze) {
-            self.sigma[0] += self.model.dt_s * e[0];
-            self.sigma[1] += self.model.dt_s * e[1];
-        }
+        self.sigma.update(e, tau, &self.model.params);
         command[0] = tau[0];
         command[1] = tau[1];
     }
@@ -429,7 +434,7 @@ impl Controller for Lqi {
             "k0": k0,
             "operating_point": self.design.operating_point,
             "input_delay_estimate": self.design.delay,
-            "sigma_end": self.sigma,
+            "sigma_end": self.sigma.state,
         }) {
             serde_json::Value::Object(map) => ControllerReport(map),
             _ => ControllerReport::default(),

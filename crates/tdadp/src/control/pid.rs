@@ -13,19 +13,17 @@
 //! The feedforward knows only the nominal model (flat ground, nominal soil, no lug ripple, no
 //! delay); `p` is the preview in samples (0: none; T̂2 compensates the nominal input delay).
 
-use super::nominal::wmr_model;
-use super::{
-    Built, Controller, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge,
-    Observation, Weights, read_settings,
+pub use super::baseline::{AntiWindup, BackCalculation};
+use super::baseline::{IntegratorWindup, baseline_model, build_on_wmr};
+use super::controller::{Controller, Observation, Weights};
+use super::registry::{
+    Built, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge, read_settings,
 };
 use crate::Real;
-use crate::config::{NoSettings, Rule, Setting};
-use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
+use crate::config::{Rule, Setting};
+use crate::control::disturbance::{ObserverConfig, check_observer};
 use crate::error::{ConfigError, Warning};
 use crate::plant::wmr::WmrParams;
-
-/// What the controller needs of the plant: a WMR, for its nominal model.
-const NEEDS: &str = "its nominal model";
 
 /// The `pid` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
@@ -33,31 +31,6 @@ pub const KIND: ControllerKind = ControllerKind {
     summary: "PID with nominal-model feedforward, preview and anti-windup (wmr plants)",
     read: read_settings::<PidConfig>,
 };
-
-settings! {
-    /// Back-calculation settings.
-    pub struct BackCalculation {
-        /// Tracking time constant T_t.
-        time_s: Real = 0.02; "s"; Rule::POSITIVE,
-    }
-}
-
-kinded! {
-    /// How the integrator is kept from winding up while the actuator saturates.
-    pub enum AntiWindup {
-        /// No protection.
-        "none" => None(NoSettings),
-        /// Back-calculation: the integrator is driven back by the saturation excess with time
-        /// constant `time_s`.
-        "back-calculation" => BackCalculation(BackCalculation),
-    }
-}
-
-impl Default for AntiWindup {
-    fn default() -> Self {
-        AntiWindup::BackCalculation(BackCalculation::default())
-    }
-}
 
 settings! {
     /// Settings of the PID baseline (`[controller]` with `kind = "pid"`).
@@ -100,7 +73,7 @@ impl ControllerSettings for PidConfig {
         }
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
-        wmr_model(ctx, KIND.name, NEEDS)?;
+        baseline_model(ctx, KIND.name)?;
         self.check_value("controller", Rule::ANY)?;
         check_observer(self.disturbance_observer.as_ref(), ctx)?;
         Ok(Vec::new())
@@ -115,14 +88,19 @@ impl ControllerSettings for PidConfig {
         ctx: &ControllerContext<'_>,
         _weights: Option<&Weights>,
     ) -> Result<Built, ConfigError> {
-        let model = wmr_model(ctx, KIND.name, NEEDS)?;
-        let pid = Built::new(Box::new(Pid::new(
-            self.clone(),
-            model.params.clone(),
-            ctx.dt_s,
-            ctx.input_limit,
-        )));
-        with_observer(self.disturbance_observer.as_ref(), ctx, model, pid)
+        build_on_wmr(
+            ctx,
+            KIND.name,
+            self.disturbance_observer.as_ref(),
+            |model| {
+                Ok(Box::new(Pid::new(
+                    self.clone(),
+                    model.params.clone(),
+                    ctx.dt_s,
+                    ctx.input_limit,
+                )))
+            },
+        )
     }
 }
 
@@ -132,8 +110,7 @@ pub struct Pid {
     config: PidConfig,
     model: WmrParams,
     dt_s: Real,
-    torque_limit_nm: Option<Real>,
-    integral: [Real; 2],
+    integral: IntegratorWindup,
     last_error: Option<[Real; 2]>,
     error_rate: [Real; 2],
 }
@@ -147,12 +124,17 @@ impl Pid {
         dt_s: Real,
         torque_limit_nm: Option<Real>,
     ) -> Self {
+        let integral = IntegratorWindup::new(
+            (&config.anti_windup).into(),
+            config.ki,
+            dt_s,
+            torque_limit_nm,
+        );
         Pid {
             config,
             model: nominal,
             dt_s,
-            torque_limit_nm,
-            integral: [0.0; 2],
+            integral,
             last_error: None,
             error_rate: [0.0; 2],
         }
@@ -180,7 +162,7 @@ impl Controller for Pid {
         self.last_error = Some(e);
         let mut a_fb = [0.0; 2];
         for i in 0..2 {
-            a_fb[i] = c.kp[i] * e[i] + self.integral[i] + c.kd[i] * self.error_rate[i];
+            a_fb[i] = c.kp[i] * e[i] + self.integral.state[i] + c.kd[i] * self.error_rate[i];
         }
         let mut tau = self.model.accel_to_torque(a_fb);
         if c.feedforward {
@@ -196,25 +178,7 @@ impl Controller for Pid {
             tau[0] += ff[0];
             tau[1] += ff[1];
         }
-        let mut excess_accel = [0.0; 2];
-        let mut time_s = 1.0;
-        if let (Some(limit), AntiWindup::BackCalculation(b)) =
-            (self.torque_limit_nm, &c.anti_windup)
-        {
-            time_s = b.time_s;
-            let clipped = [
-                tau[0].clamp(-limit, limit) - tau[0],
-                tau[1].clamp(-limit, limit) - tau[1],
-            ];
-            excess_accel = self.model.input_accel(clipped);
-        }
-        for i in 0..2 {
-            // A channel without integral action has nothing to wind up (and nothing that
-            // would bring a back-calculated integrator back once saturation ends).
-            if c.ki[i] > 0.0 {
-                self.integral[i] += self.dt_s * (c.ki[i] * e[i] + excess_accel[i] / time_s);
-            }
-        }
+        self.integral.update(e, tau, &self.model);
         command[0] = tau[0];
         command[1] = tau[1];
     }

@@ -30,22 +30,19 @@
 //! Model knowledge: `nominal model` whatever the feedforward, since the predictor rolls the
 //! nominal drift f_nom forward.
 
-use super::nominal::{Feedforward, saturate, wmr_model};
-use super::pid::AntiWindup;
-use super::{
-    Built, Controller, ControllerContext, ControllerKind, ControllerReport, ControllerSettings,
-    ModelKnowledge, Observation, Weights, read_settings,
+use super::baseline::{AntiWindup, IntegratorWindup, baseline_model, build_on_wmr};
+use super::controller::{Controller, ControllerReport, Observation, Weights};
+use super::nominal::{Feedforward, saturate};
+use super::registry::{
+    Built, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge, read_settings,
 };
 use crate::Real;
 use crate::config::{Rule, Setting};
-use crate::control::disturbance::{ObserverConfig, check_observer, with_observer};
+use crate::control::disturbance::{ObserverConfig, check_observer};
 use crate::delay::MAX_DELAY_STEPS;
 use crate::error::{ConfigError, Warning};
 use crate::plant::Model;
 use crate::plant::wmr::WmrModel;
-
-/// What the controller needs of the plant: a WMR, for its nominal model.
-const NEEDS: &str = "its nominal model";
 
 /// The `smith-pi` controller kind.
 pub const KIND: ControllerKind = ControllerKind {
@@ -98,7 +95,7 @@ impl ControllerSettings for SmithPiConfig {
         ModelKnowledge::Nominal
     }
     fn check(&self, ctx: &ControllerContext<'_>) -> Result<Vec<Warning>, ConfigError> {
-        wmr_model(ctx, KIND.name, NEEDS)?;
+        baseline_model(ctx, KIND.name)?;
         self.check_settings()?;
         check_observer(self.disturbance_observer.as_ref(), ctx)?;
         Ok(Vec::new())
@@ -113,14 +110,19 @@ impl ControllerSettings for SmithPiConfig {
         ctx: &ControllerContext<'_>,
         _weights: Option<&Weights>,
     ) -> Result<Built, ConfigError> {
-        let model = wmr_model(ctx, KIND.name, NEEDS)?;
-        self.check_settings()?;
-        let smith = Built::new(Box::new(SmithPi::new(
-            self.clone(),
-            model.clone(),
-            ctx.input_limit,
-        )));
-        with_observer(self.disturbance_observer.as_ref(), ctx, model, smith)
+        build_on_wmr(
+            ctx,
+            KIND.name,
+            self.disturbance_observer.as_ref(),
+            |model| {
+                self.check_settings()?;
+                Ok(Box::new(SmithPi::new(
+                    self.clone(),
+                    model.clone(),
+                    ctx.input_limit,
+                )))
+            },
+        )
     }
 }
 
@@ -138,7 +140,7 @@ pub struct SmithPi {
     head: usize,
     steps: usize,
     correction: [Real; 2],
-    integral: [Real; 2],
+    integral: IntegratorWindup,
     last_prediction: [Real; 2],
 }
 
@@ -148,6 +150,12 @@ impl SmithPi {
     pub fn new(config: SmithPiConfig, model: WmrModel, torque_limit_nm: Option<Real>) -> Self {
         let slots = config.input_delay_estimate.max(1);
         let alpha = model.dt_s / (config.correction_filter_s + model.dt_s);
+        let integral = IntegratorWindup::new(
+            (&config.anti_windup).into(),
+            config.ki,
+            model.dt_s,
+            torque_limit_nm,
+        );
         SmithPi {
             config,
             model,
@@ -158,7 +166,7 @@ impl SmithPi {
             head: 0,
             steps: 0,
             correction: [0.0; 2],
-            integral: [0.0; 2],
+            integral,
             last_prediction: [0.0; 2],
         }
     }
@@ -214,8 +222,8 @@ impl Controller for SmithPi {
         obs.reference.desired(obs.step + d, &mut xd);
         let e = [xd[0] - predicted[0], xd[1] - predicted[1]];
         let a_fb = [
-            c.kp[0] * e[0] + self.integral[0],
-            c.kp[1] * e[1] + self.integral[1],
+            c.kp[0] * e[0] + self.integral.state[0],
+            c.kp[1] * e[1] + self.integral.state[1],
         ];
         let mut tau = self.model.params.accel_to_torque(a_fb);
         let ff = c
@@ -225,21 +233,7 @@ impl Controller for SmithPi {
         tau[1] += ff[1];
         // 3. Anti-windup and the command the plant will get.
         let applied = saturate(tau, self.torque_limit_nm);
-        let (excess, time_s) = match &c.anti_windup {
-            AntiWindup::BackCalculation(b) => (
-                self.model
-                    .params
-                    .input_accel([applied[0] - tau[0], applied[1] - tau[1]]),
-                b.time_s,
-            ),
-            AntiWindup::None(_) => ([0.0; 2], 1.0),
-        };
-        for i in 0..2 {
-            // A channel without integral action has nothing to wind up.
-            if c.ki[i] > 0.0 {
-                self.integral[i] += self.model.dt_s * (c.ki[i] * e[i] + excess[i] / time_s);
-            }
-        }
+        self.integral.update(e, tau, &self.model.params);
         // 4. The rings: u(k) replaces u(k−D), p(k) replaces p(k−D).
         if d > 0 {
             let h = self.head;
@@ -280,7 +274,7 @@ impl Controller for SmithPi {
             "ki": c.ki,
             "input_delay_estimate": c.input_delay_estimate,
             "correction_filter_s": c.correction_filter_s,
-            "integral_end": self.integral,
+            "integral_end": self.integral.state,
             "correction_end": self.correction,
         }) {
             serde_json::Value::Object(map) => ControllerReport(map),
@@ -380,9 +374,9 @@ mod tests {
             ),
             (
                 SmithPiConfig {
-                    anti_windup: AntiWindup::BackCalculation(super::super::pid::BackCalculation {
-                        time_s: 0.0,
-                    }),
+                    anti_windup: AntiWindup::BackCalculation(
+                        super::super::baseline::BackCalculation { time_s: 0.0 },
+                    ),
                     ..SmithPiConfig::default()
                 },
                 "controller.anti_windup.time_s",
