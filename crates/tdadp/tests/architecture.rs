@@ -154,3 +154,90 @@ fn equation_references_have_one_form() {
     }
     assert!(bad.is_empty(), "write eq. (N):\n{}", bad.join("\n"));
 }
+
+/// The items `control/mod.rs` itself defines (not the ones it re-exports): the names after
+/// `fn`, `struct`, `enum`, `trait`, `const`, `static` or `type` on its top-level lines.
+fn items_defined_in_control_mod(src: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(src.join("control/mod.rs")).unwrap();
+    let keywords = ["fn", "struct", "enum", "trait", "const", "static", "type"];
+    let mut names = Vec::new();
+    for line in text
+        .lines()
+        .filter(|l| !l.starts_with(' ') && !l.starts_with("//"))
+    {
+        let words: Vec<&str> = line
+            .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .filter(|w| !w.is_empty())
+            .collect();
+        if let Some(i) = words.iter().position(|w| keywords.contains(w))
+            && let Some(name) = words.get(i + 1)
+        {
+            names.push(name.to_string());
+        }
+    }
+    names
+}
+
+/// The `use` statements of `text` (each up to its `;`) that start with `prefix`.
+fn use_statements<'a>(text: &'a str, prefix: &str) -> Vec<&'a str> {
+    let mut out = Vec::new();
+    let mut rest = text;
+    while let Some(i) = rest.find(prefix) {
+        let stmt = &rest[i..];
+        let end = stmt.find(';').unwrap_or(stmt.len());
+        out.push(&stmt[..end]);
+        rest = &stmt[end..];
+    }
+    out
+}
+
+/// The control registry has a file of its own: no kind (no file of `control/` but its
+/// `mod.rs`) uses an item that `control/mod.rs` defines, by `super::` or `crate::control::`.
+/// `mod.rs` declares the modules and re-exports; re-exported names are fine to use.
+#[test]
+fn no_kind_uses_an_item_of_control_mod() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let defined = items_defined_in_control_mod(&src);
+    let mut files = Vec::new();
+    sources(&src.join("control"), &mut files);
+    let mut bad = Vec::new();
+    for file in files.iter().filter(|f| !f.ends_with("control/mod.rs")) {
+        let text = std::fs::read_to_string(file).unwrap();
+        let code: String = text
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        // The path that names control/mod.rs from this file: `super::` from control/x.rs
+        // and control/x/mod.rs, `super::super::` one level further down.
+        let depth = file
+            .strip_prefix(src.join("control"))
+            .unwrap()
+            .components()
+            .count();
+        let is_mod = file.ends_with("mod.rs");
+        let up = match (depth, is_mod) {
+            (1, _) | (2, true) => "use super::",
+            (2, false) | (3, true) => "use super::super::",
+            _ => "use super::super::super::",
+        };
+        let mut statements = use_statements(&code, up);
+        statements.extend(use_statements(&code, "crate::control::"));
+        for stmt in statements {
+            let words: BTreeSet<&str> = stmt
+                .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .collect();
+            for name in &defined {
+                if words.contains(name.as_str()) {
+                    bad.push(format!("{}: {name} ({})", file.display(), stmt.trim()));
+                }
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "items of control/mod.rs used by a kind (move them to control/registry.rs or \
+         control/controller.rs):\n{}",
+        bad.join("\n")
+    );
+}

@@ -8,9 +8,10 @@
 //!    reference, and commands τ(k);
 //! 3. the plant with its delay lines ([`DelayedPlant`]) applies `sat(τ(k − T2(k)))` with
 //!    `ξ(k − T1(k))` and produces ξ(k+1): eq. (1);
-//! 4. every observer sees the step ([`Observer`]): the metrics always, the recorded trajectory
-//!    ([`Recorder`]) and the learning log ([`LearningLog`]) when asked for, and any the caller
-//!    passes to [`Simulation::run_with`];
+//! 4. every observer whose [`ObserverMode`] asks for step k sees it ([`Observer`]): the
+//!    metrics always, the recorded trajectory ([`Recorder`]) and the learning log
+//!    ([`LearningLog`]) when asked for, and any the caller passes to [`Simulation::run_with`],
+//!    all through the same calls; when the run ends each gets [`Observer::finish`];
 //! 5. a non-finite or out-of-bound command, diagnostic or state stops the run with a
 //!    [`Termination::Diverged`] naming the step and the signal.
 //!
@@ -23,7 +24,7 @@ mod trajectory;
 
 pub use delayed_plant::{DelayedPlant, MeasurementNoise, PlantSetup};
 pub use learning_log::{LearningLog, LearningSummary};
-pub use observer::{Observer, Recorder, RunLayout, StepRecord};
+pub use observer::{Observer, ObserverMode, Recorder, RunEnd, RunLayout, StepRecord};
 pub use trajectory::Trajectory;
 
 use crate::Real;
@@ -148,6 +149,7 @@ pub struct Simulation {
     command: Vec<Real>,
     diagnostics: Vec<Real>,
     reset_state: Vec<Real>,
+    previous: PreviousStep,
     metrics: MetricsAccumulator,
     recorder: Option<Recorder>,
     learning: Option<LearningLog>,
@@ -179,6 +181,12 @@ impl Simulation {
             noisy_measurements: plant.has_measurement_noise(),
         };
         Simulation {
+            previous: PreviousStep {
+                state: vec![0.0; n],
+                command: vec![0.0; m],
+                signals: vec![0.0; layout.signal_names.len()],
+                diagnostics: vec![0.0; layout.diagnostic_names.len()],
+            },
             metrics: MetricsAccumulator::new(n, m, steps, layout.dt_s),
             diagnostics: vec![0.0; layout.diagnostic_names.len()],
             xd: vec![0.0; n],
@@ -305,6 +313,7 @@ impl Simulation {
         let k = self.k;
         if k >= self.layout.steps {
             self.termination = Some(Termination::Completed { steps: k });
+            self.end_observers(observers);
             return false;
         }
         if k == 0 {
@@ -345,6 +354,7 @@ impl Simulation {
         // 3. eq. (1) with the true delays (a bad command stops the run first).
         if let Err(d) = self.plant.apply(&self.command) {
             self.termination = Some(d.into());
+            self.end_observers(observers);
             return false;
         }
         self.controller.diagnostics(&mut self.diagnostics);
@@ -353,6 +363,7 @@ impl Simulation {
                 let name = format!("diagnostic {}", self.layout.diagnostic_names[i]);
                 self.termination =
                     Some(Divergence::new(k, name, d, self.diagnostic_abs_max).into());
+                self.end_observers(observers);
                 return false;
             }
         }
@@ -370,27 +381,61 @@ impl Simulation {
             diagnostics: &self.diagnostics,
         };
         let controller = self.controller.as_ref();
-        self.metrics.observe(&record, controller);
+        let (layout, previous) = (&self.layout, &self.previous);
+        show(&mut self.metrics, &record, layout, previous, controller);
         if let Some(r) = &mut self.recorder {
-            r.observe(&record, controller);
+            show(r, &record, layout, previous, controller);
         }
         if let Some(l) = &mut self.learning {
-            l.observe(&record, controller);
+            show(l, &record, layout, previous, controller);
         }
         for o in observers.iter_mut() {
-            o.observe(&record, controller);
+            show(*o, &record, layout, previous, controller);
         }
+        self.previous.keep(&record);
         // 5. ξ(k+1) becomes current.
         if let Err(d) = self.plant.advance() {
             self.termination = Some(d.into());
+            self.end_observers(observers);
             return false;
         }
         self.k += 1;
         true
     }
 
+    /// Ends the run early for the caller's `observers`: their final hook is told
+    /// [`RunEnd::Stopped`] (or [`RunEnd::Completed`] if every planned step ran). Nothing if
+    /// the run has already ended (the hooks were called then).
+    pub fn stop_with(&mut self, observers: &mut [&mut dyn Observer]) {
+        if self.termination.is_none() {
+            self.end_observers(observers);
+        }
+    }
+
+    /// How the run ended, or [`RunEnd::Stopped`] while it has not.
+    fn run_end(&self) -> RunEnd<'_> {
+        run_end(&self.termination, self.k, self.layout.steps)
+    }
+
+    /// The final hook of the caller's `observers`, once the run has ended.
+    fn end_observers(&self, observers: &mut [&mut dyn Observer]) {
+        let end = self.run_end();
+        for o in observers.iter_mut() {
+            o.finish(&end, self.controller.as_ref());
+        }
+    }
+
     /// Ends the run (if not ended) and returns its result.
     pub fn finish(mut self) -> RunResult {
+        let end = run_end(&self.termination, self.k, self.layout.steps);
+        let controller = self.controller.as_ref();
+        Observer::finish(&mut self.metrics, &end, controller);
+        if let Some(r) = &mut self.recorder {
+            Observer::finish(r, &end, controller);
+        }
+        if let Some(l) = &mut self.learning {
+            Observer::finish(l, &end, controller);
+        }
         let termination = self
             .termination
             .take()
@@ -411,5 +456,68 @@ impl Simulation {
                 .filter(|l| *l != LearningSummary::default()),
             diagnostic_names: self.layout.diagnostic_names.clone(),
         }
+    }
+}
+
+/// How a run ended from its termination and the steps run of those planned.
+fn run_end(termination: &Option<Termination>, steps_run: usize, planned: usize) -> RunEnd<'_> {
+    match termination {
+        Some(Termination::Diverged { step, signal, .. }) => RunEnd::Diverged {
+            step: *step,
+            signal,
+        },
+        _ if steps_run >= planned => RunEnd::Completed { steps: steps_run },
+        _ => RunEnd::Stopped { steps: steps_run },
+    }
+}
+
+/// The values of the signals at the step before, for [`ObserverMode::OnChange`] (sized at
+/// [`Simulation::new`]; copied each step, no allocation).
+struct PreviousStep {
+    state: Vec<Real>,
+    command: Vec<Real>,
+    signals: Vec<Real>,
+    diagnostics: Vec<Real>,
+}
+
+impl PreviousStep {
+    fn keep(&mut self, r: &StepRecord<'_>) {
+        self.state.copy_from_slice(r.state);
+        self.command.copy_from_slice(r.command);
+        self.signals.copy_from_slice(r.signals);
+        self.diagnostics.copy_from_slice(r.diagnostics);
+    }
+
+    /// The named signal's value in `r` and at the step before (None: no such signal).
+    fn values(&self, name: &str, r: &StepRecord<'_>, layout: &RunLayout) -> Option<(Real, Real)> {
+        let groups: [(&[String], &[Real], &[Real]); 4] = [
+            (&layout.state_names, r.state, &self.state),
+            (&layout.input_names, r.command, &self.command),
+            (&layout.signal_names, r.signals, &self.signals),
+            (&layout.diagnostic_names, r.diagnostics, &self.diagnostics),
+        ];
+        groups.iter().find_map(|(names, now, before)| {
+            let i = names.iter().position(|n| n == name)?;
+            Some((now[i], before[i]))
+        })
+    }
+}
+
+/// Shows step `record` to `observer` if its mode asks for it: the one dispatch of built-in
+/// and caller's observers alike.
+fn show(
+    observer: &mut dyn Observer,
+    record: &StepRecord<'_>,
+    layout: &RunLayout,
+    previous: &PreviousStep,
+    controller: &dyn Controller,
+) {
+    let mode = observer.mode();
+    let values = match mode {
+        ObserverMode::OnChange(name) => previous.values(name, record, layout),
+        _ => None,
+    };
+    if mode.shows(record.step, values) {
+        observer.observe(record, controller);
     }
 }

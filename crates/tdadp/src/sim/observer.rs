@@ -1,7 +1,10 @@
 //! Observers: what watches a run step by step without taking part in it: metrics, the recorded
 //! trajectory (with the planar pose of a unicycle-like plant), the learning log, or anything a
-//! caller writes. The simulation calls every observer after each step; observers must not
-//! allocate in [`Observer::observe`] (they size their buffers in [`Observer::start`]).
+//! caller writes. The simulation calls an observer after the steps its [`ObserverMode`] asks
+//! for (every step, every n-th, when a named signal changes, or never) and once more when the
+//! run ends ([`Observer::finish`], with how it ended: [`RunEnd`]). The built-in observers go
+//! through the same calls as a caller's. Observers must not allocate in [`Observer::observe`]
+//! (they size their buffers in [`Observer::start`]).
 
 use super::Trajectory;
 use crate::Real;
@@ -52,12 +55,72 @@ pub struct StepRecord<'a> {
     pub diagnostics: &'a [Real],
 }
 
+/// Which steps an observer is shown (modelled on argmin's observer modes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObserverMode<'a> {
+    /// Every step.
+    Always,
+    /// No step (the observer still starts and finishes).
+    Never,
+    /// Steps 0, n, 2n, …: ⌈steps / n⌉ calls over a run of `steps` (n = 0 is taken as 1).
+    Every(usize),
+    /// The steps at which the named signal (a state, command, plant signal or diagnostic
+    /// name of the [`RunLayout`]) differs from its value at the step before, and step 0. A
+    /// name the run does not have: no step.
+    OnChange(&'a str),
+}
+
+impl ObserverMode<'_> {
+    /// Whether step `step` is shown, given the signal's value now and at the step before
+    /// (`values`, for [`ObserverMode::OnChange`]: None when the run has no such signal).
+    pub(super) fn shows(&self, step: usize, values: Option<(Real, Real)>) -> bool {
+        match *self {
+            ObserverMode::Always => true,
+            ObserverMode::Never => false,
+            ObserverMode::Every(n) => step.is_multiple_of(n.max(1)),
+            // NaN to NaN is no change; the bits compare, so −0 → +0 is one.
+            ObserverMode::OnChange(_) => {
+                values.is_some_and(|(now, before)| step == 0 || now.to_bits() != before.to_bits())
+            }
+        }
+    }
+}
+
+/// How a run ended, as the final hook [`Observer::finish`] is told.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunEnd<'a> {
+    /// Every planned step ran.
+    Completed {
+        /// Steps run.
+        steps: usize,
+    },
+    /// A signal became non-finite or left its bound at step `step`.
+    Diverged {
+        /// The step of the offending value.
+        step: usize,
+        /// Which signal (e.g. `state v`, `command tau1`).
+        signal: &'a str,
+    },
+    /// The caller ended the run after `steps` steps, before the planned number.
+    Stopped {
+        /// Steps run.
+        steps: usize,
+    },
+}
+
 /// Watches a run. See the module docs.
 pub trait Observer {
+    /// Which steps [`Observer::observe`] is called for. Read at every step (it may change).
+    /// Default: every step.
+    fn mode(&self) -> ObserverMode<'_> {
+        ObserverMode::Always
+    }
     /// Called once before the first step.
     fn start(&mut self, _layout: &RunLayout, _controller: &dyn Controller) {}
-    /// Called after every step. Must not allocate.
+    /// Called after the steps [`Observer::mode`] asks for. Must not allocate.
     fn observe(&mut self, record: &StepRecord<'_>, controller: &dyn Controller);
+    /// Called once when the run ends, with how it ended.
+    fn finish(&mut self, _end: &RunEnd<'_>, _controller: &dyn Controller) {}
 }
 
 impl Observer for MetricsAccumulator {
@@ -103,6 +166,15 @@ impl Recorder {
 }
 
 impl Observer for Recorder {
+    /// Every `every`-th step; every step when the pose is integrated (it needs each one).
+    fn mode(&self) -> ObserverMode<'_> {
+        if self.pose {
+            ObserverMode::Always
+        } else {
+            ObserverMode::Every(self.every)
+        }
+    }
+
     fn start(&mut self, layout: &RunLayout, _controller: &dyn Controller) {
         let columns = Trajectory::columns(layout, self.pose);
         self.row = Vec::with_capacity(columns.len());
