@@ -124,13 +124,26 @@ impl Observer for Tau1 {
 
 #[test]
 fn an_on_change_observer_sees_the_steps_where_its_signal_moved() {
-    // Without feedback gains the PID's command is the feedforward alone, which moves only
-    // where the reference does: the observer on `tau1` must see step 0 and exactly the steps
-    // whose τ1 differs from the step before (taken from an every-step observer), fewer than
-    // all; an unknown name is never shown.
+    // The observer on `tau1` must see step 0 and exactly the steps whose τ1 differs from the
+    // step before (taken from an every-step observer). Under feedback τ1 moves every step
+    // (all shown); without gains and feedforward it is 0 throughout (step 0 alone). An
+    // unknown name is never shown.
+    let mut sim = pid_run(300, &[]);
+    let mut on_tau = Watcher::new(ObserverMode::OnChange("tau1"));
+    let mut every = Tau1::default();
+    sim.run_with(&mut [&mut on_tau, &mut every]);
+    let tau = every.0;
+    let want: Vec<usize> = (0..tau.len())
+        .filter(|&k| k == 0 || tau[k].to_bits() != tau[k - 1].to_bits())
+        .collect();
+    assert_eq!(on_tau.seen, want);
     let mut sim = pid_run(
         3000,
-        &[("controller.kp", "[0, 0]"), ("controller.ki", "[0, 0]")],
+        &[
+            ("controller.kp", "[0, 0]"),
+            ("controller.ki", "[0, 0]"),
+            ("controller.feedforward", "false"),
+        ],
     );
     let mut on_tau = Watcher::new(ObserverMode::OnChange("tau1"));
     let mut on_nothing = Watcher::new(ObserverMode::OnChange("no-such-signal"));
@@ -141,7 +154,7 @@ fn an_on_change_observer_sees_the_steps_where_its_signal_moved() {
         .filter(|&k| k == 0 || tau[k].to_bits() != tau[k - 1].to_bits())
         .collect();
     assert_eq!(on_tau.seen, want);
-    assert!(want.len() < tau.len(), "τ1 should hold still somewhere");
+    assert_eq!(want, [0], "τ1 = 0 throughout: only step 0 is a change");
     assert!(on_nothing.seen.is_empty());
 }
 
