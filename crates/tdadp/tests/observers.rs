@@ -64,7 +64,7 @@ fn an_every_n_observer_sees_the_ceiling_of_steps_over_n_calls() {
         assert!(every.seen.iter().all(|k| k % n == 0));
         assert_eq!((never.starts, never.seen.len()), (1, 0));
         let completed = format!("{:?}", RunEnd::Completed { steps });
-        assert_eq!(every.ends, [completed.clone()]);
+        assert_eq!(every.ends, std::slice::from_ref(&completed));
         assert_eq!(never.ends, [completed]);
     }
 }

@@ -173,7 +173,12 @@ mod tests {
         ] {
             let mut z = IntegratorWindup::new(law, [400.0, 0.0], DT, Some(LIMIT));
             z.update([0.5, 0.5], [3.0, -3.0], &model());
-            assert_eq!(z.state, [DT * 400.0 * 0.5, 0.0], "{law:?}");
+            let want: [Real; 2] = [DT * 400.0 * 0.5, 0.0];
+            assert_eq!(
+                z.state.map(Real::to_bits),
+                want.map(Real::to_bits),
+                "{law:?}"
+            );
         }
     }
 
@@ -205,10 +210,13 @@ mod tests {
     fn freeze_holds_the_integrator_while_a_channel_saturates() {
         let mut z = IntegratorWindup::new(WindupLaw::Freeze, [1.0; 2], DT, Some(LIMIT));
         z.update([1.0, 1.0], [0.0, -(LIMIT + 1.0)], &model());
-        assert_eq!(z.state, [0.0, 0.0]);
+        assert_eq!(
+            z.state.map(Real::to_bits),
+            [0.0 as Real; 2].map(Real::to_bits)
+        );
         // No limit: nothing saturates, σ integrates.
         let mut free = IntegratorWindup::new(WindupLaw::Freeze, [1.0; 2], DT, None);
         free.update([1.0, 1.0], [0.0, -(LIMIT + 1.0)], &model());
-        assert_eq!(free.state, [DT, DT]);
+        assert_eq!(free.state.map(Real::to_bits), [DT; 2].map(Real::to_bits));
     }
 }
