@@ -149,6 +149,10 @@ fn the_generated_key_tables_are_those_of_the_declarations() {
         ("lqi", LqiConfig::key_rows("")),
         ("adp-tracker", TrackerConfig::key_rows("")),
         ("wmr", tdadp::plant::wmr::WmrParams::key_rows("")),
+        (
+            "wmr-terra",
+            tdadp::plant::wmr_terra::WmrTerraParams::key_rows(""),
+        ),
         ("adp-regulator", AdpRegulatorConfig::key_rows("")),
     ];
     let mut fresh = doc.clone();

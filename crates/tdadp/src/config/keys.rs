@@ -99,6 +99,15 @@ impl Rule {
         })
     }
 
+    /// A number in [lo, hi).
+    pub const fn closed_open(lo: Real, hi: Real) -> Rule {
+        Rule::of(Bound::Between {
+            lo,
+            hi,
+            closed: [true, false],
+        })
+    }
+
     /// A number in [lo, hi].
     pub const fn closed(lo: Real, hi: Real) -> Rule {
         Rule::of(Bound::Between {
@@ -351,6 +360,15 @@ pub fn doc_line(lines: &[&str]) -> String {
         .join(" ")
 }
 
+/// The default column of a key row: the `shown` text when the declaration gives one, else
+/// the declared default as [`shown_default`] writes it.
+#[doc(hidden)]
+pub fn default_text(shown: &[&str], declared: &str) -> String {
+    shown
+        .first()
+        .map_or_else(|| shown_default(declared), |s| s.to_string())
+}
+
 /// A default as a key table shows it: the declaration's text, with `.0` dropped from whole
 /// numbers (`[40.0, 40.0]` → `[40, 40]`).
 #[doc(hidden)]
@@ -383,8 +401,38 @@ pub fn shown_default(text: &str) -> String {
 /// Each key: its doc comment, `name: Type = default; "unit"; rule,` with an optional
 /// `#[serde(...)]` attribute before the name and an optional `shown "text";` after the
 /// default (how the key table shows a default that is not a literal).
+///
+/// A section whose keys must all be given (a change of soil: when, and to what) is declared
+/// `struct Name required { … }` with `name: Type; "unit"; rule,` per key: no `Default`, a
+/// missing key is a parse error, and the key table shows `required`.
 #[macro_export]
 macro_rules! settings {
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident required {
+            $(
+                $(#[doc = $doc:literal])*
+                $(#[serde($($serde:tt)*)])*
+                $field:ident : $ty:ty ; $unit:literal ; $rule:expr
+            ),+ $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        $vis struct $name {
+            $(
+                $(#[doc = $doc])*
+                #[doc = concat!("\n\nUnit: ", $unit, "; required.")]
+                $(#[serde($($serde)*)])*
+                pub $field: $ty,
+            )+
+        }
+
+        $crate::settings!(@setting $name {
+            $( [$($doc),*] $field: $ty; String::from("required"); $unit; $rule ),+
+        });
+    };
     (
         $(#[$meta:meta])*
         $vis:vis struct $name:ident {
@@ -413,6 +461,17 @@ macro_rules! settings {
             }
         }
 
+        $crate::settings!(@setting $name {
+            $(
+                [$($doc),*] $field: $ty;
+                $crate::config::keys::default_text(&[$($shown)?], stringify!($default));
+                $unit; $rule
+            ),+
+        });
+    };
+    (@setting $name:ident {
+        $( [$($doc:literal),*] $field:ident : $ty:ty ; $shown:expr ; $unit:literal ; $rule:expr ),+
+    }) => {
         impl $crate::config::Setting for $name {
             fn check_value(
                 &self,
@@ -447,15 +506,11 @@ macro_rules! settings {
             fn key_rows(kind: &str) -> Vec<$crate::config::KeyRow> {
                 let mut rows = Vec::new();
                 $(
-                    let shown: &[&str] = &[$($shown)?];
                     rows.push($crate::config::KeyRow {
                         kind: kind.to_string(),
                         key: stringify!($field),
                         unit: $unit,
-                        default: shown.first().map_or_else(
-                            || $crate::config::keys::shown_default(stringify!($default)),
-                            |s| s.to_string(),
-                        ),
+                        default: $shown,
                         doc: $crate::config::keys::doc_line(&[$($doc),*]),
                         rule: $rule,
                     });
@@ -525,6 +580,8 @@ mod tests {
         assert!(Rule::open_closed(0.0, 1.0).real("k", 1.0).is_ok());
         assert!(Rule::open_closed(0.0, 1.0).real("k", 0.0).is_err());
         assert!(Rule::closed(0.0, 1.0).real("k", 0.0).is_ok());
+        assert!(Rule::closed_open(0.0, 1.0).real("k", 0.0).is_ok());
+        assert!(Rule::closed_open(0.0, 1.0).real("k", 1.0).is_err());
         assert!(Rule::count(5).integer("k", 0).is_err());
         assert!(Rule::count(5).integer("k", 5).is_ok());
         assert!(Rule::samples(5).integer("k", 0).is_ok());
@@ -535,5 +592,24 @@ mod tests {
         );
         let err = Rule::open(0.0, 1.0).says("K_d in (0, 1)").real("c.k", 2.0);
         assert!(err.unwrap_err().to_string().contains("K_d in (0, 1)"));
+    }
+
+    settings! {
+        /// A section whose keys must all be given.
+        struct Change required {
+            /// When.
+            time_s: Real; "s"; Rule::NON_NEGATIVE,
+        }
+    }
+
+    /// A required section refuses a missing key, checks its rule and shows `required`.
+    #[test]
+    fn a_required_section_has_no_default_and_says_so() {
+        let missing = toml::from_str::<Change>("").unwrap_err().to_string();
+        assert!(missing.contains("missing field `time_s`"), "{missing}");
+        let late: Change = toml::from_str("time_s = -1.0").unwrap();
+        let err = late.check_value("plant.change", Rule::ANY).unwrap_err();
+        assert_eq!(err.key(), Some("plant.change.time_s"));
+        assert_eq!(Change::key_rows("")[0].default, "required");
     }
 }

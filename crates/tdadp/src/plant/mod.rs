@@ -68,6 +68,12 @@ pub trait PlantSettings: PlantObject + std::fmt::Debug + Send + Sync {
     fn facts(&self, _dt_s: Real) -> serde_json::Map<String, serde_json::Value> {
         serde_json::Map::new()
     }
+    /// The names of the plant's state, signals and measurements at `dt_s`, without building it
+    /// when the kind knows them (the `wmr` and `wmr-terra` plants do); by default the plant is
+    /// built once and asked. [`crate::scenario::Scenario::check`] reads them here.
+    fn names(&self, dt_s: Real) -> PlantNames {
+        PlantNames::of(self.build(dt_s).as_ref())
+    }
     /// Reads a controller's nominal model of this kind of plant (`[controller.model]`, None:
     /// the default model) at the dotted path given.
     fn read_model(
@@ -75,6 +81,29 @@ pub trait PlantSettings: PlantObject + std::fmt::Debug + Send + Sync {
         value: Option<toml::Value>,
         path: &str,
     ) -> Result<Box<dyn ModelSettings>, ConfigError>;
+}
+
+/// What a plant calls its signals ([`Plant::state_names`], [`Plant::signal_names`],
+/// [`Plant::measurement_names`]), known before it is built ([`PlantSettings::names`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlantNames {
+    /// The state components, in order.
+    pub states: Vec<String>,
+    /// The extra signals each step reports.
+    pub signals: Vec<String>,
+    /// What a controller may measure besides the state.
+    pub measurements: Vec<String>,
+}
+
+impl PlantNames {
+    /// The names a built plant gives.
+    pub fn of(plant: &dyn Plant) -> PlantNames {
+        PlantNames {
+            states: plant.state_names(),
+            signals: plant.signal_names(),
+            measurements: plant.measurement_names(),
+        }
+    }
 }
 
 /// Reads settings of type `T` from a table (the `read` of a [`PlantKind`]).
@@ -188,4 +217,27 @@ pub trait Plant: Send + Sync {
         next: &mut [Real],
         signals: &mut [Real],
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The names a robot plant's settings state without building it are those the built plant
+    /// gives (every controller's check and the recording's size read them).
+    #[test]
+    fn the_robot_plants_name_their_signals_as_their_built_plants_do() {
+        let settings: [Box<dyn PlantSettings>; 2] = [
+            Box::new(wmr::WmrConfig::default()),
+            Box::new(wmr_terra::WmrTerraConfig::default()),
+        ];
+        for s in settings {
+            assert_eq!(
+                s.names(0.001),
+                PlantNames::of(s.build(0.001).as_ref()),
+                "{}",
+                s.kind()
+            );
+        }
+    }
 }

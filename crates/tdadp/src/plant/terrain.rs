@@ -16,71 +16,55 @@
 //! rest, so that a resting robot is not pushed backwards by the soil (see `docs/model.md`).
 
 use crate::Real;
-use crate::config::{NoSettings, all_finite, finite, non_negative, positive};
+use crate::config::{NoSettings, Rule};
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
 
-/// Soil and wheel–soil interaction parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Soil {
-    /// R_C0: resistance coefficient at zero slip, dimensionless (default 0.084).
-    pub rc0: Real,
-    /// k_RC: growth of the resistance coefficient with slip, dimensionless (default 0.064).
-    pub k_rc: Real,
-    /// A_RC: amplitude of the lug ripple, dimensionless (default 0.01).
-    pub lug_ripple: Real,
-    /// N_lug: number of lugs per wheel (default 15).
-    pub lug_count: u32,
-    /// a_2, a_3, …: amplitudes of the 2nd, 3rd, … harmonics of the lug ripple relative to
-    /// A_RC (each in [−1, 1], at most [`MAX_LUG_HARMONICS`]; default none: the paper's pure
-    /// cosine). Left out of the resolved scenario when empty.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub lug_harmonics: Vec<Real>,
-    /// ξ0,i: lug phase offset of the left and right wheel, rad (default [0, π/15]).
-    pub lug_phase_offset_rad: [Real; 2],
-    /// How the lug phase ϑ_i advances: `paper` (ϑ = kT, the paper's Section V) or `wheel`
-    /// (integrated from the wheel's rolling speed).
-    pub lug_phase: LugPhase,
-    /// s_i: wheel slip, dimensionless, the same on both sides (default 0.1).
-    pub slip: Real,
-    /// ε of the smooth sign tanh(v_i / ε), m/s (default 0.01).
-    pub sign_epsilon_m_s: Real,
-    /// A change of k_RC during the run (the soil changes), if any.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        deserialize_with = "crate::config::optional_table"
-    )]
-    pub change: Option<SoilChange>,
+settings! {
+    /// Soil and wheel–soil interaction parameters (`[plant.soil]` of a `wmr` plant).
+    pub struct Soil {
+        /// R_C0, resistance coefficient at zero slip.
+        rc0: Real = 0.084; "–"; Rule::NON_NEGATIVE,
+        /// k_RC, growth of the resistance coefficient with slip.
+        k_rc: Real = 0.064; "–"; Rule::NON_NEGATIVE,
+        /// A_RC, amplitude of the lug ripple.
+        lug_ripple: Real = 0.01; "–"; Rule::NON_NEGATIVE,
+        /// N_lug, lugs per wheel.
+        lug_count: u32 = 15; "lugs"; Rule::ANY,
+        /// [a_2, a_3, …]: amplitudes of the 2nd, 3rd, … harmonics of the lug ripple as
+        /// fractions of `lug_ripple`, at most 8 values (empty: the paper's pure cosine, and the
+        /// key is left out of the resolved scenario; docs/model.md §3).
+        #[serde(skip_serializing_if = "Vec::is_empty")]
+        lug_harmonics: Vec<Real> = Vec::new(); shown "`[]`"; "–";
+            Rule::closed(-1.0, 1.0).says("a finite relative amplitude in [−1, 1] (a fraction of lug_ripple)"),
+        /// ξ0, the lug phase offset of the left and right wheel.
+        lug_phase_offset_rad: [Real; 2] = [0.0, std::f64::consts::PI / 15.0]; shown "[0, π/15]"; "rad"; Rule::FINITE,
+        /// How the lug phase ϑ_i advances: `"paper"` (ϑ = kT, the paper's Section V) or
+        /// `"wheel"` (integrated from the wheel's rolling speed).
+        lug_phase: LugPhase = LugPhase::Paper; shown "`\"paper\"`"; "–"; Rule::ANY,
+        /// s, the wheel slip, the same on both sides.
+        slip: Real = 0.1; "–"; Rule::closed_open(0.0, 1.0).says("a slip ratio in [0, 1)"),
+        /// ε of the smooth sign tanh(v_i / ε).
+        sign_epsilon_m_s: Real = 0.01; "m/s"; Rule::POSITIVE,
+        /// A change of k_RC during the run, `{ time_s, k_rc }` (absent: none); its keys:
+        #[serde(
+            skip_serializing_if = "Option::is_none",
+            deserialize_with = "crate::config::optional_table"
+        )]
+        change: Option<SoilChange> = None; "–"; Rule::ANY,
+    }
 }
 
 /// The most higher harmonics `lug_harmonics` may list (the 2nd to the 9th).
 pub const MAX_LUG_HARMONICS: usize = 8;
 
-/// `[plant.soil.change]`: from `time_s` on, k_RC is `k_rc`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SoilChange {
-    /// When the soil changes, s (≥ 0).
-    pub time_s: Real,
-    /// k_RC from then on, dimensionless (≥ 0).
-    pub k_rc: Real,
-}
-
-impl Default for Soil {
-    fn default() -> Self {
-        Soil {
-            rc0: 0.084,
-            k_rc: 0.064,
-            lug_ripple: 0.01,
-            lug_count: 15,
-            lug_harmonics: Vec::new(),
-            lug_phase_offset_rad: [0.0, std::f64::consts::PI / 15.0],
-            lug_phase: LugPhase::Paper,
-            slip: 0.1,
-            sign_epsilon_m_s: 0.01,
-            change: None,
-        }
+settings! {
+    /// `[plant.soil.change]`: from `time_s` on, k_RC is `k_rc`.
+    pub struct SoilChange required {
+        /// `change`: when the soil changes.
+        time_s: Real; "s"; Rule::NON_NEGATIVE,
+        /// `change`: k_RC from then on.
+        k_rc: Real; "–"; Rule::NON_NEGATIVE,
     }
 }
 
@@ -103,43 +87,16 @@ impl Soil {
         }
     }
 
-    /// Checks the soil (`prefix`: its dotted key, e.g. `plant.soil`).
-    pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
-        let key = |k: &str| format!("{prefix}.{k}");
-        non_negative(&key("rc0"), self.rc0)?;
-        non_negative(&key("k_rc"), self.k_rc)?;
-        non_negative(&key("lug_ripple"), self.lug_ripple)?;
+    /// The rule the declaration cannot state: at most [`MAX_LUG_HARMONICS`] harmonics
+    /// (`prefix`: the soil's dotted key, e.g. `plant.soil`; each key's range is checked with
+    /// the section holding the soil, [`Setting::check_value`](crate::config::Setting::check_value)).
+    pub fn check_harmonics(&self, prefix: &str) -> Result<(), ConfigError> {
         if self.lug_harmonics.len() > MAX_LUG_HARMONICS {
             return Err(ConfigError::invalid(
-                key("lug_harmonics"),
+                format!("{prefix}.lug_harmonics"),
                 format!("{} values", self.lug_harmonics.len()),
                 format!("at most {MAX_LUG_HARMONICS} (the 2nd to the 9th harmonic)"),
             ));
-        }
-        for (i, &a) in self.lug_harmonics.iter().enumerate() {
-            let k = format!("{prefix}.lug_harmonics[{i}]");
-            finite(&k, a)?;
-            if a.abs() > 1.0 {
-                return Err(ConfigError::invalid(
-                    k,
-                    a,
-                    "a relative amplitude in [−1, 1] (a fraction of lug_ripple)",
-                ));
-            }
-        }
-        all_finite(&key("lug_phase_offset_rad"), &self.lug_phase_offset_rad)?;
-        non_negative(&key("slip"), self.slip)?;
-        if self.slip >= 1.0 {
-            return Err(ConfigError::invalid(
-                key("slip"),
-                self.slip,
-                "a slip ratio in [0, 1)",
-            ));
-        }
-        positive(&key("sign_epsilon_m_s"), self.sign_epsilon_m_s)?;
-        if let Some(c) = &self.change {
-            non_negative(&key("change.time_s"), c.time_s)?;
-            non_negative(&key("change.k_rc"), c.k_rc)?;
         }
         Ok(())
     }
@@ -162,35 +119,25 @@ impl Soil {
     }
 }
 
-/// `[plant.slope]` with `kind = "constant"`: θ = `angle_deg`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ConstantSlope {
-    /// Slope angle, degrees (|θ| < 90; default 0).
-    pub angle_deg: Real,
-    /// ψ: heading with respect to the fall line, degrees (default 0: straight up the slope).
-    pub heading_to_fall_line_deg: Real,
+settings! {
+    /// `[plant.slope]` with `kind = "constant"`: θ = `angle_deg`.
+    pub struct ConstantSlope {
+        /// θ, the slope angle.
+        angle_deg: Real = 0.0; "deg"; Rule::open(-90.0, 90.0).says("|·| < 90 degrees"),
+        /// ψ, the heading with respect to the fall line (0: straight up the slope).
+        heading_to_fall_line_deg: Real = 0.0; "deg"; Rule::FINITE,
+    }
 }
 
-/// `[plant.slope]` with `kind = "sine"`: θ = `amplitude_deg` · sin(2π t / `period_s`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SineSlope {
-    /// Amplitude, degrees (|·| < 90; default 10).
-    pub amplitude_deg: Real,
-    /// Period, s (> 0; default 10).
-    pub period_s: Real,
-    /// ψ: heading with respect to the fall line, degrees (default 0).
-    pub heading_to_fall_line_deg: Real,
-}
-
-impl Default for SineSlope {
-    fn default() -> Self {
-        SineSlope {
-            amplitude_deg: 10.0,
-            period_s: 10.0,
-            heading_to_fall_line_deg: 0.0,
-        }
+settings! {
+    /// `[plant.slope]` with `kind = "sine"`: θ = `amplitude_deg` · sin(2π t / `period_s`).
+    pub struct SineSlope {
+        /// The amplitude of θ = amplitude · sin(2π t / period).
+        amplitude_deg: Real = 10.0; "deg"; Rule::open(-90.0, 90.0).says("|·| < 90 degrees"),
+        /// Its period.
+        period_s: Real = 10.0; "s"; Rule::POSITIVE,
+        /// ψ, the heading with respect to the fall line.
+        heading_to_fall_line_deg: Real = 0.0; "deg"; Rule::FINITE,
     }
 }
 
@@ -232,30 +179,6 @@ impl Slope {
             Slope::Sine(s) => s.heading_to_fall_line_deg.to_radians(),
         }
     }
-
-    /// Checks the slope (`prefix`: its dotted key, e.g. `plant.slope`).
-    pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
-        let key = |k: &str| format!("{prefix}.{k}");
-        let below_90 = |k: &str, v: Real| {
-            finite(&key(k), v)?;
-            if v.abs() >= 90.0 {
-                return Err(ConfigError::invalid(key(k), v, "|·| < 90 degrees"));
-            }
-            Ok(())
-        };
-        match self {
-            Slope::Flat(_) => Ok(()),
-            Slope::Constant(c) => {
-                below_90("angle_deg", c.angle_deg)?;
-                finite(&key("heading_to_fall_line_deg"), c.heading_to_fall_line_deg)
-            }
-            Slope::Sine(s) => {
-                below_90("amplitude_deg", s.amplitude_deg)?;
-                positive(&key("period_s"), s.period_s)?;
-                finite(&key("heading_to_fall_line_deg"), s.heading_to_fall_line_deg)
-            }
-        }
-    }
 }
 
-plain_setting!(ConstantSlope, SineSlope, Soil);
+plain_setting!(LugPhase);

@@ -32,8 +32,9 @@ impl CheckedScenario {
     /// Calls `f` with the context the scenario's controller is checked against and built
     /// with (for designs and custom controllers).
     pub fn with_context<R>(&self, f: impl FnOnce(&ControllerContext<'_>) -> R) -> R {
-        let parts = self.scenario.parts();
-        f(&self.scenario.context(&parts))
+        let s = &self.scenario;
+        let parts = s.parts();
+        f(&s.context(&parts, s.plant.names(s.dt_s).measurements))
     }
 
     /// Builds the simulation, recording the trajectory if `record` is true.
@@ -142,11 +143,10 @@ impl CheckedScenario {
         make: impl FnOnce(&ControllerContext<'_>) -> Result<Built, ConfigError>,
     ) -> Result<Simulation, ConfigError> {
         let s = &self.scenario;
+        let plant = s.plant.build(s.dt_s);
         let parts = s.parts();
-        let controller = make(&s.context(&parts))?;
-        let Parts {
-            plant, reference, ..
-        } = parts;
+        let controller = make(&s.context(&parts, plant.measurement_names()))?;
+        let Parts { reference, .. } = parts;
         let (state_delay, input_delay) = s.delay.schedules(
             stream_seed(s.seed, seed::STATE_DELAY),
             stream_seed(s.seed, seed::INPUT_DELAY),

@@ -37,7 +37,7 @@ use crate::control::{
 };
 use crate::delay::DelayConfig;
 use crate::error::{ConfigError, Warning};
-use crate::plant::{Model, ModelSettings, PLANTS, PlantKind, PlantSettings};
+use crate::plant::{Model, ModelSettings, PLANTS, PlantKind, PlantNames, PlantSettings};
 use crate::reference::ReferenceConfig;
 use crate::seed::{self, stream_seed};
 use crate::sim::{DelayedPlant, MeasurementNoise, PlantSetup, Simulation};
@@ -215,13 +215,14 @@ impl Scenario {
     /// [`CheckedScenario::check_build`].
     pub fn check(self) -> Result<CheckedScenario, ConfigError> {
         let mut warnings = self.check_rules()?;
-        // The plant is built once here (after its own check), for the names the controller's
-        // check and the recording's size need.
+        // The names the controller's check and the recording's size need, from the plant's
+        // settings (which build the plant only for a kind that cannot name them otherwise).
+        let names = self.plant.names(self.dt_s);
         let parts = self.parts();
-        let ctx = self.context(&parts);
+        let ctx = self.context(&parts, names.measurements.clone());
         warnings.extend(self.controller.check(&ctx)?);
         let diagnostics = self.controller.diagnostic_count(&ctx);
-        let layout = diagnostics.map(|d| self.layout(parts.plant.as_ref(), d));
+        let layout = diagnostics.map(|d| self.layout(names, d));
         drop(ctx);
         let checked = CheckedScenario {
             scenario: self,
@@ -274,31 +275,36 @@ impl Scenario {
         Ok(warnings)
     }
 
-    /// The plant, the reference and the nominal model, built (each once).
+    /// The reference and the nominal model, built (each once).
     fn parts(&self) -> Parts {
         let (n, _) = self.plant.dims();
         Parts {
-            plant: self.plant.build(self.dt_s),
             reference: self.reference.build(self.dt_s, n),
             model: self.model.as_ref().map(|m| m.build(self.dt_s)),
         }
     }
 
-    /// The layout of a run of this scenario on `plant` (built from it) whose controller
-    /// reports `diagnostics` diagnostics (without building the controller).
-    fn layout(&self, plant: &dyn crate::plant::Plant, diagnostics: usize) -> crate::sim::RunLayout {
+    /// The layout of a run of this scenario on a plant named `names` whose controller
+    /// reports `diagnostics` diagnostics (without building the plant or the controller).
+    fn layout(&self, names: PlantNames, diagnostics: usize) -> crate::sim::RunLayout {
+        let (_, m) = self.plant.dims();
         crate::sim::RunLayout {
             steps: self.steps,
             dt_s: self.dt_s,
-            state_names: plant.state_names(),
-            input_names: (1..=plant.input_dim()).map(|i| format!("tau{i}")).collect(),
-            signal_names: plant.signal_names(),
+            state_names: names.states,
+            input_names: (1..=m).map(|i| format!("tau{i}")).collect(),
+            signal_names: names.signals,
             diagnostic_names: vec![String::new(); diagnostics],
             noisy_measurements: self.sensor.noise_std.is_some(),
         }
     }
 
-    fn context<'a>(&'a self, parts: &'a Parts) -> ControllerContext<'a> {
+    /// The context of the controller's check and build; `measurement_names`: the plant's.
+    fn context<'a>(
+        &'a self,
+        parts: &'a Parts,
+        measurement_names: Vec<String>,
+    ) -> ControllerContext<'a> {
         let (n, m) = self.plant.dims();
         ControllerContext {
             plant_kind: self.plant.kind(),
@@ -310,16 +316,15 @@ impl Scenario {
             input_limit: self.actuator.torque_limit_nm,
             reference: parts.reference.as_ref(),
             model: parts.model.as_deref(),
-            measurement_names: parts.plant.measurement_names(),
+            measurement_names,
             plant_has_delays: self.delay.state_max > 0 || self.delay.input_max > 0,
         }
     }
 }
 
-/// What a scenario builds besides its controller: the plant, the reference and the nominal
-/// model.
+/// What a scenario builds for its controller besides the plant: the reference and the
+/// nominal model.
 struct Parts {
-    plant: Box<dyn crate::plant::Plant>,
     reference: Box<dyn crate::reference::Reference>,
     model: Option<Box<dyn Model>>,
 }

@@ -27,7 +27,7 @@
 //! solved forces once over slip and load so that a plant step reads them by interpolation.
 
 use crate::Real;
-use crate::config::{finite, non_negative, positive};
+use crate::config::{Rule, positive};
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
 
@@ -42,43 +42,39 @@ pub enum PressureForm {
     Reece,
 }
 
-/// A soil's terramechanics parameters (`[plant.soil]` of a `wmr-terra` plant). SI units.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TerraSoil {
-    /// The pressure–sinkage form: `bekker` or `reece`.
-    pub pressure_form: PressureForm,
-    /// n0: sinkage exponent at zero slip, dimensionless (> 0).
-    pub sinkage_exponent: Real,
-    /// n1: growth of the sinkage exponent with |s| (slip-sinkage), dimensionless (≥ 0).
-    pub sinkage_exponent_slip: Real,
-    /// k_c: cohesive modulus, N/m^(n+1) (Bekker form).
-    pub k_c: Real,
-    /// k_φ: frictional modulus, N/m^(n+2) (Bekker form).
-    pub k_phi: Real,
-    /// k_c': cohesive modulus, dimensionless (Reece form).
-    pub k_c_reece: Real,
-    /// k_φ': frictional modulus, dimensionless (Reece form).
-    pub k_phi_reece: Real,
-    /// ρ: bulk density, kg/m³ (Reece form).
-    pub density_kg_m3: Real,
-    /// c: cohesion, Pa.
-    pub cohesion_pa: Real,
-    /// φ: internal friction angle, degrees (0 ≤ φ < 90).
-    pub friction_angle_deg: Real,
-    /// K: shear deformation modulus, m (> 0).
-    pub shear_modulus_m: Real,
-    /// a0 in θ_m = (a0 + a1 s) θ1, dimensionless.
-    pub max_stress_a0: Real,
-    /// a1 in θ_m = (a0 + a1 s) θ1, dimensionless.
-    pub max_stress_a1: Real,
-    /// λ: exit ratio, the rebound depth over the sinkage, dimensionless in [0, 1).
-    pub exit_ratio: Real,
-}
-
-impl Default for TerraSoil {
-    fn default() -> Self {
-        SoilPreset::ToyouraSand.soil()
+settings! {
+    /// A soil's terramechanics parameters (`[plant.soil]` of a `wmr-terra` plant), SI units.
+    /// The defaults are the `toyoura-sand` preset.
+    pub struct TerraSoil {
+        /// The pressure–sinkage form: `"bekker"` (k_c, k_phi) or `"reece"` (k_c_reece,
+        /// k_phi_reece, density).
+        pressure_form: PressureForm = PressureForm::Bekker; shown "`\"bekker\"`"; "–"; Rule::ANY,
+        /// n0, the sinkage exponent at zero slip.
+        sinkage_exponent: Real = 1.0; shown "1.0"; "–"; Rule::POSITIVE,
+        /// n1 in n = n0 + n1 \|s\| (slip-sinkage).
+        sinkage_exponent_slip: Real = 0.0; "–"; Rule::NON_NEGATIVE,
+        /// Bekker cohesive modulus k_c.
+        k_c: Real = 1.37e3; "N/m^(n+1)"; Rule::NON_NEGATIVE,
+        /// Bekker frictional modulus k_φ (k_c + k_phi > 0 in the Bekker form).
+        k_phi: Real = 8.14e5; "N/m^(n+2)"; Rule::NON_NEGATIVE,
+        /// Reece k_c', dimensionless.
+        k_c_reece: Real = 0.0; "–"; Rule::NON_NEGATIVE,
+        /// Reece k_φ', dimensionless.
+        k_phi_reece: Real = 0.0; "–"; Rule::NON_NEGATIVE,
+        /// ρ, the bulk density of the Reece form (> 0 with it).
+        density_kg_m3: Real = 0.0; "kg/m³"; Rule::NON_NEGATIVE,
+        /// c, cohesion.
+        cohesion_pa: Real = 800.0; "Pa"; Rule::NON_NEGATIVE,
+        /// φ, the internal friction angle.
+        friction_angle_deg: Real = 37.2; "deg"; Rule::closed_open(0.0, 90.0).says("0 ≤ φ < 90 degrees"),
+        /// K, the shear deformation modulus.
+        shear_modulus_m: Real = 0.036; "m"; Rule::POSITIVE,
+        /// a0 in θ_m = (a0 + a1 s) θ1.
+        max_stress_a0: Real = 0.40; "–"; Rule::closed(0.0, 1.0).says("0 ≤ a0 ≤ 1 (θ_m inside the contact)"),
+        /// a1 in θ_m = (a0 + a1 s) θ1.
+        max_stress_a1: Real = 0.15; "–"; Rule::FINITE,
+        /// λ, the exit ratio (rebound): θ2 = −arccos(1 − λ z / r).
+        exit_ratio: Real = 0.0; "–"; Rule::closed_open(0.0, 1.0).says("0 ≤ λ < 1"),
     }
 }
 
@@ -143,7 +139,7 @@ impl SoilPreset {
             exit_ratio: 0.0,
         };
         match self {
-            SoilPreset::ToyouraSand => bekker(1.0, 1.37e3, 8.14e5, 800.0, 37.2, 0.036),
+            SoilPreset::ToyouraSand => TerraSoil::default(),
             SoilPreset::Lunar => bekker(1.0, 1.4e3, 8.2e5, 170.0, 35.0, 0.0178),
             SoilPreset::DrySand => bekker(1.10, 0.99e3, 1.528e6, 1040.0, 28.0, 0.0254),
             SoilPreset::MarsRegolith => TerraSoil {
@@ -196,59 +192,23 @@ pub fn read_soil(value: toml::Value, prefix: &str) -> Result<TerraSoil, ConfigEr
 }
 
 impl TerraSoil {
-    /// Checks every parameter (`prefix`: the soil's dotted key, e.g. `plant.soil`).
+    /// The rules of one pressure form its declaration cannot state (`prefix`: the soil's
+    /// dotted key, e.g. `plant.soil`; each key's range is checked with the section holding
+    /// the soil).
     pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
-        let key = |k: &str| format!("{prefix}.{k}");
-        positive(&key("sinkage_exponent"), self.sinkage_exponent)?;
-        non_negative(&key("sinkage_exponent_slip"), self.sinkage_exponent_slip)?;
         match self.pressure_form {
-            PressureForm::Bekker => {
-                non_negative(&key("k_c"), self.k_c)?;
-                non_negative(&key("k_phi"), self.k_phi)?;
-                if self.k_c + self.k_phi <= 0.0 {
-                    return Err(ConfigError::invalid(
-                        key("k_phi"),
-                        self.k_phi,
-                        "k_c + k_φ > 0 (a soil with no stiffness carries nothing)",
-                    ));
-                }
-            }
-            PressureForm::Reece => {
-                non_negative(&key("k_c_reece"), self.k_c_reece)?;
-                non_negative(&key("k_phi_reece"), self.k_phi_reece)?;
-                positive(&key("density_kg_m3"), self.density_kg_m3)?;
-            }
+            PressureForm::Bekker if self.k_c + self.k_phi <= 0.0 => Err(ConfigError::invalid(
+                format!("{prefix}.k_phi"),
+                self.k_phi,
+                "k_c + k_φ > 0 (a soil with no stiffness carries nothing)",
+            )),
+            PressureForm::Reece => positive(&format!("{prefix}.density_kg_m3"), self.density_kg_m3),
+            PressureForm::Bekker => Ok(()),
         }
-        non_negative(&key("cohesion_pa"), self.cohesion_pa)?;
-        finite(&key("friction_angle_deg"), self.friction_angle_deg)?;
-        if !(0.0..90.0).contains(&self.friction_angle_deg) {
-            return Err(ConfigError::invalid(
-                key("friction_angle_deg"),
-                self.friction_angle_deg,
-                "0 ≤ φ < 90 degrees",
-            ));
-        }
-        positive(&key("shear_modulus_m"), self.shear_modulus_m)?;
-        finite(&key("max_stress_a0"), self.max_stress_a0)?;
-        finite(&key("max_stress_a1"), self.max_stress_a1)?;
-        if !(0.0..=1.0).contains(&self.max_stress_a0) {
-            return Err(ConfigError::invalid(
-                key("max_stress_a0"),
-                self.max_stress_a0,
-                "0 ≤ a0 ≤ 1 (θ_m inside the contact)",
-            ));
-        }
-        non_negative(&key("exit_ratio"), self.exit_ratio)?;
-        if self.exit_ratio >= 1.0 {
-            return Err(ConfigError::invalid(
-                key("exit_ratio"),
-                self.exit_ratio,
-                "0 ≤ λ < 1",
-            ));
-        }
-        Ok(())
     }
 }
+
+plain_setting!(PressureForm);
 
 mod contact;
 mod table;

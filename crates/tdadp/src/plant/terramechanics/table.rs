@@ -2,6 +2,7 @@
 //! resistance coefficient R_C(s) and its straight-line fit, and the soil curves of the figure.
 
 use super::*;
+use crate::config::non_negative;
 
 /// Quadrature panels per side of θ_m for the table's nodes (8 Gauss points each).
 pub const TABLE_PANELS: usize = 16;

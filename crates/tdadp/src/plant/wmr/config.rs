@@ -4,7 +4,7 @@ use super::{Discretization, LugPhase, Wmr, WmrModelConfig, WmrParams};
 use crate::Real;
 use crate::config::{check_vector, from_value};
 use crate::error::{ConfigError, Warning};
-use crate::plant::{ModelSettings, Plant, PlantKind, PlantSettings};
+use crate::plant::{ModelSettings, Plant, PlantKind, PlantNames, PlantSettings};
 use crate::reference::ReferenceConfig;
 
 /// The `wmr` plant kind.
@@ -63,6 +63,9 @@ impl PlantSettings for WmrConfig {
             discretization: self.discretization,
             initial_state: self.initial_state,
         })
+    }
+    fn names(&self, _dt_s: Real) -> PlantNames {
+        crate::plant::wmr::robot_names(&Wmr::SIGNALS)
     }
     fn default_reference(&self) -> ReferenceConfig {
         ReferenceConfig::Paper(Default::default())

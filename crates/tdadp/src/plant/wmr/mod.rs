@@ -23,7 +23,7 @@
 //! the `−d2 ω(k) ω(k − T1)` term of the first row (β = 0).
 
 use super::terrain::{LugPhase, Slope, Soil};
-use super::{Plant, PlantInput};
+use super::{Plant, PlantInput, PlantNames};
 use crate::Real;
 use crate::config::{Rule, Setting};
 use crate::error::ConfigError;
@@ -67,10 +67,11 @@ settings! {
         viscous_v_n_s_m: Real = 0.5; "N·s/m"; Rule::NON_NEGATIVE,
         /// c_ω, viscous drive-train loss on ω.
         viscous_omega_n_m_s: Real = 0.05; "N·m·s"; Rule::NON_NEGATIVE,
-        /// Wheel–soil interaction, `[plant.soil]`.
+        /// Wheel–soil interaction, `[plant.soil]`; its keys:
         #[serde(deserialize_with = "crate::config::table")]
-        soil: Soil = Soil::default(); shown "see below"; "–"; Rule::ANY,
-        /// Terrain slope profile, `[plant.slope]`.
+        soil: Soil = Soil::default(); shown "a table"; "–"; Rule::ANY,
+        /// Terrain slope profile, `[plant.slope]`: `"flat"` (θ = 0, no other keys),
+        /// `"constant"` or `"sine"`, by `kind`; their keys:
         slope: Slope = Slope::default(); shown "`\"flat\"`"; "–"; Rule::ANY,
     }
 }
@@ -86,8 +87,7 @@ impl WmrParams {
                 "|β| < 90",
             ));
         }
-        self.soil.check(&format!("{prefix}.soil"))?;
-        self.slope.check(&format!("{prefix}.slope"))
+        self.soil.check_harmonics(&format!("{prefix}.soil"))
     }
 
     /// r_s = r + λ_s h: the lug-corrected (equivalent shearing) wheel radius, m.
@@ -249,24 +249,58 @@ impl Wmr {
     pub const SIGNALS: [&'static str; 3] = ["resistance_1_nm", "resistance_2_nm", "slope_rad"];
 }
 
+/// The state ξ = [v, ω] of the robot's plants (`wmr`, `wmr-terra`).
+pub const STATE_NAMES: [&str; 2] = ["v", "omega"];
+/// Their units.
+pub const STATE_UNITS: [&str; 2] = ["m/s", "rad/s"];
+/// What the robot's encoders give a controller besides ξ: the wheels' lug phases ϑ_1, ϑ_2, rad
+/// (declared alike by both plants, so that every controller runs on both).
+pub const MEASUREMENTS: [&str; 2] = ["lug_phase_1_rad", "lug_phase_2_rad"];
+
+/// The names of a robot plant reporting `signals`, as [`PlantNames`] (its settings know them
+/// without building it).
+pub(crate) fn robot_names(signals: &[&str]) -> PlantNames {
+    let owned = |names: &[&str]| names.iter().map(|s| s.to_string()).collect();
+    PlantNames {
+        states: owned(&STATE_NAMES),
+        signals: owned(signals),
+        measurements: owned(&MEASUREMENTS),
+    }
+}
+
+/// The [`Plant`] methods that size and name a robot plant (two states, two wheel-side torques
+/// in N·m, its `SIGNALS`, the lug phases as measurements): one copy for `wmr` and `wmr-terra`.
+macro_rules! robot_plant_names {
+    () => {
+        fn state_dim(&self) -> usize {
+            2
+        }
+        fn input_dim(&self) -> usize {
+            2
+        }
+        fn state_names(&self) -> Vec<String> {
+            $crate::plant::wmr::robot_names(&Self::SIGNALS).states
+        }
+        fn state_units(&self) -> Vec<String> {
+            $crate::plant::wmr::STATE_UNITS.map(String::from).to_vec()
+        }
+        fn input_unit(&self) -> String {
+            "N·m".into()
+        }
+        fn signal_names(&self) -> Vec<String> {
+            $crate::plant::wmr::robot_names(&Self::SIGNALS).signals
+        }
+        fn measurement_names(&self) -> Vec<String> {
+            $crate::plant::wmr::robot_names(&Self::SIGNALS).measurements
+        }
+    };
+}
+pub(crate) use robot_plant_names;
+
 impl Plant for Wmr {
-    fn state_dim(&self) -> usize {
-        2
-    }
-    fn input_dim(&self) -> usize {
-        2
-    }
+    robot_plant_names!();
     fn dt_s(&self) -> Real {
         self.dt_s
-    }
-    fn state_names(&self) -> Vec<String> {
-        vec!["v".into(), "omega".into()]
-    }
-    fn state_units(&self) -> Vec<String> {
-        vec!["m/s".into(), "rad/s".into()]
-    }
-    fn input_unit(&self) -> String {
-        "N·m".into()
     }
     fn initial_state(&self) -> Vec<Real> {
         self.initial_state.to_vec()
@@ -275,15 +309,9 @@ impl Plant for Wmr {
     fn aux_dim(&self) -> usize {
         2
     }
-    fn signal_names(&self) -> Vec<String> {
-        Self::SIGNALS.iter().map(|s| s.to_string()).collect()
-    }
     /// The wheels' lug phases ϑ_1, ϑ_2 as the encoders give them, rad: the integrated rolling
     /// angle under `lug_phase = "wheel"`, and kT under `"paper"` (where the paper ties the
     /// ripple's phase to time, RESOLVED-7.19).
-    fn measurement_names(&self) -> Vec<String> {
-        vec!["lug_phase_1_rad".into(), "lug_phase_2_rad".into()]
-    }
     fn measure(&self, step: usize, _state: &[Real], aux: &[Real], out: &mut [Real]) {
         match self.params.soil.lug_phase {
             LugPhase::Paper => out.fill(step as Real * self.dt_s),

@@ -67,6 +67,9 @@ impl PlantSettings for WmrTerraConfig {
                 .expect("check() found that the soil carries the wheel"),
         )
     }
+    fn names(&self, _dt_s: Real) -> PlantNames {
+        crate::plant::wmr::robot_names(&WmrTerra::SIGNALS)
+    }
     fn default_reference(&self) -> ReferenceConfig {
         ReferenceConfig::Paper(Default::default())
     }

@@ -34,111 +34,81 @@
 use super::terrain::Slope;
 use super::terramechanics::{Contact, ForceTable, SinksThrough, TerraSoil, read_soil};
 use super::wmr::WmrModelConfig;
-use super::{ModelSettings, Plant, PlantInput, PlantKind, PlantSettings};
+use super::{ModelSettings, Plant, PlantInput, PlantKind, PlantNames, PlantSettings};
 use crate::Real;
-use crate::config::{all_finite, check_vector, finite, from_value, non_negative, positive};
+use crate::config::{Rule, Setting, check_vector, from_value};
 use crate::error::{ConfigError, Warning};
 use crate::reference::ReferenceConfig;
-use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, OnceLock};
 
-/// `[plant.soil_change]`: from `time_s` on, the wheels are on `soil`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TerraSoilChange {
-    /// When the soil changes, s (≥ 0).
-    pub time_s: Real,
-    /// The soil from then on (a table, optionally starting from `preset = "NAME"`).
-    #[serde(deserialize_with = "crate::config::table")]
-    pub soil: TerraSoil,
+settings! {
+    /// `[plant.soil_change]`: from `time_s` on, the wheels are on `soil`.
+    pub struct TerraSoilChange required {
+        /// `soil_change`: when the soil changes.
+        time_s: Real; "s"; Rule::NON_NEGATIVE,
+        /// `soil_change`: the soil from then on, a table like `[plant.soil]` (optionally
+        /// starting from `preset = "NAME"`).
+        #[serde(deserialize_with = "crate::config::table")]
+        soil: TerraSoil; "–"; Rule::ANY,
+    }
 }
 
-/// Physical parameters of the field robot (SI units). The body's defaults are the seed's
-/// parameter table; the wheel is 0.09 m × 0.11 m.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct WmrTerraParams {
-    /// m: total mass, kg (default 26.4).
-    pub mass_kg: Real,
-    /// I: yaw moment of inertia, kg·m² (default 1.0).
-    pub inertia_kg_m2: Real,
-    /// r: wheel radius, m (default 0.09).
-    pub wheel_radius_m: Real,
-    /// b: wheel width, m (default 0.11).
-    pub wheel_width_m: Real,
-    /// h: lug height, m (default 0.01).
-    pub lug_height_m: Real,
-    /// λ_s: lug effectiveness in the shearing radius r_s = r + λ_s h (default 0.5).
-    pub lug_ratio: Real,
-    /// d: half track, m (default 0.20).
-    pub half_track_m: Real,
-    /// d2: offset of the centre of mass from the axle, m (default 0.05).
-    pub com_offset_m: Real,
-    /// g, m/s² (default 9.81).
-    pub gravity_m_s2: Real,
-    /// β: body pitch, degrees (default 0).
-    pub body_pitch_deg: Real,
-    /// c_v: viscous loss on v, N·s/m (default 0.5).
-    pub viscous_v_n_s_m: Real,
-    /// c_ω: viscous loss on ω, N·m·s (default 0.05).
-    pub viscous_omega_n_m_s: Real,
-    /// n_w: wheels per side, turning together (default 2: four wheels, 64.7 N each).
-    pub wheels_per_side: u32,
-    /// I_w: spin inertia of one side (its wheels and the drive reflected to them), kg·m²
-    /// (default 0.05).
-    pub wheel_inertia_kg_m2: Real,
-    /// ε of the slip's regularization and of sgn_ε, m/s (default 0.01).
-    pub speed_epsilon_m_s: Real,
-    /// A_lug: amplitude of the lug ripple on the wheel torque, as a fraction of W r_s
-    /// (default 0.01, the seed's A_RC).
-    pub lug_ripple: Real,
-    /// N_lug: lugs per wheel (default 15).
-    pub lug_count: u32,
-    /// ξ0,i: lug phase offsets of the left and right wheels, rad (default [0, π/15]).
-    pub lug_phase_offset_rad: [Real; 2],
-    /// s0: hold the slip at s0 with massless wheels instead of simulating the spin (the
-    /// seed's structure with the Wong–Reece R_C(s0)); absent: the spin is simulated.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fixed_slip: Option<Real>,
-    /// The soil.
-    #[serde(deserialize_with = "crate::config::table")]
-    pub soil: TerraSoil,
-    /// A change of soil during the run, if any.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        deserialize_with = "crate::config::optional_table"
-    )]
-    pub soil_change: Option<TerraSoilChange>,
-    /// The slope profile (as the `wmr` plant's).
-    pub slope: Slope,
-}
-
-impl Default for WmrTerraParams {
-    fn default() -> Self {
-        WmrTerraParams {
-            mass_kg: 26.4,
-            inertia_kg_m2: 1.0,
-            wheel_radius_m: 0.09,
-            wheel_width_m: 0.11,
-            lug_height_m: 0.01,
-            lug_ratio: 0.5,
-            half_track_m: 0.20,
-            com_offset_m: 0.05,
-            gravity_m_s2: 9.81,
-            body_pitch_deg: 0.0,
-            viscous_v_n_s_m: 0.5,
-            viscous_omega_n_m_s: 0.05,
-            wheels_per_side: 2,
-            wheel_inertia_kg_m2: 0.05,
-            speed_epsilon_m_s: 0.01,
-            lug_ripple: 0.01,
-            lug_count: 15,
-            lug_phase_offset_rad: [0.0, std::f64::consts::PI / 15.0],
-            fixed_slip: None,
-            soil: TerraSoil::default(),
-            soil_change: None,
-            slope: Slope::default(),
-        }
+settings! {
+    /// Physical parameters of the field robot (SI units). The body's defaults are the seed's
+    /// parameter table; the wheel is 0.09 m × 0.11 m.
+    pub struct WmrTerraParams {
+        /// m, total mass.
+        mass_kg: Real = 26.4; "kg"; Rule::POSITIVE,
+        /// I, yaw moment of inertia.
+        inertia_kg_m2: Real = 1.0; "kg·m²"; Rule::POSITIVE,
+        /// r, wheel radius.
+        wheel_radius_m: Real = 0.09; "m"; Rule::POSITIVE,
+        /// b, wheel width.
+        wheel_width_m: Real = 0.11; "m"; Rule::POSITIVE,
+        /// h, lug height.
+        lug_height_m: Real = 0.01; "m"; Rule::NON_NEGATIVE,
+        /// λ_s, lug effectiveness in the shearing radius r_s = r + λ_s h.
+        lug_ratio: Real = 0.5; "–"; Rule::NON_NEGATIVE,
+        /// d, half track.
+        half_track_m: Real = 0.20; "m"; Rule::POSITIVE,
+        /// d2, offset of the centre of mass from the axle.
+        com_offset_m: Real = 0.05; "m"; Rule::FINITE,
+        /// g, gravitational acceleration.
+        gravity_m_s2: Real = 9.81; "m/s²"; Rule::POSITIVE,
+        /// β, body pitch, \|β\| < 90.
+        body_pitch_deg: Real = 0.0; "deg"; Rule::FINITE,
+        /// c_v, viscous loss on v.
+        viscous_v_n_s_m: Real = 0.5; "N·s/m"; Rule::NON_NEGATIVE,
+        /// c_ω, viscous loss on ω.
+        viscous_omega_n_m_s: Real = 0.05; "N·m·s"; Rule::NON_NEGATIVE,
+        /// n_w, wheels per side, turning together (the load per wheel is m g cos θ / (2 n_w)).
+        wheels_per_side: u32 = 2; "wheels"; Rule::count(usize::MAX).says("an integer ≥ 1"),
+        /// I_w, spin inertia of one side (its wheels and the drive reflected to them).
+        wheel_inertia_kg_m2: Real = 0.05; "kg·m²"; Rule::POSITIVE,
+        /// ε of the slip's regularization and of sgn_ε.
+        speed_epsilon_m_s: Real = 0.01; "m/s"; Rule::POSITIVE,
+        /// A_lug, amplitude of the lug ripple on the wheel torque as a fraction of W r_s (the
+        /// seed's A_RC).
+        lug_ripple: Real = 0.01; "–"; Rule::NON_NEGATIVE,
+        /// N_lug, lugs per wheel.
+        lug_count: u32 = 15; "lugs"; Rule::ANY,
+        /// ξ0, the lug phase offsets of the left and right wheels.
+        lug_phase_offset_rad: [Real; 2] = [0.0, std::f64::consts::PI / 15.0]; shown "[0, π/15]"; "rad"; Rule::FINITE,
+        /// s0: massless wheels held at slip s0 instead of the spin state (the seed's structure
+        /// with the Wong–Reece R_C(s0); absent: the spin is simulated).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        fixed_slip: Option<Real> = None; "–"; Rule::closed_open(-1.0, 1.0).says("−1 ≤ s0 < 1"),
+        /// The soil, `[plant.soil]` (see its own table below).
+        #[serde(deserialize_with = "crate::config::table")]
+        soil: TerraSoil = TerraSoil::default(); shown "`toyoura-sand`"; "–"; Rule::ANY,
+        /// A change of soil during the run, `{ time_s, soil = { … } }` (absent: none); its keys:
+        #[serde(
+            skip_serializing_if = "Option::is_none",
+            deserialize_with = "crate::config::optional_table"
+        )]
+        soil_change: Option<TerraSoilChange> = None; "–"; Rule::ANY,
+        /// The slope profile, `[plant.slope]`, as the `wmr` plant's.
+        slope: Slope = Slope::default(); shown "`\"flat\"`"; "–"; Rule::ANY,
     }
 }
 
@@ -194,16 +164,7 @@ impl WmrTerraParams {
     /// the wheel is an error saying so.
     pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
         let key = |k: &str| format!("{prefix}.{k}");
-        positive(&key("mass_kg"), self.mass_kg)?;
-        positive(&key("inertia_kg_m2"), self.inertia_kg_m2)?;
-        positive(&key("wheel_radius_m"), self.wheel_radius_m)?;
-        positive(&key("wheel_width_m"), self.wheel_width_m)?;
-        non_negative(&key("lug_height_m"), self.lug_height_m)?;
-        non_negative(&key("lug_ratio"), self.lug_ratio)?;
-        positive(&key("half_track_m"), self.half_track_m)?;
-        finite(&key("com_offset_m"), self.com_offset_m)?;
-        positive(&key("gravity_m_s2"), self.gravity_m_s2)?;
-        finite(&key("body_pitch_deg"), self.body_pitch_deg)?;
+        self.check_value(prefix, Rule::ANY)?;
         if self.body_pitch_deg.abs() >= 90.0 {
             return Err(ConfigError::invalid(
                 key("body_pitch_deg"),
@@ -211,29 +172,8 @@ impl WmrTerraParams {
                 "|β| < 90",
             ));
         }
-        non_negative(&key("viscous_v_n_s_m"), self.viscous_v_n_s_m)?;
-        non_negative(&key("viscous_omega_n_m_s"), self.viscous_omega_n_m_s)?;
-        if self.wheels_per_side == 0 {
-            return Err(ConfigError::invalid(
-                key("wheels_per_side"),
-                self.wheels_per_side,
-                "an integer ≥ 1",
-            ));
-        }
-        positive(&key("wheel_inertia_kg_m2"), self.wheel_inertia_kg_m2)?;
-        positive(&key("speed_epsilon_m_s"), self.speed_epsilon_m_s)?;
-        non_negative(&key("lug_ripple"), self.lug_ripple)?;
-        all_finite(&key("lug_phase_offset_rad"), &self.lug_phase_offset_rad)?;
-        if let Some(s) = self.fixed_slip {
-            finite(&key("fixed_slip"), s)?;
-            if !(-1.0..1.0).contains(&s) {
-                return Err(ConfigError::invalid(key("fixed_slip"), s, "−1 ≤ s0 < 1"));
-            }
-        }
-        self.slope.check(&key("slope"))?;
         let mut soils = vec![(key("soil"), &self.soil)];
         if let Some(c) = &self.soil_change {
-            non_negative(&key("soil_change.time_s"), c.time_s)?;
             soils.push((key("soil_change.soil"), &c.soil));
         }
         for (k, soil) in soils {
@@ -423,23 +363,9 @@ impl WmrTerra {
 }
 
 impl Plant for WmrTerra {
-    fn state_dim(&self) -> usize {
-        2
-    }
-    fn input_dim(&self) -> usize {
-        2
-    }
+    super::wmr::robot_plant_names!();
     fn dt_s(&self) -> Real {
         self.dt_s
-    }
-    fn state_names(&self) -> Vec<String> {
-        vec!["v".into(), "omega".into()]
-    }
-    fn state_units(&self) -> Vec<String> {
-        vec!["m/s".into(), "rad/s".into()]
-    }
-    fn input_unit(&self) -> String {
-        "N·m".into()
     }
     fn initial_state(&self) -> Vec<Real> {
         self.initial_state.to_vec()
@@ -455,14 +381,8 @@ impl Plant for WmrTerra {
         let d = self.params.half_track_m;
         vec![0.0, 0.0, (v - d * w) / rs, (v + d * w) / rs]
     }
-    fn signal_names(&self) -> Vec<String> {
-        Self::SIGNALS.iter().map(|s| s.to_string()).collect()
-    }
     /// The wheel angles ϑ_1, ϑ_2 as the encoders give them, rad (the lug phases the `wmr`
-    /// plant declares, so that every controller runs on both).
-    fn measurement_names(&self) -> Vec<String> {
-        vec!["lug_phase_1_rad".into(), "lug_phase_2_rad".into()]
-    }
+    /// plant declares).
     fn measure(&self, _step: usize, _state: &[Real], aux: &[Real], out: &mut [Real]) {
         out.copy_from_slice(&aux[..2]);
     }
