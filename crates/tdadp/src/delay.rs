@@ -20,9 +20,11 @@ mod profile;
 mod tests;
 
 pub use line::DelayLine;
+
 pub use profile::{
-    Corner, DelayProfile, DelayShape, Hold, MAX_SQUARE_CORNERS, Period, Square,
-    declared_corner_square,
+    Corner, DELAY_PROFILES, DelayProfile, DelayProfileKind, DelayProfileObject,
+    DelayProfileSettings, DelayShape, Hold, MAX_SQUARE_CORNERS, Period, Square,
+    declared_corner_square, read_settings,
 };
 
 /// The longest delay a scenario may ask for, samples (a delay line holds that many vectors).
@@ -31,7 +33,7 @@ pub const MAX_DELAY_STEPS: usize = 100_000;
 /// The true delays of the plant (`[plant.delay]`), in samples. Each total delay is a nominal
 /// part plus an uncertain part: `T = T_0 + T_k` with the total kept in `[min, max]`, so
 /// `T_k ∈ [min − T_0, max − T_0]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct DelayConfig {
     /// T1,0: nominal state delay, samples (default 0).
@@ -47,13 +49,33 @@ pub struct DelayConfig {
     /// Upper bound of the total input delay T2, samples (default 0).
     pub input_max: usize,
     /// How the uncertain parts move (default `constant`).
-    pub profile: DelayProfile,
+    pub profile: Box<dyn DelayProfileSettings>,
     /// ξ(k) for k < 0 (default: the initial state).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub state_history: Option<Vec<Real>>,
     /// τ(k) for k < 0 (default: zero).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub input_history: Option<Vec<Real>>,
+}
+
+/// Every key equal (written out: a derive cannot compare the profile object).
+impl PartialEq for DelayConfig {
+    fn eq(&self, other: &Self) -> bool {
+        let bounds = |d: &Self| {
+            [
+                d.state_nominal,
+                d.state_min,
+                d.state_max,
+                d.input_nominal,
+                d.input_min,
+                d.input_max,
+            ]
+        };
+        bounds(self) == bounds(other)
+            && self.profile.eq(&other.profile)
+            && self.state_history == other.state_history
+            && self.input_history == other.input_history
+    }
 }
 
 impl DelayConfig {
@@ -86,7 +108,7 @@ impl DelayConfig {
                     format!("≤ {MAX_DELAY_STEPS} samples"),
                 ));
             }
-            if matches!(self.profile, DelayProfile::Constant(_)) && min != max {
+            if self.profile.is_constant() && min != max {
                 return Err(ConfigError::invalid(
                     format!("plant.delay.{which}_max"),
                     max,
@@ -111,30 +133,27 @@ impl DelayConfig {
     /// The schedules of the true state and input delays, seeded (a `square` profile ignores
     /// the seeds).
     pub fn schedules(&self, state_seed: u64, input_seed: u64) -> (DelaySchedule, DelaySchedule) {
-        if let DelayProfile::Square(q) = &self.profile {
-            let len = q.order.len().clamp(1, MAX_SQUARE_CORNERS);
-            return (
-                DelaySchedule::square(
-                    self.state_min,
-                    self.state_max,
-                    q.hold_steps,
-                    q.at_max_mask(true),
-                    len,
-                ),
-                DelaySchedule::square(
-                    self.input_min,
-                    self.input_max,
-                    q.hold_steps,
-                    q.at_max_mask(false),
-                    len,
-                ),
-            );
-        }
-        let (shape, hold) = self.profile.shape();
         (
-            DelaySchedule::new(self.state_min, self.state_max, shape, hold, state_seed),
-            DelaySchedule::new(self.input_min, self.input_max, shape, hold, input_seed),
+            self.profile
+                .schedule(self.state_min, self.state_max, true, state_seed),
+            self.profile
+                .schedule(self.input_min, self.input_max, false, input_seed),
         )
+    }
+}
+
+/// A delay that a profile of a program's own moves: called once per simulation step for the
+/// next total delay, samples (kept in the schedule's bounds). Must not allocate.
+pub trait DelayProcess: std::fmt::Debug + Send + Sync {
+    /// The delay at the next step.
+    fn next_delay(&mut self) -> usize;
+    /// A boxed copy (in its current state).
+    fn clone_box(&self) -> Box<dyn DelayProcess>;
+}
+
+impl Clone for Box<dyn DelayProcess> {
+    fn clone(&self) -> Self {
+        self.clone_box()
     }
 }
 
@@ -153,6 +172,8 @@ pub struct DelaySchedule {
     /// `Square`: the number of corners in the order (≥ 1).
     square_len: usize,
     rng: ChaCha8Rng,
+    /// A profile of a program's own ([`DelaySchedule::custom`]), which then gives every delay.
+    custom: Option<Box<dyn DelayProcess>>,
 }
 
 impl DelaySchedule {
@@ -178,7 +199,17 @@ impl DelaySchedule {
             square_at_max: 0,
             square_len: 1,
             rng,
+            custom: None,
         }
+    }
+
+    /// A schedule whose delays `process` gives, each kept in `min ..= max` (checked:
+    /// `min ≤ max`): what a profile of a program's own builds.
+    pub fn custom(min: usize, max: usize, process: Box<dyn DelayProcess>) -> Self {
+        let mut s = Self::constant(min);
+        s.max = max;
+        s.custom = Some(process);
+        s
     }
 
     /// A square wave over a cyclic order of `len` corners (1 ..= [`MAX_SQUARE_CORNERS`]): the
@@ -205,6 +236,11 @@ impl DelaySchedule {
 
     /// The delay at the next step (call exactly once per simulation step).
     pub fn next_delay(&mut self) -> usize {
+        if let Some(process) = &mut self.custom {
+            // max/min, not clamp: min ≤ max is checked, but a panic here would be worse.
+            self.current = process.next_delay().max(self.min).min(self.max);
+            return self.current;
+        }
         let k = self.step;
         self.step += 1;
         if k > 0 && k.is_multiple_of(self.hold_steps) {

@@ -3,6 +3,11 @@
 //! The paper's Section V asks the WMR to track `v_d = 1.2 m/s`, `ω_d = 1.2 cos(kT) rad/s`
 //! ([`ReferenceConfig::Paper`]). The reference is known in advance, so a controller may evaluate
 //! it at future steps (preview feedforward, RESOLVED-7.15).
+//!
+//! Like plants and controllers, references are an open list of kinds: [`REFERENCES`] holds the
+//! built-in ones (whose settings share one type, [`ReferenceConfig`]), and a program adds its
+//! own with `Registry::with_reference` (a [`ReferenceKind`] whose settings implement
+//! [`ReferenceSettings`]).
 
 use crate::Real;
 use crate::config::NoSettings;
@@ -16,6 +21,109 @@ pub trait Reference: Send + Sync {
     fn dim(&self) -> usize;
     /// Writes ξ_d(k) to `out`. Must not allocate.
     fn desired(&self, step: usize, out: &mut [Real]);
+}
+
+/// A kind of reference: its name in a scenario (`[reference] kind = …`), one line about it, and
+/// how its settings are read (from the table without `kind`, at the dotted path given).
+#[derive(Debug, Clone, Copy)]
+pub struct ReferenceKind {
+    /// `kind` in `[reference]`.
+    pub name: &'static str,
+    /// One line for the docs.
+    pub summary: &'static str,
+    /// Reads the settings.
+    pub read: crate::config::ReadSettings<dyn ReferenceSettings>,
+}
+
+/// Reads settings of type `T` from a table (the `read` of a [`ReferenceKind`]).
+pub fn read_settings<T>(
+    value: toml::Value,
+    path: &str,
+) -> Result<Box<dyn ReferenceSettings>, ConfigError>
+where
+    T: ReferenceSettings + serde::de::DeserializeOwned + 'static,
+{
+    Ok(Box::new(crate::config::from_value::<T>(value, path)?))
+}
+
+/// The built-in kind `kind`'s settings from its table (`kind` put back for [`ReferenceConfig`]'s
+/// own reading, whose messages name the kind).
+fn read_builtin(
+    value: toml::Value,
+    path: &str,
+    kind: &str,
+) -> Result<Box<dyn ReferenceSettings>, ConfigError> {
+    let mut table = toml::Table::new();
+    table.insert("kind".into(), toml::Value::String(kind.into()));
+    if let toml::Value::Table(rest) = value {
+        table.extend(rest);
+    }
+    let config: ReferenceConfig = crate::config::from_value(toml::Value::Table(table), path)?;
+    Ok(Box::new(config))
+}
+
+/// Every built-in kind of reference, in the order an unknown kind's message lists them.
+pub const REFERENCES: &[ReferenceKind] = &[
+    ReferenceKind {
+        name: "paper",
+        summary: "the paper's Section V: v_d = 1.2 m/s, ω_d = 1.2 cos(kT) rad/s (2 states)",
+        read: |v, path| read_builtin(v, path, "paper"),
+    },
+    ReferenceKind {
+        name: "constant",
+        summary: "ξ_d = `value`",
+        read: |v, path| read_builtin(v, path, "constant"),
+    },
+    ReferenceKind {
+        name: "sinusoid",
+        summary: "ξ_d,i = offset_i + amplitude_i sin(frequency_i t + phase_i)",
+        read: |v, path| read_builtin(v, path, "sinusoid"),
+    },
+    ReferenceKind {
+        name: "figure-eight",
+        summary: "a closed figure-eight path given as v/ω profiles (2 states)",
+        read: |v, path| read_builtin(v, path, "figure-eight"),
+    },
+    ReferenceKind {
+        name: "zero",
+        summary: "ξ_d = 0: regulation",
+        read: |v, path| read_builtin(v, path, "zero"),
+    },
+];
+
+settings_object! {
+    /// What every reference settings type gets for free from `Clone + Serialize`: its TOML
+    /// keys (the resolved scenario), a boxed copy and `Any`.
+    pub trait ReferenceObject for dyn ReferenceSettings
+}
+
+/// The settings of a reference, as a scenario gives them (`[reference]`): checked, then built.
+/// A settings type derives `Clone` and `Serialize` and gets [`ReferenceObject`] from them.
+pub trait ReferenceSettings: ReferenceObject + std::fmt::Debug + Send + Sync {
+    /// The kind.
+    fn kind(&self) -> &'static str;
+    /// The states this reference is made for, when it fixes them: how many, and their names
+    /// as an error states them (`paper`: `(2, "[v, ω]")`); None: a plant of any size.
+    fn fixed_states(&self) -> Option<(usize, &'static str)> {
+        None
+    }
+    /// Checks the settings for a plant of `n` states (errors name keys under `reference.`).
+    fn check(&self, n: usize) -> Result<(), ConfigError>;
+    /// The reference for an `n`-state plant sampled at `dt_s`.
+    fn build(&self, dt_s: Real, n: usize) -> Box<dyn Reference>;
+}
+
+/// Checks `reference` for a plant of `n` states: its fixed size first (an error naming
+/// `reference.kind`), then its own settings.
+pub fn check_reference(reference: &dyn ReferenceSettings, n: usize) -> Result<(), ConfigError> {
+    match reference.fixed_states() {
+        Some((dim, names)) if dim != n => Err(ConfigError::invalid(
+            "reference.kind",
+            format!("\"{}\"", reference.kind()),
+            format!("a reference for {n} states (this one is for {dim} states {names})"),
+        )),
+        _ => reference.check(n),
+    }
 }
 
 /// `[reference]` with `kind = "constant"`: ξ_d = `value`.
@@ -76,18 +184,20 @@ kinded! {
     }
 }
 
-impl ReferenceConfig {
-    /// Checks the reference for a plant of `n` states.
-    pub fn check(&self, n: usize) -> Result<(), ConfigError> {
+/// The built-in kinds.
+impl ReferenceSettings for ReferenceConfig {
+    fn kind(&self) -> &'static str {
+        ReferenceConfig::kind(self)
+    }
+    fn fixed_states(&self) -> Option<(usize, &'static str)> {
+        match self {
+            ReferenceConfig::Paper(_) | ReferenceConfig::FigureEight(_) => Some((2, "[v, ω]")),
+            _ => None,
+        }
+    }
+    fn check(&self, n: usize) -> Result<(), ConfigError> {
         use crate::config::{check_vector, positive};
         match self {
-            ReferenceConfig::Paper(_) | ReferenceConfig::FigureEight(_) if n != 2 => {
-                Err(ConfigError::invalid(
-                    "reference.kind",
-                    format!("\"{}\"", self.kind()),
-                    format!("a reference for {n} states (this one is for 2 states [v, ω])"),
-                ))
-            }
             ReferenceConfig::FigureEight(f) => {
                 positive("reference.size_m", f.size_m)?;
                 positive("reference.period_s", f.period_s)
@@ -102,7 +212,12 @@ impl ReferenceConfig {
             ReferenceConfig::Paper(_) | ReferenceConfig::Zero(_) => Ok(()),
         }
     }
+    fn build(&self, dt_s: Real, n: usize) -> Box<dyn Reference> {
+        ReferenceConfig::build(self, dt_s, n)
+    }
+}
 
+impl ReferenceConfig {
     /// The reference for an `n`-state plant sampled at `dt_s`.
     pub fn build(&self, dt_s: Real, n: usize) -> Box<dyn Reference> {
         match self {

@@ -346,3 +346,206 @@ fn a_callers_observer_sees_every_step_once_after_one_start() {
     assert_eq!(counter.last_error.len(), 2);
     assert!(result.metrics.tracking[0].whole.max_abs >= counter.last_error[0].abs());
 }
+
+/// A test reference: a ramp ξ_d,i = rate_i · t (any number of states).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RampSettings {
+    rate: Vec<Real>,
+}
+
+struct Ramp {
+    dt_s: Real,
+    rate: Vec<Real>,
+}
+
+impl tdadp::reference::Reference for Ramp {
+    fn dim(&self) -> usize {
+        self.rate.len()
+    }
+    fn desired(&self, step: usize, out: &mut [Real]) {
+        let t = step as Real * self.dt_s;
+        for (o, r) in out.iter_mut().zip(&self.rate) {
+            *o = r * t;
+        }
+    }
+}
+
+impl tdadp::reference::ReferenceSettings for RampSettings {
+    fn kind(&self) -> &'static str {
+        "ramp"
+    }
+    fn check(&self, n: usize) -> Result<(), ConfigError> {
+        tdadp::config::check_vector("reference.rate", &self.rate, n)
+    }
+    fn build(&self, dt_s: Real, _n: usize) -> Box<dyn tdadp::reference::Reference> {
+        Box::new(Ramp {
+            dt_s,
+            rate: self.rate.clone(),
+        })
+    }
+}
+
+/// A test delay profile: each delay sits at its lower bound for `hold_steps` samples, then at
+/// its upper bound for as long, and so on (the seed plays no part).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AlternateSettings {
+    hold_steps: usize,
+}
+
+#[derive(Debug, Clone)]
+struct Alternate {
+    min: usize,
+    max: usize,
+    hold_steps: usize,
+    step: usize,
+}
+
+impl tdadp::delay::DelayProcess for Alternate {
+    fn next_delay(&mut self) -> usize {
+        let k = self.step;
+        self.step += 1;
+        if (k / self.hold_steps).is_multiple_of(2) {
+            self.min
+        } else {
+            self.max
+        }
+    }
+    fn clone_box(&self) -> Box<dyn tdadp::delay::DelayProcess> {
+        Box::new(self.clone())
+    }
+}
+
+impl tdadp::delay::DelayProfileSettings for AlternateSettings {
+    fn kind(&self) -> &'static str {
+        "alternate"
+    }
+    fn check(&self, section: &str) -> Result<(), ConfigError> {
+        if self.hold_steps == 0 {
+            return Err(ConfigError::invalid(
+                format!("{section}.profile.hold_steps"),
+                0,
+                "≥ 1",
+            ));
+        }
+        Ok(())
+    }
+    fn schedule(
+        &self,
+        min: usize,
+        max: usize,
+        _state: bool,
+        _seed: u64,
+    ) -> tdadp::delay::DelaySchedule {
+        let process = Alternate {
+            min,
+            max,
+            hold_steps: self.hold_steps,
+            step: 0,
+        };
+        tdadp::delay::DelaySchedule::custom(min, max, Box::new(process))
+    }
+}
+
+const OWN_REFERENCE_AND_PROFILE: &str = r#"
+schema = 2
+name = "ramp"
+steps = 400
+dt_s = 0.001
+[plant]
+kind = "integrators"
+channels = 2
+gain = 2.0
+[plant.delay]
+input_min = 2
+input_max = 6
+profile = { kind = "alternate", hold_steps = 50 }
+[reference]
+kind = "ramp"
+rate = [1.0, -2.0]
+[controller]
+kind = "proportional"
+gain = 20.0
+"#;
+
+#[test]
+fn a_reference_and_a_delay_profile_of_the_users_read_check_and_run_like_built_in_ones() {
+    let own = || {
+        Arc::new(
+            Arc::unwrap_or_clone(registry())
+                .with_reference(tdadp::reference::ReferenceKind {
+                    name: "ramp",
+                    summary: "ξ_d = rate · t (a test reference)",
+                    read: tdadp::reference::read_settings::<RampSettings>,
+                })
+                .with_delay_profile(tdadp::delay::DelayProfileKind {
+                    name: "alternate",
+                    summary: "min and max in turn (a test profile)",
+                    read: tdadp::delay::read_settings::<AlternateSettings>,
+                }),
+        )
+    };
+    let s = Scenario::from_toml_in(OWN_REFERENCE_AND_PROFILE, "ramp", &[], own()).unwrap();
+    // Without them the registry names the kinds it knows, the built-in ones first.
+    let err = Scenario::from_toml_in(OWN_REFERENCE_AND_PROFILE, "ramp", &[], registry())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("`plant.delay.profile.kind`")
+            && err.contains("\"constant\", \"random-walk\", \"jump\", \"sine\", \"square\""),
+        "{err}"
+    );
+    // Their own keys are checked, and a stray key is named with the kind's valid keys.
+    let stray = [("reference.colour".to_string(), toml::Value::Integer(1))];
+    let err = Scenario::from_toml_in(OWN_REFERENCE_AND_PROFILE, "ramp", &stray, own())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains(
+            "`reference.colour`: unknown key for kind \"ramp\" (keys valid here: kind, rate)"
+        ),
+        "{err}"
+    );
+    let short = [(
+        "reference.rate".to_string(),
+        toml::Value::Array(vec![toml::Value::Float(1.0)]),
+    )];
+    let err = Scenario::from_toml_in(OWN_REFERENCE_AND_PROFILE, "ramp", &short, own())
+        .unwrap()
+        .check()
+        .unwrap_err();
+    assert_eq!(err.key(), Some("reference.rate"));
+    let checked = s.check().unwrap();
+    let run = experiment::run(
+        &checked,
+        &ControllerSource::Scenario,
+        &RunOptions {
+            record: true,
+            weights: None,
+        },
+    )
+    .unwrap();
+    let t = run.result.trajectory.unwrap();
+    // Every recorded step k has the profile's delay (2 samples when ⌊k / 50⌋ is even, else 6)
+    // and the reference's value ξ_d = rate · kT, computed the same way (exact).
+    let steps = t.column("step").unwrap();
+    let delays = t.column("input_delay").unwrap();
+    let (x1, x2) = (t.column("x1_d").unwrap(), t.column("x2_d").unwrap());
+    assert!(steps.len() > 300);
+    for (i, &k) in steps.iter().enumerate() {
+        let k = k as usize;
+        let expected = if (k / 50).is_multiple_of(2) { 2.0 } else { 6.0 };
+        assert_eq!(delays[i], expected, "step {k}");
+        let time = k as Real * 0.001;
+        assert_eq!((x1[i], x2[i]), (1.0 * time, -2.0 * time), "step {k}");
+    }
+    // The resolved TOML writes both as read and reads back to the same scenario.
+    let text = checked.scenario().to_toml();
+    assert!(
+        text.contains("kind = \"ramp\"") && text.contains("kind = \"alternate\""),
+        "{text}"
+    );
+    let again = Scenario::from_toml_in(&text, "again", &[], own()).unwrap();
+    assert!(again == *checked.scenario());
+}

@@ -203,17 +203,40 @@ pub fn nested_kind<T: DeserializeOwned, E: serde::de::Error>(
     rest: Table,
     kind: &str,
 ) -> Result<T, E> {
-    nested::<T, E>(Value::Table(rest)).map_err(|e: E| {
-        let text = e.to_string();
-        let text = text.replace(
-            "unknown key (keys valid here: none)",
-            &format!("unknown key for kind \"{kind}\" (it takes no other keys)"),
-        );
-        E::custom(text.replace(
-            "unknown key (keys valid here:",
-            &format!("unknown key for kind \"{kind}\" (keys valid here: kind,"),
-        ))
+    nested::<T, E>(Value::Table(rest)).map_err(|e: E| E::custom(kind_wording(&e.to_string(), kind)))
+}
+
+/// An unknown-key message inside a kinded value, in the words that name the kind.
+fn kind_wording(text: &str, kind: &str) -> String {
+    let text = text.replace(
+        "unknown key (keys valid here: none)",
+        &format!("unknown key for kind \"{kind}\" (it takes no other keys)"),
+    );
+    text.replace(
+        "unknown key (keys valid here:",
+        &format!("unknown key for kind \"{kind}\" (keys valid here: kind,"),
+    )
+}
+
+/// The kind and the other keys of a kinded value at dotted path `path` whose kinds are an open
+/// list (a registry's `kinds`), with the messages a `kinded!` value gives.
+pub fn read_kind(value: Value, path: &str, kinds: &[&str]) -> Result<(String, Table), ConfigError> {
+    kind_and_rest::<Value>(value, kinds).map_err(|e| {
+        let (key, message) = locate("", &e.to_string());
+        ConfigError::parse(join(path, &key), message)
     })
+}
+
+/// An error reading the settings of kind `kind` (after [`read_kind`]), in the words a
+/// `kinded!` value's error uses: an unknown key names the kind.
+pub fn for_kind(error: ConfigError, kind: &str) -> ConfigError {
+    match error {
+        ConfigError::Parse { key, message } => ConfigError::Parse {
+            key,
+            message: kind_wording(&message, kind),
+        },
+        other => other,
+    }
 }
 
 /// Serializes a kinded value: just its kind when it has no settings, else a table with `kind`

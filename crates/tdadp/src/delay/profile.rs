@@ -1,10 +1,139 @@
 //! The `profile` of `[plant.delay]`: how the uncertain parts of the delays move inside their
 //! bounds (constant, random walk, jump, sine, the square wave over the corners of the delay box).
+//!
+//! Like plants and controllers, profiles are an open list of kinds: [`DELAY_PROFILES`] holds
+//! the built-in ones (whose settings share one type, [`DelayProfile`]), and a program adds its
+//! own with `Registry::with_delay_profile` (a [`DelayProfileKind`] whose settings implement
+//! [`DelayProfileSettings`] and build a [`DelaySchedule::custom`] over its own
+//! [`super::DelayProcess`]).
 
-use super::DelayConfig;
+use super::{DelayConfig, DelaySchedule};
 use crate::config::NoSettings;
 use crate::error::ConfigError;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// A kind of delay profile: its name in a scenario (`profile = …` of `[plant.delay]` and
+/// `[tuning.declared_delay]`), one line about it, and how its settings are read (from the
+/// table without `kind`, at the dotted path given).
+#[derive(Debug, Clone, Copy)]
+pub struct DelayProfileKind {
+    /// `kind` of the profile.
+    pub name: &'static str,
+    /// One line for the docs.
+    pub summary: &'static str,
+    /// Reads the settings.
+    pub read: crate::config::ReadSettings<dyn DelayProfileSettings>,
+}
+
+/// Reads settings of type `T` from a table (the `read` of a [`DelayProfileKind`]).
+pub fn read_settings<T>(
+    value: toml::Value,
+    path: &str,
+) -> Result<Box<dyn DelayProfileSettings>, ConfigError>
+where
+    T: DelayProfileSettings + serde::de::DeserializeOwned + 'static,
+{
+    Ok(Box::new(crate::config::from_value::<T>(value, path)?))
+}
+
+/// The built-in kind `kind`'s settings from its table (`kind` put back for [`DelayProfile`]'s
+/// own reading, whose messages name the kind).
+fn read_builtin(
+    value: toml::Value,
+    path: &str,
+    kind: &str,
+) -> Result<Box<dyn DelayProfileSettings>, ConfigError> {
+    let mut table = toml::Table::new();
+    table.insert("kind".into(), toml::Value::String(kind.into()));
+    if let toml::Value::Table(rest) = value {
+        table.extend(rest);
+    }
+    let profile: DelayProfile = crate::config::from_value(toml::Value::Table(table), path)?;
+    Ok(Box::new(profile))
+}
+
+/// Every built-in kind of delay profile, in the order an unknown kind's message lists them.
+pub const DELAY_PROFILES: &[DelayProfileKind] = &[
+    DelayProfileKind {
+        name: "constant",
+        summary: "the delays stay at their bounds (min = max)",
+        read: |v, path| read_builtin(v, path, "constant"),
+    },
+    DelayProfileKind {
+        name: "random-walk",
+        summary: "every hold_steps samples a delay moves by −1, 0 or +1 sample",
+        read: |v, path| read_builtin(v, path, "random-walk"),
+    },
+    DelayProfileKind {
+        name: "jump",
+        summary: "every hold_steps samples a delay is drawn uniformly from its bounds",
+        read: |v, path| read_builtin(v, path, "jump"),
+    },
+    DelayProfileKind {
+        name: "sine",
+        summary: "a rounded sinusoid between the bounds",
+        read: |v, path| read_builtin(v, path, "sine"),
+    },
+    DelayProfileKind {
+        name: "square",
+        summary: "deterministic switches between the corners of the delay box",
+        read: |v, path| read_builtin(v, path, "square"),
+    },
+];
+
+settings_object! {
+    /// What every delay profile settings type gets for free from `Clone + Serialize`: its
+    /// TOML keys (the resolved scenario), a boxed copy and `Any`.
+    pub trait DelayProfileObject for dyn DelayProfileSettings
+}
+
+/// The settings of a delay profile, as a scenario gives them: checked, then built into the
+/// schedule of each delay. A settings type derives `Clone` and `Serialize` and gets
+/// [`DelayProfileObject`] from them.
+pub trait DelayProfileSettings: DelayProfileObject + std::fmt::Debug + Send + Sync {
+    /// The kind.
+    fn kind(&self) -> &'static str;
+    /// Whether the delays stay at their bounds (then each bound's `min` must equal its `max`;
+    /// default: no).
+    fn is_constant(&self) -> bool {
+        false
+    }
+    /// Checks the profile's own settings; `section` is where it sits (`plant.delay` or
+    /// `tuning.declared_delay`), so that an error names the full key.
+    fn check(&self, section: &str) -> Result<(), ConfigError>;
+    /// The schedule of one total delay bounded by `min ..= max` samples (checked: `min ≤ max`)
+    /// seeded with `seed`; `state`: the state delay T1, otherwise the input delay T2.
+    fn schedule(&self, min: usize, max: usize, state: bool, seed: u64) -> DelaySchedule;
+}
+
+/// The built-in constant profile (the default).
+impl Default for Box<dyn DelayProfileSettings> {
+    fn default() -> Self {
+        Box::new(DelayProfile::default())
+    }
+}
+
+/// The same kind with the same keys.
+impl PartialEq for Box<dyn DelayProfileSettings> {
+    fn eq(&self, other: &Self) -> bool {
+        self.kind() == other.kind() && self.to_table() == other.to_table()
+    }
+}
+
+/// As a kinded value: the kind's name alone, or a table with `kind` first.
+impl Serialize for Box<dyn DelayProfileSettings> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        crate::config::serialize_kinded(self.kind(), &self.to_table(), s)
+    }
+}
+
+/// A built-in kind (a scenario reads every kind of its registry, built-in or not, through
+/// `Registry`).
+impl<'de> Deserialize<'de> for Box<dyn DelayProfileSettings> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        DelayProfile::deserialize(d).map(|p| Box::new(p) as Box<dyn DelayProfileSettings>)
+    }
+}
 
 /// How a [`DelaySchedule`] moves the uncertain part of a delay inside its bounds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -160,7 +289,33 @@ impl Default for DelayProfile {
     }
 }
 
+/// The built-in kinds.
+impl DelayProfileSettings for DelayProfile {
+    fn kind(&self) -> &'static str {
+        DelayProfile::kind(self)
+    }
+    fn is_constant(&self) -> bool {
+        matches!(self, DelayProfile::Constant(_))
+    }
+    fn check(&self, section: &str) -> Result<(), ConfigError> {
+        DelayProfile::check(self, section)
+    }
+    fn schedule(&self, min: usize, max: usize, state: bool, seed: u64) -> DelaySchedule {
+        if let DelayProfile::Square(q) = self {
+            let len = q.order.len().clamp(1, MAX_SQUARE_CORNERS);
+            return DelaySchedule::square(min, max, q.hold_steps, q.at_max_mask(state), len);
+        }
+        let (shape, hold) = self.shape();
+        DelaySchedule::new(min, max, shape, hold, seed)
+    }
+}
+
 impl DelayProfile {
+    /// The default profile as a settings object: the delays stay at their bounds.
+    pub fn constant() -> Box<dyn DelayProfileSettings> {
+        Box::new(DelayProfile::Constant(NoSettings {}))
+    }
+
     /// The schedule's shape and its hold (or period), samples.
     pub fn shape(&self) -> (DelayShape, usize) {
         match self {
@@ -221,10 +376,10 @@ impl DelayProfile {
 /// ```
 pub fn declared_corner_square(declared: &DelayConfig, hold_steps: usize) -> DelayConfig {
     DelayConfig {
-        profile: DelayProfile::Square(Square {
+        profile: Box::new(DelayProfile::Square(Square {
             hold_steps,
             order: Corner::CYCLE.to_vec(),
-        }),
+        })),
         ..declared.clone()
     }
 }

@@ -62,10 +62,10 @@ fn square(hold_steps: usize, order: &[Corner]) -> DelayConfig {
         input_nominal: 10,
         input_min: 10,
         input_max: 14,
-        profile: DelayProfile::Square(Square {
+        profile: Box::new(DelayProfile::Square(Square {
             hold_steps,
             order: order.to_vec(),
-        }),
+        })),
         ..DelayConfig::default()
     }
 }
@@ -140,7 +140,7 @@ fn declared_corner_square_visits_the_four_corners_of_the_declared_box() {
         state_max: 9,
         input_min: 2,
         input_max: 4,
-        profile: DelayProfile::RandomWalk(Hold { hold_steps: 50 }),
+        profile: Box::new(DelayProfile::RandomWalk(Hold { hold_steps: 50 })),
         state_history: Some(vec![1.0, 2.0]),
         ..DelayConfig::default()
     };

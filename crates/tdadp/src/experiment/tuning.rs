@@ -35,7 +35,7 @@
 use super::{ControllerSource, RunOptions, RunSummary};
 use crate::Real;
 use crate::control::disturbance::ObserverConfig;
-use crate::delay::{DelayConfig, DelayProfile};
+use crate::delay::DelayConfig;
 use crate::error::ConfigError;
 use crate::plant::wmr::WmrModelConfig;
 use crate::scenario::{CheckedScenario, Scenario};
@@ -276,12 +276,11 @@ impl Bench {
         let runs = conditions
             .iter()
             .map(|c| {
-                let seeds: Vec<u64> =
-                    if matches!(c.delay.profile, DelayProfile::Constant(_)) && !noisy {
-                        vec![s.tuning.seeds[0]]
-                    } else {
-                        s.tuning.seeds.clone()
-                    };
+                let seeds: Vec<u64> = if c.delay.profile.is_constant() && !noisy {
+                    vec![s.tuning.seeds[0]]
+                } else {
+                    s.tuning.seeds.clone()
+                };
                 seeds
                     .iter()
                     .map(|seed| {
@@ -380,7 +379,7 @@ impl Bench {
         let mut out: Vec<Condition> = self
             .conditions
             .iter()
-            .filter(|c| matches!(c.delay.profile, DelayProfile::Constant(_)))
+            .filter(|c| c.delay.profile.is_constant())
             .cloned()
             .collect();
         let d = &self.declared;

@@ -30,15 +30,17 @@ pub use tuning::{DeclaredDelay, MAX_TUNING_SEEDS, TuningConfig};
 pub use upgrade::upgrade;
 
 use crate::Real;
+use crate::config::ReadSettings;
 use crate::config::{from_value, non_negative, parse_table, positive, set_dotted, truncated};
 use crate::control::{
     Built, CONTROLLERS, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge,
     Weights,
 };
 use crate::delay::DelayConfig;
+use crate::delay::{DELAY_PROFILES, DelayProfileKind, DelayProfileSettings};
 use crate::error::{ConfigError, Warning};
 use crate::plant::{Model, ModelSettings, PLANTS, PlantKind, PlantNames, PlantSettings};
-use crate::reference::ReferenceConfig;
+use crate::reference::{REFERENCES, ReferenceKind, ReferenceSettings};
 use crate::seed::{self, stream_seed};
 use crate::sim::{DelayedPlant, MeasurementNoise, PlantSetup, Simulation};
 use serde::{Deserialize, Serialize};
@@ -141,8 +143,8 @@ pub struct Scenario {
     pub actuator: ActuatorConfig,
     /// What the controller measures.
     pub sensor: SensorConfig,
-    /// The desired trajectory.
-    pub reference: ReferenceConfig,
+    /// The desired trajectory (`[reference]`).
+    pub reference: Box<dyn ReferenceSettings>,
     /// The controller (`[controller]`).
     pub controller: Box<dyn ControllerSettings>,
     /// The controller's nominal model (`[controller.model]`), for a controller that uses one.
@@ -185,7 +187,10 @@ impl Scenario {
         if self.sensor != SensorConfig::default() {
             t.insert("sensor".into(), value(&self.sensor));
         }
-        t.insert("reference".into(), value(&self.reference));
+        t.insert(
+            "reference".into(),
+            kinded(self.reference.kind(), self.reference.to_table()),
+        );
         let mut controller = Table::new();
         controller.insert("kind".into(), Value::String(self.controller.kind().into()));
         controller.extend(self.controller.to_table());
@@ -267,7 +272,7 @@ impl Scenario {
         if self.output.record_every == 0 {
             return Err(ConfigError::invalid("output.record_every", 0, "≥ 1"));
         }
-        self.reference.check(n)?;
+        crate::reference::check_reference(self.reference.as_ref(), n)?;
         self.tuning.check()?;
         if let Some(model) = &self.model {
             model.check("controller.model")?;
@@ -360,6 +365,18 @@ fn tables_last(t: Table) -> Table {
             other => (k, other),
         }))
         .collect()
+}
+
+/// A kinded section as the scenario writes it: the kind's name alone when it has no keys,
+/// else a table with `kind` first.
+fn kinded(kind: &str, keys: Table) -> Value {
+    if keys.is_empty() {
+        return Value::String(kind.into());
+    }
+    let mut t = Table::new();
+    t.insert("kind".into(), Value::String(kind.into()));
+    t.extend(keys);
+    Value::Table(t)
 }
 
 /// A settings value as TOML (settings are plain data: this cannot fail).

@@ -3,22 +3,67 @@
 
 use super::*;
 
-/// The kinds of plant and controller a scenario may name: the built-in ones
-/// ([`Registry::builtin`]), and any a program adds ([`Registry::with_controller`],
-/// [`Registry::with_plant`]) so that its own kinds are read from TOML like the built-in ones.
+/// The kinds of plant, controller, reference and delay profile a scenario may name: the
+/// built-in ones ([`Registry::builtin`]), and any a program adds ([`Registry::with_controller`],
+/// [`Registry::with_plant`], [`Registry::with_reference`], [`Registry::with_delay_profile`])
+/// so that its own kinds are read from TOML like the built-in ones.
 #[derive(Debug, Clone)]
 pub struct Registry {
     plants: Vec<PlantKind>,
     controllers: Vec<ControllerKind>,
+    references: Vec<ReferenceKind>,
+    delay_profiles: Vec<DelayProfileKind>,
 }
 
 impl Registry {
-    /// The built-in kinds ([`crate::plant::PLANTS`], [`crate::control::CONTROLLERS`]).
+    /// The built-in kinds ([`crate::plant::PLANTS`], [`crate::control::CONTROLLERS`],
+    /// [`crate::reference::REFERENCES`], [`crate::delay::DELAY_PROFILES`]).
     pub fn builtin() -> Self {
         Registry {
             plants: PLANTS.to_vec(),
             controllers: CONTROLLERS.to_vec(),
+            references: REFERENCES.to_vec(),
+            delay_profiles: DELAY_PROFILES.to_vec(),
         }
+    }
+
+    /// Adds (or replaces, by name) a reference kind.
+    pub fn with_reference(mut self, kind: ReferenceKind) -> Self {
+        self.references.retain(|k| k.name != kind.name);
+        self.references.push(kind);
+        self
+    }
+
+    /// Adds (or replaces, by name) a delay profile kind (for `[plant.delay]` and
+    /// `[tuning.declared_delay]`).
+    pub fn with_delay_profile(mut self, kind: DelayProfileKind) -> Self {
+        self.delay_profiles.retain(|k| k.name != kind.name);
+        self.delay_profiles.push(kind);
+        self
+    }
+
+    /// Reads a reference (`value`: the `[reference]` section, at dotted path `path`).
+    pub fn read_reference(
+        &self,
+        value: Value,
+        path: &str,
+    ) -> Result<Box<dyn ReferenceSettings>, ConfigError> {
+        let kinds: Vec<_> = self.references.iter().map(|k| (k.name, k.read)).collect();
+        read_kinded(value, path, &kinds)
+    }
+
+    /// Reads a delay profile (`value`: a `profile`, at dotted path `path`).
+    pub fn read_delay_profile(
+        &self,
+        value: Value,
+        path: &str,
+    ) -> Result<Box<dyn DelayProfileSettings>, ConfigError> {
+        let kinds: Vec<_> = self
+            .delay_profiles
+            .iter()
+            .map(|k| (k.name, k.read))
+            .collect();
+        read_kinded(value, path, &kinds)
     }
 
     /// Adds (or replaces, by name) a controller kind.
@@ -49,6 +94,31 @@ impl Registry {
 impl Default for Registry {
     fn default() -> Self {
         Self::builtin()
+    }
+}
+
+/// A kinded value at `path` whose kind is one of `kinds` (name, how its settings are read):
+/// the messages of a `kinded!` value, the valid kinds in the registry's order.
+fn read_kinded<T: ?Sized>(
+    value: Value,
+    path: &str,
+    kinds: &[(&'static str, ReadSettings<T>)],
+) -> Result<Box<T>, ConfigError> {
+    let names: Vec<&str> = kinds.iter().map(|k| k.0).collect();
+    let (kind, rest) = crate::config::read_kind(value, path, &names)?;
+    let read = kinds
+        .iter()
+        .find(|k| k.0 == kind)
+        .expect("read_kind checked the name")
+        .1;
+    read(Value::Table(rest), path).map_err(|e| crate::config::for_kind(e, &kind))
+}
+
+/// Removes the `profile` of a delay section (a table), for the registry to read.
+fn take_profile(section: &mut Value) -> Option<Value> {
+    match section {
+        Value::Table(t) => t.remove("profile"),
+        _ => None,
     }
 }
 
@@ -225,12 +295,23 @@ impl Scenario {
         let (plant, delay) = Self::read_plant(t.remove("plant"), &registry)?;
         let actuator = take_section(&mut t, "actuator", "")?.unwrap_or_default();
         let sensor = take_section(&mut t, "sensor", "")?.unwrap_or_default();
-        let reference = take(&mut t, "reference", "")?.unwrap_or_else(|| plant.default_reference());
+        let reference = match t.remove("reference") {
+            Some(v) => registry.read_reference(v, "reference")?,
+            None => Box::new(plant.default_reference()),
+        };
         let (controller, model) =
             Self::read_controller(t.remove("controller"), plant.as_ref(), &registry)?;
         let limits = take_section(&mut t, "limits", "")?.unwrap_or_default();
         let output = take_section(&mut t, "output", "")?.unwrap_or_default();
-        let tuning = take_section(&mut t, "tuning", "")?.unwrap_or_default();
+        let declared_profile = t
+            .get_mut("tuning")
+            .and_then(|v| v.as_table_mut())
+            .and_then(|tuning| tuning.get_mut("declared_delay"))
+            .and_then(take_profile);
+        let mut tuning: TuningConfig = take_section(&mut t, "tuning", "")?.unwrap_or_default();
+        if let (Some(v), Some(declared)) = (declared_profile, tuning.declared_delay.as_mut()) {
+            declared.profile = registry.read_delay_profile(v, "tuning.declared_delay.profile")?;
+        }
         Ok(Scenario {
             name,
             description,
@@ -261,7 +342,11 @@ impl Scenario {
         let mut t = section(value, "plant")?;
         let kinds: Vec<&str> = registry.plants.iter().map(|k| k.name).collect();
         let kind = kind_of(&mut t, "plant", &kinds)?;
-        let delay = take_section(&mut t, "delay", "plant")?.unwrap_or_default();
+        let profile = t.get_mut("delay").and_then(take_profile);
+        let mut delay: DelayConfig = take_section(&mut t, "delay", "plant")?.unwrap_or_default();
+        if let Some(v) = profile {
+            delay.profile = registry.read_delay_profile(v, "plant.delay.profile")?;
+        }
         let read = registry
             .plant(&kind)
             .expect("kind_of checked the name")

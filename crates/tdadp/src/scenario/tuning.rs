@@ -1,7 +1,7 @@
 //! `[tuning]`: what a comparison may use to tune its baselines on this scenario — the seeds of
 //! the tuning runs and the delay uncertainty the designer was told (docs/method.md §8).
 
-use crate::delay::{DelayConfig, DelayProfile};
+use crate::delay::{DelayConfig, DelayProfile, DelayProfileSettings};
 use crate::error::ConfigError;
 use serde::{Deserialize, Serialize};
 
@@ -32,7 +32,7 @@ impl Default for TuningConfig {
 }
 
 /// `[tuning.declared_delay]`: bounds of the total delays, samples, and how they move.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DeclaredDelay {
     /// Lower bound of T1.
@@ -45,11 +45,19 @@ pub struct DeclaredDelay {
     pub input_max: usize,
     /// How the delays move inside the bounds (default `constant`).
     #[serde(default = "constant")]
-    pub profile: DelayProfile,
+    pub profile: Box<dyn DelayProfileSettings>,
 }
 
-fn constant() -> DelayProfile {
-    DelayProfile::Constant(crate::config::NoSettings {})
+/// Every key equal (written out: a derive cannot compare the profile object).
+impl PartialEq for DeclaredDelay {
+    fn eq(&self, other: &Self) -> bool {
+        let bounds = |d: &Self| [d.state_min, d.state_max, d.input_min, d.input_max];
+        bounds(self) == bounds(other) && self.profile.eq(&other.profile)
+    }
+}
+
+fn constant() -> Box<dyn DelayProfileSettings> {
+    DelayProfile::constant()
 }
 
 impl TuningConfig {

@@ -1,7 +1,6 @@
 //! The conditions of the objective: constant delays at the corners of the declared bounds and
 //! the declared time-varying profile itself, duplicates dropped.
 
-use crate::config::NoSettings;
 use crate::delay::{DelayConfig, DelayProfile};
 use serde::Serialize;
 
@@ -23,7 +22,7 @@ pub fn constant_delay(declared: &DelayConfig, t1: usize, t2: usize) -> DelayConf
         input_nominal: declared.input_nominal.min(t2),
         input_min: t2,
         input_max: t2,
-        profile: DelayProfile::Constant(NoSettings {}),
+        profile: DelayProfile::constant(),
         ..declared.clone()
     }
 }
@@ -42,7 +41,7 @@ pub fn conditions(declared: &DelayConfig) -> Vec<Condition> {
             }
         }
     }
-    let varying = !matches!(declared.profile, DelayProfile::Constant(_))
+    let varying = !declared.profile.is_constant()
         && (declared.state_min != declared.state_max || declared.input_min != declared.input_max);
     if varying {
         out.push(Condition {
