@@ -32,15 +32,17 @@ pub use tuning::{DeclaredDelay, MAX_TUNING_SEEDS, TuningConfig};
 pub use upgrade::upgrade;
 
 use crate::Real;
+use crate::config::ReadSettings;
 use crate::config::{from_value, non_negative, parse_table, positive, set_dotted, truncated};
 use crate::control::{
     Built, CONTROLLERS, ControllerContext, ControllerKind, ControllerSettings, ModelKnowledge,
     Weights,
 };
 use crate::delay::DelayConfig;
+use crate::delay::{DELAY_PROFILES, DelayProfileKind, DelayProfileSettings};
 use crate::error::{ConfigError, Warning};
-use crate::plant::{Model, ModelSettings, PLANTS, PlantKind, PlantSettings};
-use crate::reference::ReferenceConfig;
+use crate::plant::{Model, ModelSettings, PLANTS, PlantKind, PlantNames, PlantSettings};
+use crate::reference::{REFERENCES, ReferenceKind, ReferenceSettings};
 use crate::seed::{self, stream_seed};
 use crate::sim::{DelayedPlant, MeasurementNoise, PlantSetup, Simulation};
 use serde::{Deserialize, Serialize};
@@ -143,8 +145,8 @@ pub struct Scenario {
     pub actuator: ActuatorConfig,
     /// What the controller measures.
     pub sensor: SensorConfig,
-    /// The desired trajectory.
-    pub reference: ReferenceConfig,
+    /// The desired trajectory (`[reference]`).
+    pub reference: Box<dyn ReferenceSettings>,
     /// The controller (`[controller]`).
     pub controller: Box<dyn ControllerSettings>,
     /// The controller's nominal model (`[controller.model]`), for a controller that uses one.
@@ -189,7 +191,10 @@ impl Scenario {
         if self.sensor != SensorConfig::default() {
             t.insert("sensor".into(), value(&self.sensor));
         }
-        t.insert("reference".into(), value(&self.reference));
+        t.insert(
+            "reference".into(),
+            kinded(self.reference.kind(), self.reference.to_table()),
+        );
         let mut controller = Table::new();
         controller.insert("kind".into(), Value::String(self.controller.kind().into()));
         controller.extend(self.controller.to_table());
@@ -222,13 +227,14 @@ impl Scenario {
     /// [`CheckedScenario::check_build`].
     pub fn check(self) -> Result<CheckedScenario, ConfigError> {
         let mut warnings = self.check_rules()?;
-        // The plant is built once here (after its own check), for the names the controller's
-        // check and the recording's size need.
+        // The names the controller's check and the recording's size need, from the plant's
+        // settings (which build the plant only for a kind that cannot name them otherwise).
+        let names = self.plant.names(self.dt_s);
         let parts = self.parts();
-        let ctx = self.context(&parts);
+        let ctx = self.context(&parts, names.measurements.clone());
         warnings.extend(self.controller.check(&ctx)?);
         let diagnostics = self.controller.diagnostic_count(&ctx);
-        let layout = diagnostics.map(|d| self.layout(parts.plant.as_ref(), d));
+        let layout = diagnostics.map(|d| self.layout(names, d));
         drop(ctx);
         let checked = CheckedScenario {
             scenario: self,
@@ -273,7 +279,7 @@ impl Scenario {
         if self.output.record_every == 0 {
             return Err(ConfigError::invalid("output.record_every", 0, "≥ 1"));
         }
-        self.reference.check(n)?;
+        crate::reference::check_reference(self.reference.as_ref(), n)?;
         self.tuning.check()?;
         self.reward.check(n, m)?;
         if let Some(model) = &self.model {
@@ -282,31 +288,36 @@ impl Scenario {
         Ok(warnings)
     }
 
-    /// The plant, the reference and the nominal model, built (each once).
+    /// The reference and the nominal model, built (each once).
     fn parts(&self) -> Parts {
         let (n, _) = self.plant.dims();
         Parts {
-            plant: self.plant.build(self.dt_s),
             reference: self.reference.build(self.dt_s, n),
             model: self.model.as_ref().map(|m| m.build(self.dt_s)),
         }
     }
 
-    /// The layout of a run of this scenario on `plant` (built from it) whose controller
-    /// reports `diagnostics` diagnostics (without building the controller).
-    fn layout(&self, plant: &dyn crate::plant::Plant, diagnostics: usize) -> crate::sim::RunLayout {
+    /// The layout of a run of this scenario on a plant named `names` whose controller
+    /// reports `diagnostics` diagnostics (without building the plant or the controller).
+    fn layout(&self, names: PlantNames, diagnostics: usize) -> crate::sim::RunLayout {
+        let (_, m) = self.plant.dims();
         crate::sim::RunLayout {
             steps: self.steps,
             dt_s: self.dt_s,
-            state_names: plant.state_names(),
-            input_names: (1..=plant.input_dim()).map(|i| format!("tau{i}")).collect(),
-            signal_names: plant.signal_names(),
+            state_names: names.states,
+            input_names: (1..=m).map(|i| format!("tau{i}")).collect(),
+            signal_names: names.signals,
             diagnostic_names: vec![String::new(); diagnostics],
             noisy_measurements: self.sensor.noise_std.is_some(),
         }
     }
 
-    fn context<'a>(&'a self, parts: &'a Parts) -> ControllerContext<'a> {
+    /// The context of the controller's check and build; `measurement_names`: the plant's.
+    fn context<'a>(
+        &'a self,
+        parts: &'a Parts,
+        measurement_names: Vec<String>,
+    ) -> ControllerContext<'a> {
         let (n, m) = self.plant.dims();
         ControllerContext {
             plant_kind: self.plant.kind(),
@@ -318,16 +329,15 @@ impl Scenario {
             input_limit: self.actuator.torque_limit_nm,
             reference: parts.reference.as_ref(),
             model: parts.model.as_deref(),
-            measurement_names: parts.plant.measurement_names(),
+            measurement_names,
             plant_has_delays: self.delay.state_max > 0 || self.delay.input_max > 0,
         }
     }
 }
 
-/// What a scenario builds besides its controller: the plant, the reference and the nominal
-/// model.
+/// What a scenario builds for its controller besides the plant: the reference and the
+/// nominal model.
 struct Parts {
-    plant: Box<dyn crate::plant::Plant>,
     reference: Box<dyn crate::reference::Reference>,
     model: Option<Box<dyn Model>>,
 }
@@ -363,6 +373,18 @@ fn tables_last(t: Table) -> Table {
             other => (k, other),
         }))
         .collect()
+}
+
+/// A kinded section as the scenario writes it: the kind's name alone when it has no keys,
+/// else a table with `kind` first.
+fn kinded(kind: &str, keys: Table) -> Value {
+    if keys.is_empty() {
+        return Value::String(kind.into());
+    }
+    let mut t = Table::new();
+    t.insert("kind".into(), Value::String(kind.into()));
+    t.extend(keys);
+    Value::Table(t)
 }
 
 /// A settings value as TOML (settings are plain data: this cannot fail).
