@@ -140,6 +140,8 @@ fn the_generated_key_tables_are_those_of_the_declarations() {
     use tdadp::config::{Setting, key_table};
     use tdadp::control::adp_regulator::AdpRegulatorConfig;
     use tdadp::control::adp_tracker::TrackerConfig;
+    use tdadp::control::disturbance::ObserverConfig;
+    use tdadp::control::servo::ServoConfig;
     use tdadp::control::{lqi::LqiConfig, pid::PidConfig, smith_pi::SmithPiConfig};
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/scenario.md");
     let doc = std::fs::read_to_string(path).unwrap();
@@ -150,6 +152,8 @@ fn the_generated_key_tables_are_those_of_the_declarations() {
         ("adp-tracker", TrackerConfig::key_rows("")),
         ("wmr", tdadp::plant::wmr::WmrParams::key_rows("")),
         ("adp-regulator", AdpRegulatorConfig::key_rows("")),
+        ("adp-servo", ServoConfig::key_rows("")),
+        ("disturbance-observer", ObserverConfig::key_rows("")),
     ];
     let mut fresh = doc.clone();
     for (name, rows) in &tables {

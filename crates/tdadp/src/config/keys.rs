@@ -383,8 +383,50 @@ pub fn shown_default(text: &str) -> String {
 /// Each key: its doc comment, `name: Type = default; "unit"; rule,` with an optional
 /// `#[serde(...)]` attribute before the name and an optional `shown "text";` after the
 /// default (how the key table shows a default that is not a literal).
+///
+/// Two additions for keys shared by two sections: an entry `use GROUP::CHUNK,` splices the keys
+/// that the macro `GROUP` declares under the name `CHUNK` (its arm `(CHUNK, $($next:tt)*)`
+/// passes them on with `settings!(@splice [KEYS] $($next)*)`), so that a key group is declared
+/// once and two sections hold it, each in its own key order; and a leading
+/// `manual Debug, Setting;` leaves `Debug` (a fingerprint that reads it) and the [`Setting`]
+/// impl (a plain one elsewhere) to hand-written code: the checks and rows are then inherent
+/// methods of the same names.
+///
+/// [`Setting`]: crate::config::Setting
 #[macro_export]
 macro_rules! settings {
+    // A group's keys, given back by the group's macro: into the list, then the next entries.
+    (@splice [$($keys:tt)*] $derive:tt $head:tt [$($done:tt)*] $($rest:tt)*) => {
+        $crate::settings!(@munch $derive $head [$($done)* $($keys)*] $($rest)*);
+    };
+    // The entries one by one: a group's chunk, asked of the group's macro ...
+    (@munch $derive:tt $head:tt [$($done:tt)*] use $group:ident :: $chunk:ident $(, $($rest:tt)*)?) => {
+        $group!($chunk, $derive $head [$($done)*] $($($rest)*)?);
+    };
+    // ... or a key of the section's own, as it is.
+    (
+        @munch $derive:tt $head:tt [$($done:tt)*]
+        $(#[$($attr:tt)*])*
+        $field:ident : $ty:ty = $default:expr ; $(shown $shown:literal ;)? $unit:literal ; $rule:expr
+        $(, $($rest:tt)*)?
+    ) => {
+        $crate::settings!(
+            @munch $derive $head
+            [$($done)* $(#[$($attr)*])* $field : $ty = $default ; $(shown $shown ;)? $unit ; $rule ,]
+            $($($rest)*)?
+        );
+    };
+    // Every entry read: the section.
+    (@munch [$($mode:tt)*] [$(#[$meta:meta])* $vis:vis struct $name:ident] [$($done:tt)*]) => {
+        $crate::settings!(@emit [$($mode)*] $(#[$meta])* $vis struct $name { $($done)* });
+    };
+    (
+        manual Debug, Setting;
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident { $($body:tt)* }
+    ) => {
+        $crate::settings!(@munch [[] [impl $name] [pub]] [$(#[$meta])* $vis struct $name] [] $($body)*);
+    };
     (
         $(#[$meta:meta])*
         $vis:vis struct $name:ident {
@@ -395,8 +437,41 @@ macro_rules! settings {
             ),+ $(,)?
         }
     ) => {
+        $crate::settings!(
+            @emit [[Debug,] [impl $crate::config::Setting for $name] []]
+            $(#[$meta])*
+            $vis struct $name {
+                $(
+                    $(#[doc = $doc])*
+                    $(#[serde($($serde)*)])*
+                    $field : $ty = $default ; $(shown $shown ;)? $unit ; $rule,
+                )+
+            }
+        );
+    };
+    // A section with a chunk of a group: read entry by entry.
+    (
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident { $($body:tt)* }
+    ) => {
+        $crate::settings!(
+            @munch [[Debug,] [impl $crate::config::Setting for $name] []]
+            [$(#[$meta])* $vis struct $name] [] $($body)*
+        );
+    };
+    (
+        @emit [[$($derive:tt)*] [$($setting:tt)*] [$($fn_vis:tt)*]]
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident {
+            $(
+                $(#[doc = $doc:literal])*
+                $(#[serde($($serde:tt)*)])*
+                $field:ident : $ty:ty = $default:expr ; $(shown $shown:literal ;)? $unit:literal ; $rule:expr
+            ),+ $(,)?
+        }
+    ) => {
         $(#[$meta])*
-        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[derive($($derive)* Clone, PartialEq, serde::Serialize, serde::Deserialize)]
         #[serde(deny_unknown_fields, default)]
         $vis struct $name {
             $(
@@ -413,8 +488,9 @@ macro_rules! settings {
             }
         }
 
-        impl $crate::config::Setting for $name {
-            fn check_value(
+        $($setting)* {
+            /// Checks every key of the section under `key` against its rule.
+            $($fn_vis)* fn check_value(
                 &self,
                 key: &str,
                 _rule: $crate::config::Rule,
@@ -429,7 +505,8 @@ macro_rules! settings {
                 Ok(())
             }
 
-            fn check_lengths(
+            /// Checks the length of every per-channel list of the section.
+            $($fn_vis)* fn check_lengths(
                 &self,
                 key: &str,
                 n: usize,
@@ -444,7 +521,8 @@ macro_rules! settings {
                 Ok(())
             }
 
-            fn key_rows(kind: &str) -> Vec<$crate::config::KeyRow> {
+            /// The rows of the section's key table.
+            $($fn_vis)* fn key_rows(kind: &str) -> Vec<$crate::config::KeyRow> {
                 let mut rows = Vec::new();
                 $(
                     let shown: &[&str] = &[$($shown)?];

@@ -3,32 +3,20 @@
 
 use super::*;
 
-/// The wheel-angle Fourier basis of the ripple block (`ripple_basis = { kind =
-/// "wheel-fourier", … }`): not told the lug count, it covers every order of
-/// ∪_{j=1..harmonics} j·{min_order, …, max_order} on each wheel's measured angle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct WheelFourierBasis {
-    /// m_min, the smallest lug count covered (default 10).
-    pub min_order: u32,
-    /// m_max, the largest lug count covered (default 20).
-    pub max_order: u32,
-    /// J: the multiples j = 1 … J of every covered order (default 1: the lug-passing
-    /// fundamental of any N in [m_min, m_max]; 2 also covers 2N, 3 also 3N).
-    pub harmonics: u32,
-}
-
-impl Default for WheelFourierBasis {
-    fn default() -> Self {
-        WheelFourierBasis {
-            min_order: 10,
-            max_order: 20,
-            harmonics: 1,
-        }
+settings! {
+    /// The wheel-angle Fourier basis of the ripple block (`ripple_basis = { kind =
+    /// "wheel-fourier", … }`): not told the lug count, it covers every order of
+    /// ∪_{j=1..harmonics} j·{min_order, …, max_order} on each wheel's measured angle.
+    pub struct WheelFourierBasis {
+        /// m_min, the smallest lug count covered.
+        min_order: u32 = 10; "–"; Rule::count(10_000).says("a lug count in 1 ..= 10000"),
+        /// m_max, the largest (at most min_order + 31: 32 orders).
+        max_order: u32 = 20; "–"; Rule::ANY,
+        /// J: the multiples j = 1 … J of every covered order (1: the lug-passing fundamental of
+        /// any N in [m_min, m_max]; 2 also covers 2N, 3 also 3N; at most 32 orders in all).
+        harmonics: u32 = 1; "–"; Rule::count(3).says("1 ..= 3"),
     }
 }
-
-plain_setting!(WheelFourierBasis);
 
 impl WheelFourierBasis {
     /// The covered orders, ascending and without repeats, and their number (at most
@@ -48,16 +36,10 @@ impl WheelFourierBasis {
         (out, n)
     }
 
-    /// Checks the ranges; errors name `{prefix}.ripple_basis.KEY`.
+    /// Checks the rules that span its keys (the declared ranges are checked by the section
+    /// holding it); errors name `{prefix}.ripple_basis.KEY`.
     fn check(&self, prefix: &str) -> Result<(), ConfigError> {
         let key = |k: &str| format!("{prefix}.ripple_basis.{k}");
-        if self.min_order < 1 || self.min_order > 10_000 {
-            return Err(ConfigError::invalid(
-                key("min_order"),
-                self.min_order,
-                "a lug count in 1 ..= 10000",
-            ));
-        }
         if self.max_order < self.min_order
             || self.max_order - self.min_order >= MAX_RIPPLE_ORDERS as u32
         {
@@ -69,13 +51,6 @@ impl WheelFourierBasis {
                     self.min_order,
                     MAX_RIPPLE_ORDERS - 1
                 ),
-            ));
-        }
-        if !(1..=3).contains(&self.harmonics) {
-            return Err(ConfigError::invalid(
-                key("harmonics"),
-                self.harmonics,
-                "1 ..= 3",
             ));
         }
         let (_, n) = self.orders();
@@ -117,72 +92,115 @@ impl RippleBasis {
     }
 }
 
-/// The observer's settings: `[controller.disturbance_observer]` of a baseline, or the servo's
-/// keys of the same names (its identifier and resistance networks). The defaults are the
-/// servo's (docs/servo.md §6).
-#[derive(Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ObserverConfig {
-    /// T̂1, samples: the state delay of the nominal drift f̂(ξ, ξ(k − T̂1)) (default 18).
-    pub state_delay_estimate: usize,
-    /// T̂2 = D, samples: the residual's command and the preview horizon (default 12).
-    pub input_delay_estimate: usize,
-    /// N, lugs per wheel, for the ripple basis (default 15): wheel-design knowledge.
-    pub lug_count: u32,
-    /// H, harmonics of the ripple basis, 0 ..= 3 (default 1; 0: a bias observer only).
-    pub ripple_harmonics: usize,
-    /// The ripple block's basis: `lug-model` (default: told N) or `wheel-fourier`.
-    #[serde(skip_serializing_if = "RippleBasis::is_lug_model")]
-    pub ripple_basis: RippleBasis,
-    /// Cancel the ripple at the lug phase predicted D steps ahead (default true).
-    pub ripple_preview: bool,
-    /// Random-walk standard deviation per step of the bias weights [v, ω], state units
-    /// (default [1e-6, 1e-6]).
-    pub bias_drift_std: [Real; 2],
-    /// Random-walk standard deviation per step of the ripple weights (default 1e-7).
-    pub ripple_drift_std: Real,
-    /// Prior standard deviation of the bias weights (default 1e-3).
-    pub bias_prior_std: Real,
-    /// Prior standard deviation of the ripple weights (default 1e-3).
-    pub ripple_prior_std: Real,
-    /// κ_b: the bias gain is capped at min(0.5, κ_b / T̂2) (default 1.2).
-    pub bias_gain_delay_product: Real,
-    /// An innovation beyond this many standard deviations is a bias jump (default 0: none).
-    pub bias_jump_sigmas: Real,
-    /// Forgetting of the innovation statistics, per step, (0, 1] (default 1e-3).
-    pub noise_smoothing: Real,
-    /// Learning steps that only estimate the innovation statistics (default 50).
-    pub identifier_calibration_steps: usize,
-    /// ±δ, samples: the input-delay uncertainty the residual's variance allows for, eq. (S8a)
-    /// (default round(T̂2 / 6)).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub identifier_delay_uncertainty: Option<usize>,
-    /// Learning waits until the last saturated command is this many steps old (default
-    /// 2 T̂2 + 10).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub saturation_holdoff: Option<usize>,
-}
-
-impl Default for ObserverConfig {
-    fn default() -> Self {
-        ObserverConfig {
-            state_delay_estimate: 18,
-            input_delay_estimate: 12,
-            lug_count: 15,
-            ripple_harmonics: 1,
-            ripple_basis: RippleBasis::default(),
-            ripple_preview: true,
-            bias_drift_std: [1e-6, 1e-6],
-            ripple_drift_std: 1e-7,
-            bias_prior_std: 1e-3,
-            ripple_prior_std: 1e-3,
-            bias_gain_delay_product: 1.2,
-            bias_jump_sigmas: 0.0,
-            noise_smoothing: 1e-3,
-            identifier_calibration_steps: 50,
-            identifier_delay_uncertainty: None,
-            saturation_holdoff: None,
+/// The observer's keys, declared once in six chunks: [`ObserverConfig`] holds them in this
+/// order, and the servo's `[controller]` holds the same keys among its own, each chunk where
+/// its key order puts it (`use observer_keys::CHUNK,` in a [`settings!`](crate::settings)
+/// list). `observer_keys!(CHUNK, copy (SOURCE) [] NEXT …)` writes the [`ObserverConfig`] of a
+/// section that holds every chunk. The defaults are the servo's (docs/servo.md §6).
+macro_rules! observer_keys {
+    (delays, $($next:tt)*) => { observer_keys! { @give [
+        /// T̂1: the state delay of the nominal drift f̂(ξ, ξ(k − T̂1)) in the residual.
+        state_delay_estimate: usize = 18; "samples"; Rule::samples(crate::delay::MAX_DELAY_STEPS),
+        /// T̂2 = D: the residual's command, the preview horizon and the length of the
+        /// prediction (S2).
+        input_delay_estimate: usize = 12; "samples"; Rule::samples(crate::delay::MAX_DELAY_STEPS),
+    ] $($next)* } };
+    (ripple, $($next:tt)*) => { observer_keys! { @give [
+        /// N, lugs per wheel, for the ripple basis (wheel-design knowledge).
+        lug_count: u32 = 15; "lugs"; Rule::count(10_000),
+        /// H, harmonics of the ripple basis (0: no ripple block, no lug phases needed).
+        ripple_harmonics: usize = 1; "–"; Rule::samples(3).says("0 ..= 3"),
+        /// The ripple block's basis: `"lug-model"` (cos, sin of jNϑ on `lug_count`: told N) or
+        /// `{ kind = "wheel-fourier", … }` (cos, sin of mϑ for every order m of a declared set:
+        /// not told N; `lug_count` and `ripple_harmonics` unused); its keys:
+        #[serde(skip_serializing_if = "RippleBasis::is_lug_model")]
+        ripple_basis: RippleBasis = RippleBasis::default(); shown "`\"lug-model\"`"; "–"; Rule::ANY,
+        /// Cancel the ripple at the lug phase extrapolated D steps ahead (S11).
+        ripple_preview: bool = true; "–"; Rule::ANY,
+    ] $($next)* } };
+    (drift, $($next:tt)*) => { observer_keys! { @give [
+        /// Random-walk std per step of the bias weights [v, ω] (≤ 1 in the servo).
+        bias_drift_std: [Real; 2] = [1e-6, 1e-6]; "state units/step"; Rule::NON_NEGATIVE,
+        /// Random-walk std per step of the ripple weights (≤ 1 in the servo).
+        ripple_drift_std: Real = 1e-7; "state units/step"; Rule::NON_NEGATIVE,
+    ] $($next)* } };
+    (priors, $($next:tt)*) => { observer_keys! { @give [
+        /// Prior std of the bias weights (≤ 1 in the servo).
+        bias_prior_std: Real = 1e-3; "state units"; Rule::POSITIVE,
+        /// Prior std of the ripple weights (≤ 1 in the servo).
+        ripple_prior_std: Real = 1e-3; "state units"; Rule::POSITIVE,
+    ] $($next)* } };
+    (innovations, $($next:tt)*) => { observer_keys! { @give [
+        /// κ_b: the bias's Kalman gain is at most 0.5 and at most κ_b / T̂2.
+        bias_gain_delay_product: Real = 1.2; "–"; Rule::POSITIVE,
+        /// An innovation beyond this many std is a bias jump (0: none; the servo: 0 or
+        /// 1 ..= 1000, docs/servo.md §10).
+        bias_jump_sigmas: Real = 0.0; "–"; Rule::NON_NEGATIVE,
+        /// Forgetting of the innovation statistics per step.
+        noise_smoothing: Real = 1e-3; "1/step"; Rule::open_closed(0.0, 1.0).says("a rate in (0, 1]"),
+        /// Learning steps that only estimate the innovation statistics.
+        identifier_calibration_steps: usize = 50; "steps"; Rule::ANY,
+        /// ±δ: the spread of the buffered commands over T̂2 ± δ enters the residual's
+        /// variance, eq. (S8a) (0: none; ≤ T̂2).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        identifier_delay_uncertainty: Option<usize> = None; shown "round(T̂2 / 6)"; "samples"; Rule::ANY,
+    ] $($next)* } };
+    (holdoff, $($next:tt)*) => { observer_keys! { @give [
+        /// Learning waits until the last saturated command is this many steps old.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        saturation_holdoff: Option<usize> = None; shown "2 T̂2 + 10"; "steps"; Rule::count(1_000_000),
+    ] $($next)* } };
+    // A chunk's keys: their names into a walk over every chunk (`copy`: the observer's settings of
+    // a section holding every chunk; `debug`: the observer's `Debug`) ...
+    (
+        @give [$(
+            $(#[$($attr:tt)*])*
+            $field:ident : $ty:ty = $default:expr ; $(shown $shown:literal ;)? $unit:literal ; $rule:expr ,
+        )*]
+        $walk:ident ($($args:tt)*) [$($seen:ident)*] $($chunks:ident)*
+    ) => {
+        observer_keys! { @next $walk ($($args)*) [$($seen)* $($field)*] $($chunks)* }
+    };
+    // ... or a chunk's keys into a settings! list ...
+    (@give [$($keys:tt)*] $mode:tt $head:tt [$($done:tt)*] $($rest:tt)*) => {
+        $crate::settings!(@splice [$($keys)*] $mode $head [$($done)*] $($rest)*);
+    };
+    (@next $walk:ident ($($args:tt)*) [$($seen:ident)*] $chunk:ident $($chunks:ident)*) => {
+        observer_keys! { $chunk, $walk ($($args)*) [$($seen)*] $($chunks)* }
+    };
+    // ... and, every chunk seen, what the walk makes.
+    (@next copy ($source:expr) [$($seen:ident)*]) => {
+        ObserverConfig { $( $seen: $source.$seen.clone() ),* }
+    };
+    (@next debug ($source:expr, $f:expr) [$($seen:ident)*]) => {{
+        let mut d = $f.debug_struct("ObserverConfig");
+        $( observer_keys!(@debug d $seen $source); )*
+        d.finish()
+    }};
+    // The basis is shown only when it is not the lug model (the text the fingerprints of the
+    // stored `-dob` tunings read predates it).
+    (@debug $d:ident ripple_basis $source:expr) => {
+        if !$source.ripple_basis.is_lug_model() {
+            $d.field("ripple_basis", &$source.ripple_basis);
         }
+    };
+    (@debug $d:ident $field:ident $source:expr) => {
+        $d.field(stringify!($field), &$source.$field);
+    };
+}
+pub(crate) use observer_keys;
+
+settings! {
+    manual Debug, Setting;
+    /// The observer's settings: `[controller.disturbance_observer]` of a baseline, or the
+    /// servo's keys of the same names (its identifier and resistance networks).
+    pub struct ObserverConfig {
+        use observer_keys::delays,
+        use observer_keys::ripple,
+        use observer_keys::drift,
+        use observer_keys::priors,
+        use observer_keys::innovations,
+        use observer_keys::holdoff,
     }
 }
 
@@ -190,32 +208,7 @@ impl Default for ObserverConfig {
 /// fingerprints of the stored `-dob` tunings read this text, and keep theirs.
 impl std::fmt::Debug for ObserverConfig {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let mut d = f.debug_struct("ObserverConfig");
-        d.field("state_delay_estimate", &self.state_delay_estimate)
-            .field("input_delay_estimate", &self.input_delay_estimate)
-            .field("lug_count", &self.lug_count)
-            .field("ripple_harmonics", &self.ripple_harmonics);
-        if !self.ripple_basis.is_lug_model() {
-            d.field("ripple_basis", &self.ripple_basis);
-        }
-        d.field("ripple_preview", &self.ripple_preview)
-            .field("bias_drift_std", &self.bias_drift_std)
-            .field("ripple_drift_std", &self.ripple_drift_std)
-            .field("bias_prior_std", &self.bias_prior_std)
-            .field("ripple_prior_std", &self.ripple_prior_std)
-            .field("bias_gain_delay_product", &self.bias_gain_delay_product)
-            .field("bias_jump_sigmas", &self.bias_jump_sigmas)
-            .field("noise_smoothing", &self.noise_smoothing)
-            .field(
-                "identifier_calibration_steps",
-                &self.identifier_calibration_steps,
-            )
-            .field(
-                "identifier_delay_uncertainty",
-                &self.identifier_delay_uncertainty,
-            )
-            .field("saturation_holdoff", &self.saturation_holdoff)
-            .finish()
+        observer_keys!(delays, debug (self, f) [] ripple drift priors innovations holdoff)
     }
 }
 
@@ -249,54 +242,18 @@ impl ObserverConfig {
             .unwrap_or(2 * self.input_delay_estimate + 10)
     }
 
-    /// Checks every range; errors name the key as `{prefix}.{key}` (the servo's keys sit
+    /// Checks every key; errors name the key as `{prefix}.{key}` (the servo's keys sit
     /// directly under `controller`, a baseline's under `controller.disturbance_observer`).
     pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
+        self.check_value(prefix, Rule::ANY)?;
+        self.check_across(prefix)
+    }
+
+    /// The rules that span keys: the Fourier basis's order count, δ ≤ T̂2.
+    pub fn check_across(&self, prefix: &str) -> Result<(), ConfigError> {
         let key = |k: &str| format!("{prefix}.{k}");
-        for (k, v) in [
-            ("bias_gain_delay_product", self.bias_gain_delay_product),
-            ("bias_prior_std", self.bias_prior_std),
-            ("ripple_prior_std", self.ripple_prior_std),
-        ] {
-            positive(&key(k), v)?;
-        }
-        for (k, v) in [
-            ("ripple_drift_std", self.ripple_drift_std),
-            ("bias_drift_std[0]", self.bias_drift_std[0]),
-            ("bias_drift_std[1]", self.bias_drift_std[1]),
-            ("bias_jump_sigmas", self.bias_jump_sigmas),
-        ] {
-            non_negative(&key(k), v)?;
-        }
-        if !(self.noise_smoothing > 0.0 && self.noise_smoothing <= 1.0) {
-            return Err(ConfigError::invalid(
-                key("noise_smoothing"),
-                self.noise_smoothing,
-                "a rate in (0, 1]",
-            ));
-        }
-        if self.ripple_harmonics > 3 {
-            return Err(ConfigError::invalid(
-                key("ripple_harmonics"),
-                self.ripple_harmonics,
-                "0 ..= 3",
-            ));
-        }
-        count(&key("lug_count"), self.lug_count as usize, 10_000)?;
         if let RippleBasis::WheelFourier(b) = &self.ripple_basis {
             b.check(prefix)?;
-        }
-        for (k, v) in [
-            ("state_delay_estimate", self.state_delay_estimate),
-            ("input_delay_estimate", self.input_delay_estimate),
-        ] {
-            if v > crate::delay::MAX_DELAY_STEPS {
-                return Err(ConfigError::invalid(
-                    key(k),
-                    v,
-                    format!("≤ {} samples", crate::delay::MAX_DELAY_STEPS),
-                ));
-            }
         }
         if let Some(dl) = self.identifier_delay_uncertainty
             && dl > self.input_delay_estimate
@@ -309,9 +266,6 @@ impl ObserverConfig {
                     self.input_delay_estimate
                 ),
             ));
-        }
-        if let Some(h) = self.saturation_holdoff {
-            count(&key("saturation_holdoff"), h, 1_000_000)?;
         }
         Ok(())
     }

@@ -39,8 +39,7 @@ pub use config::*;
 pub use observed::*;
 
 use crate::Real;
-use crate::config::NoSettings;
-use crate::config::{count, non_negative, positive};
+use crate::config::{NoSettings, Rule};
 use crate::control::servo::design::NominalWmr;
 use crate::control::{Controller, ControllerReport, Observation, Weights};
 use crate::error::ConfigError;
@@ -48,7 +47,6 @@ pub use filter::{
     MAX_FEATURES, MAX_RIPPLE_ORDERS, WeightFilter, floor_for_gain, fourier_features,
     random_walk_gain, ripple_features,
 };
-use serde::{Deserialize, Serialize};
 
 /// The names of the lug-phase measurements the observer reads (the WMR declares them).
 pub const LUG_PHASES: [&str; 2] = ["lug_phase_1_rad", "lug_phase_2_rad"];

@@ -115,26 +115,10 @@ impl ServoConfig {
             .map_err(|e| ConfigError::invalid("controller.initial_policy", "\"lqi\"", e))
     }
 
-    /// The disturbance observer's settings: the servo's keys of the same names.
+    /// The disturbance observer's settings: the servo's keys of the same names (every chunk
+    /// of [`observer_keys`]).
     pub fn observer_config(&self) -> ObserverConfig {
-        ObserverConfig {
-            state_delay_estimate: self.state_delay_estimate,
-            input_delay_estimate: self.input_delay_estimate,
-            lug_count: self.lug_count,
-            ripple_harmonics: self.ripple_harmonics,
-            ripple_basis: self.ripple_basis.clone(),
-            ripple_preview: self.ripple_preview,
-            bias_drift_std: self.bias_drift_std,
-            ripple_drift_std: self.ripple_drift_std,
-            bias_prior_std: self.bias_prior_std,
-            ripple_prior_std: self.ripple_prior_std,
-            bias_gain_delay_product: self.bias_gain_delay_product,
-            bias_jump_sigmas: self.bias_jump_sigmas,
-            noise_smoothing: self.noise_smoothing,
-            identifier_calibration_steps: self.identifier_calibration_steps,
-            identifier_delay_uncertainty: self.identifier_delay_uncertainty,
-            saturation_holdoff: self.saturation_holdoff,
-        }
+        observer_keys! { delays, copy (self) [] ripple drift priors innovations holdoff }
     }
 
     /// The observer's blocks: the identifier network (bias, linear terms, gain error) and the

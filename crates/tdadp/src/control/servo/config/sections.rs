@@ -3,38 +3,24 @@
 
 use super::*;
 
-/// The LQI recipe of the initial policy (docs/servo.md §4): the bandwidth rule, the Riccati
-/// design of the reduced model, the critic and actor started from it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LqiStart {
-    /// κ of the rule ω_n = min(ω_max, κ / (T̂2 T)) (default 1.3).
-    pub bandwidth_delay_product: Real,
-    /// Whether ω_n follows the delay estimate by the rule (default true); false: ω_n = ω_max.
-    pub bandwidth_from_delay: bool,
-    /// ω_max per channel [v, ω], rad/s (default [150, 150]).
-    pub bandwidth_max_rad_s: [Real; 2],
-    /// ζ of the designed poles (default 1).
-    pub damping: Real,
-    /// The critic starts at the design's value times this (default 1).
-    pub critic_scale: Real,
-    /// … and each of its weights times (1 + p·u), u uniform in [−1, 1], seeded (default 0).
-    pub critic_perturbation: Real,
-    /// The actor starts at the design's gain times this (default 1).
-    pub actor_scale: Real,
-}
-
-impl Default for LqiStart {
-    fn default() -> Self {
-        LqiStart {
-            bandwidth_delay_product: 1.3,
-            bandwidth_from_delay: true,
-            bandwidth_max_rad_s: [150.0, 150.0],
-            damping: 1.0,
-            critic_scale: 1.0,
-            critic_perturbation: 0.0,
-            actor_scale: 1.0,
-        }
+settings! {
+    /// The LQI recipe of the initial policy (docs/servo.md §4): the bandwidth rule, the
+    /// Riccati design of the reduced model, the critic and actor started from it.
+    pub struct LqiStart {
+        /// κ of ω_n = min(ω_max, κ / (T̂2 T)).
+        bandwidth_delay_product: Real = 1.3; "–"; Rule::POSITIVE,
+        /// ω_n follows T̂2 by the rule (false: ω_n = ω_max).
+        bandwidth_from_delay: bool = true; "–"; Rule::ANY,
+        /// ω_max per channel [v, ω].
+        bandwidth_max_rad_s: [Real; 2] = [150.0, 150.0]; "rad/s"; Rule::POSITIVE,
+        /// ζ of the designed poles.
+        damping: Real = 1.0; "–"; Rule::POSITIVE,
+        /// The critic starts at the design's value times this.
+        critic_scale: Real = 1.0; "–"; Rule::POSITIVE,
+        /// … and each of its weights times (1 + p·u), u uniform in [−1, 1], seeded.
+        critic_perturbation: Real = 0.0; "–"; Rule::NON_NEGATIVE,
+        /// The actor starts at the design's gain times this.
+        actor_scale: Real = 1.0; "–"; Rule::POSITIVE,
     }
 }
 
@@ -52,101 +38,67 @@ impl Default for InitialPolicy {
     }
 }
 
-/// The model critic's settings (HDP with the identifier as model network).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ModelCriticSettings {
-    /// RLS forgetting λ in (0, 1] (memory 1/(1 − λ) updates; default 0.999).
-    pub forgetting: Real,
-    /// Initial covariance p0 · I, in scaled value units whose design diagonal is 1 (default
-    /// 1e3: a weak prior); its trace is capped at 10 · p0 · 10.
-    pub initial_covariance: Real,
-    /// Virtual states per step beside the visited one, cycled from 64 Halton points of the
-    /// scaled box s̃ ∈ [−1, 1]⁴ (default 1).
-    pub virtual_states: usize,
-}
-
-impl Default for ModelCriticSettings {
-    fn default() -> Self {
-        ModelCriticSettings {
-            forgetting: 0.999,
-            initial_covariance: 1e3,
-            virtual_states: 1,
-        }
+settings! {
+    /// The model critic's settings (HDP with the identifier as model network).
+    pub struct ModelCriticSettings {
+        /// RLS forgetting λ (memory 1/(1 − λ) updates).
+        forgetting: Real = 0.999; "–"; Rule::open_closed(0.0, 1.0).says("λ in (0, 1]"),
+        /// p0 of the initial covariance p0·I, in scaled value units whose design diagonal is
+        /// 1 (the default: a weak prior); its trace is capped at 10 · p0 · 10.
+        initial_covariance: Real = 1e3; "–"; Rule::POSITIVE,
+        /// Virtual states per step beside the visited one, cycled from 64 Halton points of
+        /// the scaled box s̃ ∈ [−1, 1]⁴.
+        virtual_states: usize = 1; "–"; Rule::samples(64).says("0 ..= 64"),
     }
 }
 
-/// The LSTD critic's settings (measured transitions; docs/servo.md §10).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LstdCriticSettings {
-    /// Ridge ρ toward the initial weights (default 1e-3).
-    pub ridge: Real,
-    /// Column length without probing, samples (default 1; with probing the probe's hold).
-    pub period: usize,
-    /// The critic and actor learn only while probing (default false).
-    pub only_while_probing: bool,
-}
-
-impl Default for LstdCriticSettings {
-    fn default() -> Self {
-        LstdCriticSettings {
-            ridge: 1e-3,
-            period: 1,
-            only_while_probing: false,
-        }
+settings! {
+    /// The LSTD critic's settings (measured transitions; docs/servo.md §10).
+    pub struct LstdCriticSettings {
+        /// Ridge ρ toward the initial weights.
+        ridge: Real = 1e-3; "–"; Rule::POSITIVE,
+        /// Column length without probing (with probing the probe's hold).
+        period: usize = 1; "samples"; Rule::count(100_000),
+        /// The critic and actor learn only while probing.
+        only_while_probing: bool = false; "–"; Rule::ANY,
     }
 }
 
-/// The Q-function critic law's settings (docs/servo.md §5b): the data-driven critic of
-/// `learning::q_function` on the measured error, its integral and the register of the
-/// feedback commands sent, its policy the servo's feedback.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct QServoSettings {
-    /// σ_e, N·m: the white Gaussian probing added to each feedback torque while learning
-    /// (default 0.05; 0: none, and the critic learns only where the loop excites it).
-    pub probing_std_nm: Real,
-    /// D̄, samples: the declared upper bound of the input delay, the register's length
-    /// (default T̂2 + the identifier's delay uncertainty δ: 14 at the paper's T̂2 = 12; at
-    /// least T̂2, so that the design policy is expressible on the register).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub input_delay_bound: Option<usize>,
-    /// N, transitions per policy evaluation (default twice the unknowns
-    /// dim z (dim z + 1) / 2 + 1: 1 192 at D̄ = 14).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub window: Option<usize>,
-    /// Apply the policy improvement K = H_uu⁻¹ H_us after each evaluation (default true;
-    /// false: the frozen twin that probes and evaluates the design policy but never changes
-    /// it).
-    pub improve: bool,
-    /// The critic learns and probes from max(`critic_start_step`, `actor_start_step`) to this
-    /// fraction of the run, then its last gain is kept (default 0.5: the tail, the last
-    /// quarter, is free of probing).
-    pub learn_fraction: Real,
-    /// The trust region: an improved gain that moves by more than this fraction
-    /// ‖K_new − K‖_F / ‖K‖_F is rejected (default 0.25; `inf`: no limit).
-    pub max_gain_change: Real,
-    /// The measured-cost guard: a window under a newly improved gain whose mean stage cost
-    /// exceeds (1 + this) × the window before restores the old gain and stops improvement
-    /// (default 0.5; `inf`: no guard).
-    pub cost_guard: Real,
-    /// A scaled error or command beyond this magnitude is divergence (default 1e8).
-    pub divergence_bound: Real,
-}
-
-impl Default for QServoSettings {
-    fn default() -> Self {
-        QServoSettings {
-            probing_std_nm: 0.05,
-            input_delay_bound: None,
-            window: None,
-            improve: true,
-            learn_fraction: 0.5,
-            max_gain_change: 0.25,
-            cost_guard: 0.5,
-            divergence_bound: 1e8,
-        }
+settings! {
+    /// The Q-function critic law's settings (docs/servo.md §5b): the data-driven critic of
+    /// `learning::q_function` on the measured error, its integral and the register of the
+    /// feedback commands sent, its policy the servo's feedback.
+    pub struct QServoSettings {
+        /// σ_e: the white Gaussian probing added to each feedback torque while learning (0:
+        /// none, and the critic learns only where the loop excites it).
+        probing_std_nm: Real = 0.05; "N·m"; Rule::NON_NEGATIVE,
+        /// D̄: the declared upper bound of the input delay, the register's length (the
+        /// default T̂2 + δ, δ the identifier's delay uncertainty: 14 at the paper's T̂2 = 12;
+        /// at least T̂2; dim z = 4 + 2(D̄ + 1) ≤ 64).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        input_delay_bound: Option<usize> = None; shown "T̂2 + δ"; "samples"; Rule::ANY,
+        /// N, transitions per policy evaluation (the default twice the unknowns
+        /// dim z (dim z + 1) / 2 + 1: 1 192 at D̄ = 14).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        window: Option<usize> = None; shown "2 × unknowns"; "transitions"; Rule::ANY,
+        /// Apply the policy improvement K = H_uu⁻¹ H_us after each evaluation (false: the
+        /// frozen twin that probes and evaluates the design policy but never changes it).
+        improve: bool = true; "–"; Rule::ANY,
+        /// The critic learns and probes from max(`critic_start_step`, `actor_start_step`) to
+        /// this fraction of the run, then its last gain is kept (0.5: the last quarter, the
+        /// tail, is free of probing).
+        learn_fraction: Real = 0.5; "–"; Rule::closed(0.0, 1.0).says("a fraction in [0, 1]"),
+        /// The trust region: an improved gain that moves by more than this fraction
+        /// ‖K_new − K‖_F / ‖K‖_F is rejected (`inf`: no limit).
+        max_gain_change: Real = 0.25; "–";
+            Rule::open_closed(0.0, Real::INFINITY).says("a fraction > 0, or inf (no trust region)"),
+        /// The measured-cost guard: a window under a newly improved gain whose mean stage cost
+        /// exceeds (1 + this) × the window before restores the old gain and stops improvement
+        /// (`inf`: no guard).
+        cost_guard: Real = 0.5; "–";
+            Rule::closed(0.0, Real::INFINITY).says("a relative rise ≥ 0, or inf (no guard)"),
+        /// A scaled error or command beyond this magnitude is divergence (≤ 1e12).
+        divergence_bound: Real = 1e8; "–"; Rule::ANY,
     }
 }
 
@@ -171,26 +123,16 @@ impl Default for ServoCriticLaw {
     }
 }
 
-/// Gaussian probing torque.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct GaussianProbing {
-    /// Standard deviation per wheel torque, N·m (default 0.5).
-    pub std_nm: Real,
-    /// Over this first fraction of the run (default 0.5).
-    pub fraction: Real,
-    /// Each draw is held this many samples (default T̂2 + 1).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub hold_steps: Option<usize>,
-}
-
-impl Default for GaussianProbing {
-    fn default() -> Self {
-        GaussianProbing {
-            std_nm: 0.5,
-            fraction: 0.5,
-            hold_steps: None,
-        }
+settings! {
+    /// Gaussian probing torque.
+    pub struct GaussianProbing {
+        /// Standard deviation per wheel torque.
+        std_nm: Real = 0.5; "N·m"; Rule::NON_NEGATIVE,
+        /// Probe over this first fraction of the run.
+        fraction: Real = 0.5; "–"; Rule::closed(0.0, 1.0).says("a fraction in [0, 1]"),
+        /// Each draw is held this many samples.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        hold_steps: Option<usize> = None; shown "T̂2 + 1"; "samples"; Rule::count(100_000),
     }
 }
 
@@ -210,23 +152,14 @@ impl Default for Probing {
     }
 }
 
-/// The error filter's settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct KalmanErrorFilter {
-    /// Process-noise standard deviation per step, state units: the one-step accuracy of the
-    /// model with the identifier (default 3e-6).
-    pub process_std: Real,
-    /// σ integrates the filtered error (default true; false: the measured one).
-    pub integrate_filtered: bool,
-}
-
-impl Default for KalmanErrorFilter {
-    fn default() -> Self {
-        KalmanErrorFilter {
-            process_std: 3e-6,
-            integrate_filtered: true,
-        }
+settings! {
+    /// The error filter's settings.
+    pub struct KalmanErrorFilter {
+        /// Process-noise standard deviation per step: the one-step accuracy of the model with
+        /// the identifier.
+        process_std: Real = 3e-6; "state units/step"; Rule::POSITIVE,
+        /// σ integrates the filtered error (false: the measured one).
+        integrate_filtered: bool = true; "–"; Rule::ANY,
     }
 }
 
