@@ -79,4 +79,15 @@ impl DelayLine {
         let slot = (self.newest + self.slots - d) % self.slots;
         &self.buf[slot * self.dim..(slot + 1) * self.dim]
     }
+
+    /// The value pushed `d` pushes ago, as an array of the line's dimension (a copy, no
+    /// allocation: for the small fixed-size vectors of a controller's registers).
+    ///
+    /// # Panics
+    /// If `N` is not the line's dimension, or as [`delayed`](DelayLine::delayed).
+    pub fn delayed_array<const N: usize>(&self, d: usize) -> [Real; N] {
+        let mut out = [0.0; N];
+        out.copy_from_slice(self.delayed(d));
+        out
+    }
 }

@@ -188,3 +188,26 @@ fn same_seed_same_schedule() {
     };
     assert_eq!(a, b);
 }
+
+#[test]
+fn an_array_read_is_the_slice_read_copied() {
+    // A 2-vector line of max delay 3: after pushing 1..=5 (as [k, −k]), delay d holds 5 − d;
+    // delay 3 is the oldest kept (the history is gone after four pushes).
+    let mut line = DelayLine::new(2, 3, &[0.0; 2]);
+    for k in 1..=5 {
+        let v = k as Real;
+        line.push(&[v, -v]);
+    }
+    for d in 0..=3 {
+        let want = (5 - d) as Real;
+        assert_eq!(line.delayed_array::<2>(d), [want, -want]);
+        assert_eq!(&line.delayed_array::<2>(d)[..], line.delayed(d));
+    }
+}
+
+#[test]
+#[should_panic(expected = "exceeds the line's maximum")]
+fn an_array_read_beyond_the_line_is_refused() {
+    let line = DelayLine::new(2, 3, &[0.0; 2]);
+    let _ = line.delayed_array::<2>(4);
+}

@@ -27,7 +27,7 @@
 //! ripple with preview. Model knowledge: the nominal model (f̂, g), the lug count N and the
 //! lug-phase measurements (the wheel encoders), the input-delay estimate.
 //!
-//! The step allocates nothing: the histories are fixed rings sized at build.
+//! The step allocates nothing: the histories are [`DelayLine`]s sized at build.
 
 mod config;
 mod filter;
@@ -42,6 +42,7 @@ use crate::Real;
 use crate::config::{NoSettings, Rule};
 use crate::control::servo::design::NominalWmr;
 use crate::control::{Controller, ControllerReport, Observation, Weights};
+use crate::delay::DelayLine;
 use crate::error::ConfigError;
 pub use filter::{
     MAX_FEATURES, MAX_RIPPLE_ORDERS, WeightFilter, floor_for_gain, fourier_features,
@@ -50,34 +51,6 @@ pub use filter::{
 
 /// The names of the lug-phase measurements the observer reads (the WMR declares them).
 pub const LUG_PHASES: [&str; 2] = ["lug_phase_1_rad", "lug_phase_2_rad"];
-
-/// A fixed-capacity ring of 2-vectors: `get(d)` is the value pushed d pushes ago.
-#[derive(Debug, Clone)]
-pub(crate) struct Ring {
-    buf: Vec<[Real; 2]>,
-    newest: usize,
-}
-
-impl Ring {
-    /// A ring that remembers `max_delay` pushes back, filled with `fill`.
-    pub(crate) fn new(max_delay: usize, fill: [Real; 2]) -> Self {
-        Ring {
-            buf: vec![fill; max_delay + 1],
-            newest: 0,
-        }
-    }
-    pub(crate) fn push(&mut self, v: [Real; 2]) {
-        self.newest = (self.newest + 1) % self.buf.len();
-        self.buf[self.newest] = v;
-    }
-    pub(crate) fn get(&self, d: usize) -> [Real; 2] {
-        let n = self.buf.len();
-        self.buf[(self.newest + n - d % n) % n]
-    }
-    pub(crate) fn fill(&mut self, v: [Real; 2]) {
-        self.buf.fill(v);
-    }
-}
 
 /// The optional identifier terms beyond the bias (the servo's; the baselines use none).
 #[derive(Debug, Clone, Copy, Default)]
@@ -184,9 +157,9 @@ pub struct DisturbanceObserver {
     operating_point: [Real; 2],
     /// Positions of ϑ_1, ϑ_2 in the observation's measurements (None: the plant has none).
     phases: Option<[usize; 2]>,
-    xi_hist: Ring,
-    tau_applied: Ring,
-    phase_hist: Ring,
+    xi_hist: DelayLine,
+    tau_applied: DelayLine,
+    phase_hist: DelayLine,
     have_prev: bool,
     x_prev: [Real; 2],
     drift_prev: [Real; 2],
@@ -248,9 +221,9 @@ impl DisturbanceObserver {
             ripple_preview: config.ripple_preview,
             operating_point,
             phases,
-            xi_hist: Ring::new(config.state_delay_estimate, [0.0; 2]),
-            tau_applied: Ring::new(d + 1 + delta, [0.0; 2]),
-            phase_hist: Ring::new(d, [0.0; 2]),
+            xi_hist: DelayLine::new(2, config.state_delay_estimate, &[0.0; 2]),
+            tau_applied: DelayLine::new(2, d + 1 + delta, &[0.0; 2]),
+            phase_hist: DelayLine::new(2, d, &[0.0; 2]),
             have_prev: false,
             x_prev: [0.0; 2],
             drift_prev: [0.0; 2],
@@ -335,17 +308,17 @@ impl DisturbanceObserver {
 
     /// The command applied D samples ago, as recorded.
     pub fn applied(&self, back: usize) -> [Real; 2] {
-        self.tau_applied.get(back)
+        self.tau_applied.delayed_array::<2>(back)
     }
 
     /// ϑ(k − 1 − back) as recorded.
     pub fn phase_back(&self, back: usize) -> [Real; 2] {
-        self.phase_hist.get(back)
+        self.phase_hist.delayed_array::<2>(back)
     }
 
     /// The measured state ξ(k − back) (back ≥ 1 after [`Self::record`] of step k − 1).
     pub fn state_back(&self, back: usize) -> [Real; 2] {
-        self.xi_hist.get(back)
+        self.xi_hist.delayed_array::<2>(back)
     }
 
     /// Step 1 of a control step at ξ(k) = `x`, ϑ(k) = `phase`: the filters learn from the
@@ -358,14 +331,14 @@ impl DisturbanceObserver {
         gain_regressor: Option<[Real; 2]>,
     ) -> bool {
         if !self.have_prev {
-            self.xi_hist.fill(x);
-            self.phase_hist.fill(phase);
+            self.xi_hist.fill(&x);
+            self.phase_hist.fill(&phase);
             return false;
         }
         if self.layout.len == 0 {
             return false;
         }
-        let applied = self.tau_applied.get(self.d);
+        let applied = self.tau_applied.delayed_array::<2>(self.d);
         let g_tau = self.model.g_times(applied);
         let spread = self.delay_spread(g_tau);
         let learn = self.since_saturation > self.holdoff;
@@ -392,7 +365,7 @@ impl DisturbanceObserver {
         let (d, delta) = (self.d, self.delay_uncertainty);
         let mut out = [0.0; 2];
         for j in d.saturating_sub(delta)..=d + delta {
-            let g = self.model.g_times(self.tau_applied.get(j));
+            let g = self.model.g_times(self.tau_applied.delayed_array::<2>(j));
             for c in 0..2 {
                 out[c] = Real::max(out[c], (g[c] - g_tau[c]).abs());
             }
@@ -410,7 +383,7 @@ impl DisturbanceObserver {
         let d = self.d;
         let phase_ff = if self.ripple_preview && d > 0 {
             // ϑ(k) + D (ϑ(k) − ϑ(k−D)) / D; the ring holds ϑ(k−1) …, so ϑ(k−D) is get(D−1).
-            let old = self.phase_hist.get(d.max(1) - 1);
+            let old = self.phase_hist.delayed_array::<2>(d.max(1) - 1);
             [2.0 * phase[0] - old[0], 2.0 * phase[1] - old[1]]
         } else {
             phase
@@ -428,10 +401,12 @@ impl DisturbanceObserver {
         } else {
             self.since_saturation = self.since_saturation.saturating_add(1);
         }
-        self.tau_applied.push(applied);
-        self.phase_hist.push(phase);
-        self.xi_hist.push(x);
-        self.drift_prev = self.model.drift(x, self.xi_hist.get(self.t1));
+        self.tau_applied.push(&applied);
+        self.phase_hist.push(&phase);
+        self.xi_hist.push(&x);
+        self.drift_prev = self
+            .model
+            .drift(x, self.xi_hist.delayed_array::<2>(self.t1));
         let mut h = self.h_prev;
         self.regressor(phase, x, &mut h);
         self.h_prev = h;

@@ -5,7 +5,7 @@
 
 use super::design::{self, Knowledge, NominalWmr, ServoDesign};
 use super::learning::{self, Actor, CRITIC_LEN, LstdCritic, ModelCritic};
-use super::{AdpServo, CriticChoice, ServoLog, ServoSettings, State};
+use super::{AdpServo, CriticChoice, Derived, ServoLog, State};
 use crate::Real;
 use crate::config::{NoSettings, Rule, Setting};
 use crate::control::disturbance::{
@@ -142,7 +142,7 @@ impl ServoConfig {
 
     /// The servo's stricter rules on keys it shares with the disturbance observer (and the
     /// same bound on its own identifier keys), checked before the declared ranges.
-    fn check_identifier_bounds(&self) -> Result<(), ConfigError> {
+    pub(in crate::control::servo) fn check_identifier_bounds(&self) -> Result<(), ConfigError> {
         let key = |k: &str| format!("controller.{k}");
         let j = self.bias_jump_sigmas;
         if j != 0.0 && !(1.0..=1000.0).contains(&j) {

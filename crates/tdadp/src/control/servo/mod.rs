@@ -51,7 +51,7 @@ pub use config::{
 use super::diagnostics as names;
 use super::{Controller, ControllerReport, Observation, Weights};
 use crate::Real;
-use crate::control::disturbance::{DisturbanceObserver, MAX_FEATURES, Ring};
+use crate::control::disturbance::{DisturbanceObserver, MAX_FEATURES};
 use crate::reference::RecentDesired;
 use design::{NominalWmr, ServoDesign};
 use learning::{Actor, CRITIC_LEN, LstdCritic, ModelCritic, quad_features};
@@ -68,36 +68,43 @@ enum CriticChoice {
     Q,
 }
 
-/// The settings the controller reads every step, resolved from [`ServoConfig`].
+/// What the servo derives from its checked [`ServoConfig`] and the run: the sampling time,
+/// the hold-off, the learning switches under the master switch and the choices the kinded
+/// sections resolve to (no key is copied here; the step reads the others from the config).
 #[derive(Debug, Clone)]
-struct ServoSettings {
-    d: usize,
-    t1: usize,
+struct Derived {
+    /// T, s.
     dt: Real,
+    /// The learning hold-off after a saturated command: the setting, or 2 T̂2 + 10.
     holdoff: usize,
     /// The LSTD critic's column length (the probe's hold while probing).
     hold: usize,
+    /// The critic learns (`learning` and `learn_critic`).
     learn_critic: bool,
+    /// The actor learns (`learning` and `learn_actor`).
     learn_actor: bool,
     critic_law: CriticChoice,
+    /// The model critic's virtual states per step (0 under the other laws).
     virtual_states: usize,
+    /// The LSTD critic learns only while probing.
     only_while_probing: bool,
+    /// p0 of the model critic's covariance (its default under the other laws).
     critic_initial_covariance: Real,
+    /// λ of the model critic (its default under the other laws).
     critic_forgetting: Real,
+    /// ρ of the LSTD critic (its default under the other laws).
     critic_ridge: Real,
-    critic_start_step: usize,
-    actor_start_step: usize,
-    delay_compensation: bool,
-    feedforward_preview: bool,
-    predict_bias_change: bool,
-    integral: bool,
-    anti_windup: bool,
+    /// The probe's standard deviation, N·m (0: no probing).
     probing_std: Real,
+    /// The probe stops at this step.
     probe_until: usize,
+    /// The Kalman filter on the error is on.
     error_filter: bool,
+    /// Its process-noise standard deviation.
     error_filter_process_std: Real,
+    /// σ integrates the filtered error.
     integrate_filtered: bool,
-    gain_regressor_mean_steps: usize,
+    /// The plant's torque limit.
     torque_limit: Option<Real>,
 }
 
@@ -124,7 +131,9 @@ pub(crate) const DIAGNOSTIC_COUNT: usize = 2 + 2 * 2 + 2 + 2 + 2 * report::EXTRA
 
 /// The ADP servo tracker. See the module docs; built from [`ServoConfig`].
 pub struct AdpServo {
-    settings: ServoSettings,
+    /// The checked settings, read by the step.
+    config: ServoConfig,
+    derived: Derived,
     model: NominalWmr,
     design: ServoDesign,
     /// √P_ii of the design: s̃ = s ⊙ scale.
@@ -164,7 +173,7 @@ impl AdpServo {
 
     /// The active critic's weights (scaled coordinates).
     fn critic_weights(&self) -> &[Real; CRITIC_LEN] {
-        match self.settings.critic_law {
+        match self.derived.critic_law {
             CriticChoice::Model | CriticChoice::Q => &self.model_critic.w,
             CriticChoice::Lstd => &self.lstd.w,
         }
@@ -211,11 +220,13 @@ impl AdpServo {
     /// Step 1: the identifier and resistance networks on the sample k − 1 (the disturbance
     /// observer, with the gain block's regressor u(k−1−D) low-passed).
     fn identify(&mut self, k: usize, x: [Real; 2], phase: [Real; 2]) {
-        let gu = self
-            .observer
-            .layout
-            .gain
-            .map(|_| self.model.g_times(self.state.u_slow.get(self.settings.d)));
+        let gu = self.observer.layout.gain.map(|_| {
+            self.model.g_times(
+                self.state
+                    .u_slow
+                    .delayed_array::<2>(self.config.input_delay_estimate),
+            )
+        });
         let learn = self.observer.observe(x, phase, gu);
         let tail = k >= self.log.tail_start;
         if learn && tail {
@@ -235,17 +246,19 @@ impl AdpServo {
 
     /// Step 2: the error filter (measurement noise r = −c₁, process noise q by design).
     fn filter_error(&mut self, e: [Real; 2]) -> [Real; 2] {
-        if !(self.settings.error_filter && self.observer.has_previous()) {
+        if !(self.derived.error_filter && self.observer.has_previous()) {
             return e;
         }
         let a = &self.design.a;
         let g = &self.model.g;
         let st = &self.state;
-        let u = st.u_reg.get(self.settings.d);
+        let u = st
+            .u_reg
+            .delayed_array::<2>(self.config.input_delay_estimate);
         let ep = st.e_filt;
         // What the feedforward of the command acting at k − 1 missed, as the identifier now
         // sees it: the error model's residual.
-        let assumed = st.w_ff.get(self.settings.d);
+        let assumed = st.w_ff.delayed_array::<2>(self.config.input_delay_estimate);
         let mut out = [0.0; 2];
         let mut gains = [0.0; 2];
         for c in 0..2 {
@@ -259,7 +272,7 @@ impl AdpServo {
             // r = −c₁ is robust; c₀ + 2c₁, the process part, is the small difference of two
             // large noisy estimates under noise, so q is the design value.
             let r = (-st.cov1[c]).max(0.0);
-            let q = self.settings.error_filter_process_std.powi(2);
+            let q = self.derived.error_filter_process_std.powi(2);
             let gain = if st.cov_n > 100 && r > 0.0 {
                 crate::control::disturbance::random_walk_gain(q / r)
             } else {
@@ -274,29 +287,30 @@ impl AdpServo {
 
     /// Step 3: the reduced state s(k) = [ê(k+D|k); σ̂(k+D|k)], eq. (S3).
     fn reduced_state(&self, e: [Real; 2]) -> [Real; 4] {
-        let s = &self.settings;
+        let (c, dt) = (&self.config, self.derived.dt);
         let sigma = self.state.sigma;
-        if !s.delay_compensation {
+        if !c.delay_compensation {
             return [e[0], e[1], sigma[0], sigma[1]];
         }
         let a = &self.design.a;
         let g = &self.model.g;
-        let b_now = if s.predict_bias_change {
+        let b_now = if c.predict_bias_change {
             self.bias()
         } else {
             [0.0; 2]
         };
         let (mut ehat, mut shat) = (e, sigma);
-        for i in 0..s.d {
-            let back = s.d - 1 - i;
-            let u = self.state.u_reg.get(back);
-            let b = if s.predict_bias_change {
-                self.state.bias_ff.get(back)
+        let d = c.input_delay_estimate;
+        for i in 0..d {
+            let back = d - 1 - i;
+            let u = self.state.u_reg.delayed_array::<2>(back);
+            let b = if c.predict_bias_change {
+                self.state.bias_ff.delayed_array::<2>(back)
             } else {
                 [0.0; 2]
             };
-            shat[0] += s.dt * ehat[0];
-            shat[1] += s.dt * ehat[1];
+            shat[0] += dt * ehat[0];
+            shat[1] += dt * ehat[1];
             let next = [
                 a[0][0] * ehat[0] + a[0][1] * ehat[1] + g[0][0] * u[0] + g[0][1] * u[1] + b_now[0]
                     - b[0],
@@ -311,9 +325,14 @@ impl AdpServo {
     /// Step 5: the feedforward on the previewed reference, refined by the identifier, eq.
     /// (S11); returns τ_ff and the disturbance estimate ŵ(k+D|k) it cancels.
     fn feedforward(&mut self, obs: &Observation<'_>, phase: [Real; 2]) -> ([Real; 2], [Real; 2]) {
-        let s = &self.settings;
-        let (k, d, t1, dt) = (obs.step, s.d, s.t1, s.dt);
-        let p = if s.feedforward_preview { d } else { 0 };
+        let c = &self.config;
+        let (k, d, t1, dt) = (
+            obs.step,
+            c.input_delay_estimate,
+            c.state_delay_estimate,
+            self.derived.dt,
+        );
+        let p = if c.feedforward_preview { d } else { 0 };
         let mut get = |step: usize| {
             let v = self.desired.get(obs.reference, step);
             [v[0], v[1]]
@@ -336,7 +355,7 @@ impl AdpServo {
             Some(q) => q.feedback(k, self.state.e_filt, self.state.sigma),
             None => self.actor.act(s_tilde),
         };
-        let s = &self.settings;
+        let s = &self.derived;
         if k < s.probe_until && s.probing_std > 0.0 {
             if k.is_multiple_of(s.hold) {
                 let std = s.probing_std;
@@ -349,7 +368,7 @@ impl AdpServo {
         let probe = self.state.probe;
         let mut tau = [tau_ff[0] + u[0] + probe[0], tau_ff[1] + u[1] + probe[1]];
         let mut saturated = false;
-        if let Some(limit) = self.settings.torque_limit {
+        if let Some(limit) = self.derived.torque_limit {
             for t in &mut tau {
                 if t.abs() > limit {
                     saturated = true;
@@ -357,7 +376,7 @@ impl AdpServo {
                 }
             }
         }
-        let u_reg = if self.settings.anti_windup {
+        let u_reg = if self.config.anti_windup {
             [tau[0] - tau_ff[0], tau[1] - tau_ff[1]]
         } else {
             [u[0] + probe[0], u[1] + probe[1]]
@@ -375,8 +394,8 @@ impl AdpServo {
     /// a predictable effect, and its constant part cannot be told from a bias, so it is the
     /// feedback low-passed at 1/(T̂2 T) minus its mean over `gain_regressor_mean_steps`.
     fn push_gain_regressor(&mut self, u_reg: [Real; 2]) {
-        let alpha = 1.0 / (self.settings.d.max(1) as Real);
-        let mean_steps = self.settings.gain_regressor_mean_steps;
+        let alpha = 1.0 / (self.config.input_delay_estimate.max(1) as Real);
+        let mean_steps = self.config.gain_regressor_mean_steps;
         let st = &mut self.state;
         let mut band = [0.0; 2];
         for c in 0..2 {
@@ -387,7 +406,7 @@ impl AdpServo {
             }
             band[c] = st.u_fast_state[c] - st.u_mean_state[c];
         }
-        st.u_slow.push(band);
+        st.u_slow.push(&band);
     }
 
     /// The bookkeeping for the next step: σ, the registers, the lagged regressor.
@@ -406,20 +425,20 @@ impl AdpServo {
         }
         self.observer.record(cmd.tau, cmd.saturated, phase, x);
         let st = &mut self.state;
-        let s = &self.settings;
-        if s.integral && !(cmd.saturated && s.anti_windup) {
+        let (c, s) = (&self.config, &self.derived);
+        if c.integral && !(cmd.saturated && c.anti_windup) {
             // The filtered error (its prediction carries the identified residual, so it is
             // unbiased; the raw error when the filter is off or passes everything).
             let ei = if s.integrate_filtered { e } else { e_raw };
             st.sigma[0] += s.dt * ei[0];
             st.sigma[1] += s.dt * ei[1];
         }
-        st.u_reg.push(cmd.u_reg);
+        st.u_reg.push(&cmd.u_reg);
         self.push_gain_regressor(cmd.u_reg);
         let bias = self.bias();
         let st = &mut self.state;
-        st.bias_ff.push(bias);
-        st.w_ff.push(w_ff);
+        st.bias_ff.push(&bias);
+        st.w_ff.push(&w_ff);
         st.s_prev = s_tilde;
         st.u_prev = cmd.u;
         st.u_applied_prev = cmd.u_reg;
@@ -463,7 +482,7 @@ impl Controller for AdpServo {
             s_tilde[i] = s[i] * self.scale[i];
         }
         self.state.s_now = s;
-        match self.settings.critic_law {
+        match self.derived.critic_law {
             CriticChoice::Model => self.learn_model(k, &s_tilde),
             CriticChoice::Lstd if self.observer.has_previous() => self.learn_lstd(k, &s_tilde),
             CriticChoice::Lstd | CriticChoice::Q => {}

@@ -154,7 +154,7 @@ impl AdpServo {
     /// the A_RC the resistance network found (per side; the sum of the sides at one phase).
     pub fn ripple_per_unit_lug_term(&self) -> [Real; 2] {
         let p = &self.model.params;
-        let fa = p.mass_kg * p.gravity_m_s2 / 2.0 * self.settings.dt;
+        let fa = p.mass_kg * p.gravity_m_s2 / 2.0 * self.derived.dt;
         [
             fa / (p.mass_kg * p.body_pitch_deg.to_radians().cos()),
             fa * p.half_track_m / p.inertia_kg_m2,
@@ -236,7 +236,7 @@ impl AdpServo {
             "lqr_gain": d.k,
             "closed_loop_radius": d.closed_loop_radius,
             "scale": self.scale,
-            "holdoff_steps": self.settings.holdoff,
+            "holdoff_steps": self.derived.holdoff,
             "operating_point": self.operating_point,
         })
     }

@@ -2,18 +2,19 @@
 //! one step carries from its measurement to its command.
 
 use super::*;
+use crate::delay::DelayLine;
 
 /// The per-step state: histories, the integral, the error filter, the probe.
 #[derive(Debug, Clone)]
 pub(super) struct State {
-    pub(super) u_reg: Ring,
+    pub(super) u_reg: DelayLine,
     /// The gain-error regressor ū: the feedback low-passed at 1/(T̂2 T) minus its slow mean.
-    pub(super) u_slow: Ring,
+    pub(super) u_slow: DelayLine,
     pub(super) u_fast_state: [Real; 2],
     pub(super) u_mean_state: [Real; 2],
-    pub(super) bias_ff: Ring,
+    pub(super) bias_ff: DelayLine,
     /// The feedforward's disturbance estimate ŵ(k+D|k), per command.
-    pub(super) w_ff: Ring,
+    pub(super) w_ff: DelayLine,
     pub(super) sigma: [Real; 2],
     pub(super) s_prev: [Real; 4],
     pub(super) u_prev: [Real; 2],
@@ -40,12 +41,12 @@ impl State {
     pub(super) fn new(d: usize, seed: u64) -> Self {
         use rand::SeedableRng;
         State {
-            u_reg: Ring::new(d + 1, [0.0; 2]),
-            u_slow: Ring::new(d + 1, [0.0; 2]),
+            u_reg: DelayLine::new(2, d + 1, &[0.0; 2]),
+            u_slow: DelayLine::new(2, d + 1, &[0.0; 2]),
             u_fast_state: [0.0; 2],
             u_mean_state: [0.0; 2],
-            bias_ff: Ring::new(d + 1, [0.0; 2]),
-            w_ff: Ring::new(d + 1, [0.0; 2]),
+            bias_ff: DelayLine::new(2, d + 1, &[0.0; 2]),
+            w_ff: DelayLine::new(2, d + 1, &[0.0; 2]),
             sigma: [0.0; 2],
             s_prev: [0.0; 4],
             u_prev: [0.0; 2],

@@ -296,3 +296,67 @@ fn the_frozen_servo_has_no_identifier_or_resistance_weights() {
         }
     }
 }
+
+#[test]
+fn the_servo_and_the_observer_hold_one_declaration_of_the_observer_keys() {
+    use crate::config::{Rule, Setting};
+    use crate::control::disturbance::ObserverConfig;
+    // One declaration: the same defaults, and every observer row (name, unit, default, doc,
+    // rule) is a row of the servo's table.
+    assert_eq!(
+        ServoConfig::default().observer_config(),
+        ObserverConfig::default()
+    );
+    let servo_rows = ServoConfig::key_rows("");
+    for row in ObserverConfig::key_rows("") {
+        assert!(servo_rows.contains(&row), "`{}` differs", row.key);
+    }
+    // The copy carries a key of each end of the list (the first chunk and the last).
+    let servo = ServoConfig {
+        state_delay_estimate: 7,
+        saturation_holdoff: Some(40),
+        ..ServoConfig::default()
+    };
+    let observer = servo.observer_config();
+    assert_eq!((observer.state_delay_estimate, observer.holdoff()), (7, 40));
+    // A rule declared once refuses the value in both sections, each naming its own key:
+    // noise_smoothing is a rate in (0, 1].
+    let servo = ServoConfig {
+        noise_smoothing: 0.0,
+        ..ServoConfig::default()
+    };
+    let err = servo.check_value("controller", Rule::ANY).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("`controller.noise_smoothing`: 0 (allowed: a rate in (0, 1])"),
+        "{err}"
+    );
+    let observer = ObserverConfig {
+        noise_smoothing: 0.0,
+        ..ObserverConfig::default()
+    };
+    let err = observer
+        .check("controller.disturbance_observer")
+        .unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("`controller.disturbance_observer.noise_smoothing`: 0"),
+        "{err}"
+    );
+    // The servo's stricter bound (≤ 1 per step) is its own: a prior std of 2 the observer
+    // takes, the servo refuses.
+    let observer = ObserverConfig {
+        bias_prior_std: 2.0,
+        ..ObserverConfig::default()
+    };
+    assert!(observer.check("controller.disturbance_observer").is_ok());
+    let servo = ServoConfig {
+        bias_prior_std: 2.0,
+        ..ServoConfig::default()
+    };
+    let err = servo.check_identifier_bounds().unwrap_err();
+    assert!(
+        err.to_string().contains("`controller.bias_prior_std`: 2"),
+        "{err}"
+    );
+}

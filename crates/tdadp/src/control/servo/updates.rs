@@ -7,14 +7,14 @@ impl AdpServo {
     /// Whether the critic and actor may learn at k: after their start, with a clean
     /// previous sample and no saturated command in the register.
     pub(super) fn clean(&self, k: usize) -> bool {
-        k >= self.settings.critic_start_step
+        k >= self.config.critic_start_step
             && self.state.prev_clean
-            && self.observer.since_saturation() > self.settings.holdoff
+            && self.observer.since_saturation() > self.derived.holdoff
     }
 
     /// Step 4 with the LSTD critic: the lagged measured sample closes a column.
     pub(super) fn learn_lstd(&mut self, k: usize, s_tilde: &[Real; 4]) {
-        let s = &self.settings;
+        let s = &self.derived;
         let in_phase = !s.only_while_probing || k <= s.probe_until;
         if !(in_phase && self.clean(k)) {
             self.state.col_valid = false;
@@ -31,7 +31,7 @@ impl AdpServo {
         let mut phi_now = [0.0; CRITIC_LEN];
         quad_features(s_tilde, &mut phi_now);
         // Columns are the probe's blocks [jH, (j+1)H): they start at a block's first sample.
-        let h = self.settings.hold;
+        let h = self.derived.hold;
         let st = &mut self.state;
         if (k - 1).is_multiple_of(h) {
             quad_features(&st.s_prev, &mut st.col_start);
@@ -43,7 +43,7 @@ impl AdpServo {
             st.col_cost += cost;
             st.col_steps += 1;
             if st.col_steps == h {
-                if self.settings.learn_critic {
+                if self.derived.learn_critic {
                     let energy: Real = st.col_start.iter().map(|x| x * x).sum();
                     if energy > self.log.max_column_energy.0 {
                         self.log.max_column_energy = (energy, k);
@@ -61,7 +61,7 @@ impl AdpServo {
     /// The actor on the lagged sample (s(k−1), u(k−1)) with the target at the successor the
     /// policy alone would have produced, s(k) − B̄ p(k−1) (the probe is known).
     pub(super) fn learn_actor_lagged(&mut self, k: usize, s_tilde: &[Real; 4]) {
-        if !(self.settings.learn_actor && k >= self.settings.actor_start_step) {
+        if !(self.derived.learn_actor && k >= self.config.actor_start_step) {
             return;
         }
         let p = learning::value_matrix(self.critic_weights());
@@ -112,9 +112,9 @@ impl AdpServo {
         self.log.learning_steps += 1;
         self.log.first_learning_step.get_or_insert(k);
         let (b_id, bt_id) = self.identified_input();
-        let actor_on = self.settings.learn_actor && k >= self.settings.actor_start_step;
+        let actor_on = self.derived.learn_actor && k >= self.config.actor_start_step;
         self.model_update(s_tilde, &b_id, &bt_id, actor_on);
-        for _ in 0..self.settings.virtual_states {
+        for _ in 0..self.derived.virtual_states {
             let v = self.virtual_states[self.virtual_next];
             self.virtual_next = (self.virtual_next + 1) % self.virtual_states.len();
             self.model_update(&v, &b_id, &bt_id, actor_on);
@@ -148,7 +148,7 @@ impl AdpServo {
                 + b_id[i][1] * u[1];
             next_t[i] = next * self.scale[i];
         }
-        if self.settings.learn_critic {
+        if self.derived.learn_critic {
             let cost = self.stage_cost(&s_raw, u);
             let (mut z0, mut z1) = ([0.0; CRITIC_LEN], [0.0; CRITIC_LEN]);
             quad_features(s_tilde, &mut z0);

@@ -35,7 +35,7 @@ impl AdpServo {
         let start = learning::weights_of(&pt);
         self.lstd.reset_to(start);
         self.model_critic
-            .reset_to(start, self.settings.critic_initial_covariance);
+            .reset_to(start, self.derived.critic_initial_covariance);
         self.critic_start = start;
         let id = self.observer.layout.identifier_len();
         for c in 0..2 {

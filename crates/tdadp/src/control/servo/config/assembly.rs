@@ -40,7 +40,7 @@ impl ServoConfig {
     pub(in crate::control::servo) fn q_law(
         &self,
         q: &QServoSettings,
-        settings: &ServoSettings,
+        derived: &Derived,
         design: &ServoDesign,
         model: &NominalWmr,
         scale: &[Real; 4],
@@ -54,9 +54,9 @@ impl ServoConfig {
             design,
             &model.g,
             ctx.dt_s,
-            settings.d,
+            self.input_delay_estimate,
             d_bar,
-            settings.delay_compensation,
+            self.delay_compensation,
             &k,
         );
         // q̄_i / scale_i² on the scaled [e; σ]: the servo's cost over σ_e² (module docs).
@@ -68,10 +68,10 @@ impl ServoConfig {
             &raw,
             *scale,
             q.probing_std_nm,
-            settings.learn_critic,
+            derived.learn_critic,
             // From the actor's start: the policy changes only after the start-up transient.
             (
-                settings.critic_start_step.max(settings.actor_start_step),
+                self.critic_start_step.max(self.actor_start_step),
                 (q.learn_fraction * steps) as usize,
             ),
             crate::seed::stream_seed(seed, 23),
@@ -142,8 +142,8 @@ impl ServoConfig {
         self.observer_terms().ripple && self.observer_config().has_ripple_block()
     }
 
-    /// The settings the controller reads every step.
-    pub(in crate::control::servo) fn settings(&self, ctx: &ControllerContext<'_>) -> ServoSettings {
+    /// What the controller derives from its settings and the run.
+    pub(in crate::control::servo) fn derived(&self, ctx: &ControllerContext<'_>) -> Derived {
         let d = self.input_delay_estimate;
         let (critic, actor, _, _) = self.learns();
         let (probing_std, probing_fraction, probe_hold) = match &self.probing {
@@ -194,11 +194,9 @@ impl ServoConfig {
             ErrorFilter::Kalman(f) => (true, f.process_std, f.integrate_filtered),
             ErrorFilter::None(_) => (false, 0.0, true),
         };
-        ServoSettings {
-            d,
-            t1: self.state_delay_estimate,
+        Derived {
             dt: ctx.dt_s,
-            holdoff: self.saturation_holdoff.unwrap_or(2 * d + 10),
+            holdoff: self.observer_config().holdoff(),
             hold: probe_hold.unwrap_or(period),
             learn_critic: critic,
             learn_actor: actor,
@@ -208,19 +206,11 @@ impl ServoConfig {
             critic_initial_covariance: p0,
             critic_forgetting: forgetting,
             critic_ridge: ridge,
-            critic_start_step: self.critic_start_step,
-            actor_start_step: self.actor_start_step,
-            delay_compensation: self.delay_compensation,
-            feedforward_preview: self.feedforward_preview,
-            predict_bias_change: self.predict_bias_change,
-            integral: self.integral,
-            anti_windup: self.anti_windup,
             probing_std,
             probe_until: (probing_fraction * ctx.steps as Real) as usize,
             error_filter,
             error_filter_process_std: process_std,
             integrate_filtered,
-            gain_regressor_mean_steps: self.gain_regressor_mean_steps,
             torque_limit: ctx.input_limit,
         }
     }
@@ -274,7 +264,7 @@ impl ServoConfig {
             let u = (rng >> 11) as Real / (1u64 << 53) as Real * 2.0 - 1.0;
             *w *= l.critic_scale * (1.0 + l.critic_perturbation * u);
         }
-        let settings = self.settings(ctx);
+        let derived = self.derived(ctx);
         let observer = DisturbanceObserver::new(
             &self.observer_config(),
             self.observer_terms(),
@@ -293,21 +283,21 @@ impl ServoConfig {
             rejected: 0,
             curvature: 0.0,
         };
-        let p0 = settings.critic_initial_covariance;
-        let (d, t1) = (settings.d, settings.t1);
+        let p0 = derived.critic_initial_covariance;
+        let (d, t1) = (self.input_delay_estimate, self.state_delay_estimate);
         let q_law = match &self.critic_law {
             ServoCriticLaw::Q(q) => {
-                Some(self.q_law(q, &settings, &design, &model, &scale, ctx, seed)?)
+                Some(self.q_law(q, &derived, &design, &model, &scale, ctx, seed)?)
             }
             _ => None,
         };
         let mut servo = AdpServo {
             q_law,
-            lstd: LstdCritic::new(w0, settings.critic_ridge),
+            lstd: LstdCritic::new(w0, derived.critic_ridge),
             model_critic: ModelCritic::new(
                 w0,
                 p0,
-                settings.critic_forgetting,
+                derived.critic_forgetting,
                 10.0 * p0 * CRITIC_LEN as Real,
             ),
             critic_start: w0,
@@ -332,7 +322,8 @@ impl ServoConfig {
             scale,
             design,
             model,
-            settings,
+            config: self.clone(),
+            derived,
         };
         servo.refresh_exports();
         Ok(servo)
