@@ -384,15 +384,11 @@ pub fn shown_default(text: &str) -> String {
 /// `#[serde(...)]` attribute before the name and an optional `shown "text";` after the
 /// default (how the key table shows a default that is not a literal).
 ///
-/// Two additions for keys shared by two sections: an entry `use GROUP::CHUNK,` splices the keys
-/// that the macro `GROUP` declares under the name `CHUNK` (its arm `(CHUNK, $($next:tt)*)`
-/// passes them on with `settings!(@splice [KEYS] $($next)*)`), so that a key group is declared
-/// once and two sections hold it, each in its own key order; and a leading
-/// `manual Debug, Setting;` leaves `Debug` (a fingerprint that reads it) and the [`Setting`]
-/// impl (a plain one elsewhere) to hand-written code: the checks and rows are then inherent
-/// methods of the same names.
-///
-/// [`Setting`]: crate::config::Setting
+/// For keys two sections share: an entry `use GROUP::CHUNK,` splices the keys the macro `GROUP`
+/// declares as `CHUNK` (its arm `(CHUNK, $($next:tt)*)` gives them back with
+/// `settings!(@splice [KEYS] $($next)*)`), each section in its own key order; a leading
+/// `manual Debug, Setting;` leaves `Debug` and `Setting` to hand-written impls (the checks and
+/// rows are then inherent methods).
 #[macro_export]
 macro_rules! settings {
     // A group's keys, given back by the group's macro: into the list, then the next entries.
@@ -410,21 +406,15 @@ macro_rules! settings {
         $field:ident : $ty:ty = $default:expr ; $(shown $shown:literal ;)? $unit:literal ; $rule:expr
         $(, $($rest:tt)*)?
     ) => {
-        $crate::settings!(
-            @munch $derive $head
+        $crate::settings!(@munch $derive $head
             [$($done)* $(#[$($attr)*])* $field : $ty = $default ; $(shown $shown ;)? $unit ; $rule ,]
-            $($($rest)*)?
-        );
+            $($($rest)*)?);
     };
     // Every entry read: the section.
     (@munch [$($mode:tt)*] [$(#[$meta:meta])* $vis:vis struct $name:ident] [$($done:tt)*]) => {
         $crate::settings!(@emit [$($mode)*] $(#[$meta])* $vis struct $name { $($done)* });
     };
-    (
-        manual Debug, Setting;
-        $(#[$meta:meta])*
-        $vis:vis struct $name:ident { $($body:tt)* }
-    ) => {
+    (manual Debug, Setting; $(#[$meta:meta])* $vis:vis struct $name:ident { $($body:tt)* }) => {
         $crate::settings!(@munch [[] [impl $name] [pub]] [$(#[$meta])* $vis struct $name] [] $($body)*);
     };
     (
@@ -437,27 +427,16 @@ macro_rules! settings {
             ),+ $(,)?
         }
     ) => {
-        $crate::settings!(
-            @emit [[Debug,] [impl $crate::config::Setting for $name] []]
-            $(#[$meta])*
-            $vis struct $name {
-                $(
-                    $(#[doc = $doc])*
-                    $(#[serde($($serde)*)])*
-                    $field : $ty = $default ; $(shown $shown ;)? $unit ; $rule,
-                )+
-            }
-        );
+        $crate::settings!(@emit [[Debug,] [impl $crate::config::Setting for $name] []]
+            $(#[$meta])* $vis struct $name { $(
+                $(#[doc = $doc])* $(#[serde($($serde)*)])*
+                $field : $ty = $default ; $(shown $shown ;)? $unit ; $rule,
+            )+ });
     };
     // A section with a chunk of a group: read entry by entry.
-    (
-        $(#[$meta:meta])*
-        $vis:vis struct $name:ident { $($body:tt)* }
-    ) => {
-        $crate::settings!(
-            @munch [[Debug,] [impl $crate::config::Setting for $name] []]
-            [$(#[$meta])* $vis struct $name] [] $($body)*
-        );
+    ($(#[$meta:meta])* $vis:vis struct $name:ident { $($body:tt)* }) => {
+        $crate::settings!(@munch [[Debug,] [impl $crate::config::Setting for $name] []]
+            [$(#[$meta])* $vis struct $name] [] $($body)*);
     };
     (
         @emit [[$($derive:tt)*] [$($setting:tt)*] [$($fn_vis:tt)*]]
