@@ -30,171 +30,9 @@
 use crate::Real;
 use crate::error::ConfigError;
 
-/// What a key allows: a bound, and the words an error and the key table use for it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Rule {
-    bound: Bound,
-    says: Option<&'static str>,
-}
+mod rule;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Bound {
-    Any,
-    Finite,
-    Positive,
-    NonNegative,
-    /// lo < v < hi, lo ≤ v ≤ hi or a mix (`closed`: [lo side, hi side]).
-    Between {
-        lo: Real,
-        hi: Real,
-        closed: [bool; 2],
-    },
-    /// An integer in 1 ..= max.
-    Count(usize),
-    /// An integer ≤ max (0 included).
-    Samples(usize),
-}
-
-impl Rule {
-    /// Anything the type can hold (a section, a switch, a name).
-    pub const ANY: Rule = Rule::of(Bound::Any);
-    /// A finite number.
-    pub const FINITE: Rule = Rule::of(Bound::Finite);
-    /// A finite number > 0.
-    pub const POSITIVE: Rule = Rule::of(Bound::Positive);
-    /// A finite number ≥ 0.
-    pub const NON_NEGATIVE: Rule = Rule::of(Bound::NonNegative);
-    /// A learning rate in (0, 1).
-    pub const RATE: Rule = Rule::open(0.0, 1.0).says("a learning rate in (0, 1)");
-
-    const fn of(bound: Bound) -> Rule {
-        Rule { bound, says: None }
-    }
-
-    /// An integer in 1 ..= max.
-    pub const fn count(max: usize) -> Rule {
-        Rule::of(Bound::Count(max))
-    }
-
-    /// A number of samples ≤ max (0 included).
-    pub const fn samples(max: usize) -> Rule {
-        Rule::of(Bound::Samples(max))
-    }
-
-    /// A number in the open interval (lo, hi).
-    pub const fn open(lo: Real, hi: Real) -> Rule {
-        Rule::of(Bound::Between {
-            lo,
-            hi,
-            closed: [false, false],
-        })
-    }
-
-    /// A number in (lo, hi].
-    pub const fn open_closed(lo: Real, hi: Real) -> Rule {
-        Rule::of(Bound::Between {
-            lo,
-            hi,
-            closed: [false, true],
-        })
-    }
-
-    /// A number in [lo, hi).
-    pub const fn closed_open(lo: Real, hi: Real) -> Rule {
-        Rule::of(Bound::Between {
-            lo,
-            hi,
-            closed: [true, false],
-        })
-    }
-
-    /// A number in [lo, hi].
-    pub const fn closed(lo: Real, hi: Real) -> Rule {
-        Rule::of(Bound::Between {
-            lo,
-            hi,
-            closed: [true, true],
-        })
-    }
-
-    /// The same bound, stated in these words (an error's `allowed`, the key table's range).
-    pub const fn says(self, words: &'static str) -> Rule {
-        Rule {
-            bound: self.bound,
-            says: Some(words),
-        }
-    }
-
-    /// The allowed values, as an error or a key table states them (None: anything).
-    pub fn allowed(self) -> Option<String> {
-        if let Some(words) = self.says {
-            return Some(words.into());
-        }
-        Some(match self.bound {
-            Bound::Any => return None,
-            Bound::Finite => "a finite number".into(),
-            Bound::Positive => "a finite number > 0".into(),
-            Bound::NonNegative => "a finite number ≥ 0".into(),
-            Bound::Between { lo, hi, closed } => format!(
-                "a number in {}{lo}, {hi}{}",
-                if closed[0] { '[' } else { '(' },
-                if closed[1] { ']' } else { ')' }
-            ),
-            Bound::Count(max) => format!("an integer in 1 ..= {max}"),
-            Bound::Samples(max) => format!("≤ {max} samples"),
-        })
-    }
-
-    /// The short form of a key table (`≥ 0`, `(0, 1)`).
-    fn short(self) -> Option<String> {
-        if let Some(words) = self.says {
-            return Some(words.into());
-        }
-        Some(match self.bound {
-            Bound::Any => return None,
-            Bound::Finite => "finite".into(),
-            Bound::Positive => "> 0".into(),
-            Bound::NonNegative => "≥ 0".into(),
-            Bound::Between { .. } => return self.allowed(),
-            Bound::Count(max) => format!("1 ..= {max}"),
-            Bound::Samples(max) => format!("≤ {max}"),
-        })
-    }
-
-    fn real(self, key: &str, v: Real) -> Result<(), ConfigError> {
-        let ok = match self.bound {
-            Bound::Any => true,
-            Bound::Finite => v.is_finite(),
-            Bound::Positive => v.is_finite() && v > 0.0,
-            Bound::NonNegative => v.is_finite() && v >= 0.0,
-            Bound::Between { lo, hi, closed } => {
-                (if closed[0] { v >= lo } else { v > lo })
-                    && (if closed[1] { v <= hi } else { v < hi })
-            }
-            Bound::Count(_) | Bound::Samples(_) => {
-                unreachable!("an integer rule on the number key `{key}`")
-            }
-        };
-        self.verdict(key, ok, v)
-    }
-
-    fn integer(self, key: &str, v: usize) -> Result<(), ConfigError> {
-        let ok = match self.bound {
-            Bound::Any => true,
-            Bound::Count(max) => (1..=max).contains(&v),
-            Bound::Samples(max) => v <= max,
-            _ => unreachable!("a number rule on the integer key `{key}`"),
-        };
-        self.verdict(key, ok, v)
-    }
-
-    fn verdict(self, key: &str, ok: bool, v: impl ToString) -> Result<(), ConfigError> {
-        match (ok, self.allowed()) {
-            (false, Some(allowed)) => Err(ConfigError::invalid(key, v, allowed)),
-            _ => Ok(()),
-        }
-    }
-}
+pub use rule::Rule;
 
 /// One row of a key table: a key of a section, or of one kind of a kinded key inside it.
 #[derive(Debug, Clone, PartialEq)]
@@ -402,11 +240,18 @@ pub fn shown_default(text: &str) -> String {
 /// `#[serde(...)]` attribute before the name and an optional `shown "text";` after the
 /// default (how the key table shows a default that is not a literal).
 ///
+/// For keys two sections share: an entry `use GROUP::CHUNK,` splices the keys the macro `GROUP`
+/// declares as `CHUNK` (its arm `(CHUNK, $($next:tt)*)` gives them back with
+/// `settings!(@splice [KEYS] $($next)*)`), each section in its own key order; a leading
+/// `manual Debug, Setting;` leaves `Debug` and `Setting` to hand-written impls (the checks and
+/// rows are then inherent methods).
+///
 /// A section whose keys must all be given (a change of soil: when, and to what) is declared
 /// `struct Name required { … }` with `name: Type; "unit"; rule,` per key: no `Default`, a
 /// missing key is a parse error, and the key table shows `required`.
 #[macro_export]
 macro_rules! settings {
+    // A section whose keys must all be given: no defaults.
     (
         $(#[$meta:meta])*
         $vis:vis struct $name:ident required {
@@ -429,9 +274,35 @@ macro_rules! settings {
             )+
         }
 
-        $crate::settings!(@setting $name {
+        $crate::settings!(@impl [impl $crate::config::Setting for $name] [] {
             $( [$($doc),*] $field: $ty; String::from("required"); $unit; $rule ),+
         });
+    };
+    // A group's keys, given back by the group's macro: into the list, then the next entries.
+    (@splice [$($keys:tt)*] $derive:tt $head:tt [$($done:tt)*] $($rest:tt)*) => {
+        $crate::settings!(@munch $derive $head [$($done)* $($keys)*] $($rest)*);
+    };
+    // The entries one by one: a group's chunk, asked of the group's macro ...
+    (@munch $derive:tt $head:tt [$($done:tt)*] use $group:ident :: $chunk:ident $(, $($rest:tt)*)?) => {
+        $group!($chunk, $derive $head [$($done)*] $($($rest)*)?);
+    };
+    // ... or a key of the section's own, as it is.
+    (
+        @munch $derive:tt $head:tt [$($done:tt)*]
+        $(#[$($attr:tt)*])*
+        $field:ident : $ty:ty = $default:expr ; $(shown $shown:literal ;)? $unit:literal ; $rule:expr
+        $(, $($rest:tt)*)?
+    ) => {
+        $crate::settings!(@munch $derive $head
+            [$($done)* $(#[$($attr)*])* $field : $ty = $default ; $(shown $shown ;)? $unit ; $rule ,]
+            $($($rest)*)?);
+    };
+    // Every entry read: the section.
+    (@munch [$($mode:tt)*] [$(#[$meta:meta])* $vis:vis struct $name:ident] [$($done:tt)*]) => {
+        $crate::settings!(@emit [$($mode)*] $(#[$meta])* $vis struct $name { $($done)* });
+    };
+    (manual Debug, Setting; $(#[$meta:meta])* $vis:vis struct $name:ident { $($body:tt)* }) => {
+        $crate::settings!(@munch [[] [impl $name] [pub]] [$(#[$meta])* $vis struct $name] [] $($body)*);
     };
     (
         $(#[$meta:meta])*
@@ -443,8 +314,30 @@ macro_rules! settings {
             ),+ $(,)?
         }
     ) => {
+        $crate::settings!(@emit [[Debug,] [impl $crate::config::Setting for $name] []]
+            $(#[$meta])* $vis struct $name { $(
+                $(#[doc = $doc])* $(#[serde($($serde)*)])*
+                $field : $ty = $default ; $(shown $shown ;)? $unit ; $rule,
+            )+ });
+    };
+    // A section with a chunk of a group: read entry by entry.
+    ($(#[$meta:meta])* $vis:vis struct $name:ident { $($body:tt)* }) => {
+        $crate::settings!(@munch [[Debug,] [impl $crate::config::Setting for $name] []]
+            [$(#[$meta])* $vis struct $name] [] $($body)*);
+    };
+    (
+        @emit [[$($derive:tt)*] [$($setting:tt)*] [$($fn_vis:tt)*]]
+        $(#[$meta:meta])*
+        $vis:vis struct $name:ident {
+            $(
+                $(#[doc = $doc:literal])*
+                $(#[serde($($serde:tt)*)])*
+                $field:ident : $ty:ty = $default:expr ; $(shown $shown:literal ;)? $unit:literal ; $rule:expr
+            ),+ $(,)?
+        }
+    ) => {
         $(#[$meta])*
-        #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[derive($($derive)* Clone, PartialEq, serde::Serialize, serde::Deserialize)]
         #[serde(deny_unknown_fields, default)]
         $vis struct $name {
             $(
@@ -461,7 +354,7 @@ macro_rules! settings {
             }
         }
 
-        $crate::settings!(@setting $name {
+        $crate::settings!(@impl [$($setting)*] [$($fn_vis)*] {
             $(
                 [$($doc),*] $field: $ty;
                 $crate::config::keys::default_text(&[$($shown)?], stringify!($default));
@@ -469,11 +362,16 @@ macro_rules! settings {
             ),+
         });
     };
-    (@setting $name:ident {
-        $( [$($doc:literal),*] $field:ident : $ty:ty ; $shown:expr ; $unit:literal ; $rule:expr ),+
-    }) => {
-        impl $crate::config::Setting for $name {
-            fn check_value(
+    // The checks and the key rows of a section: each key's docs, field, type, default text,
+    // unit and rule.
+    (
+        @impl [$($setting:tt)*] [$($fn_vis:tt)*] {
+            $( [$($doc:literal),*] $field:ident : $ty:ty ; $shown:expr ; $unit:literal ; $rule:expr ),+
+        }
+    ) => {
+        $($setting)* {
+            /// Checks every key of the section under `key` against its rule.
+            $($fn_vis)* fn check_value(
                 &self,
                 key: &str,
                 _rule: $crate::config::Rule,
@@ -488,7 +386,8 @@ macro_rules! settings {
                 Ok(())
             }
 
-            fn check_lengths(
+            /// Checks the length of every per-channel list of the section.
+            $($fn_vis)* fn check_lengths(
                 &self,
                 key: &str,
                 n: usize,
@@ -503,7 +402,8 @@ macro_rules! settings {
                 Ok(())
             }
 
-            fn key_rows(kind: &str) -> Vec<$crate::config::KeyRow> {
+            /// The rows of the section's key table.
+            $($fn_vis)* fn key_rows(kind: &str) -> Vec<$crate::config::KeyRow> {
                 let mut rows = Vec::new();
                 $(
                     rows.push($crate::config::KeyRow {
@@ -544,72 +444,4 @@ macro_rules! plain_setting {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_default_is_shown_without_the_trailing_zero_of_whole_numbers() {
-        assert_eq!(shown_default("[40.0, 400.0]"), "[40, 400]");
-        assert_eq!(shown_default("0.005"), "0.005");
-        assert_eq!(shown_default("1.0e-3"), "1.0e-3");
-        assert_eq!(shown_default("12"), "12");
-        assert_eq!(shown_default("2.05"), "2.05");
-        assert_eq!(shown_default("vec![2.0, 1.5]"), "[2, 1.5]");
-        assert_eq!(shown_default("None"), "none");
-    }
-
-    #[test]
-    fn a_table_cell_starts_a_word_in_lower_case_and_a_symbol_as_it_is() {
-        assert_eq!(lower_first("Proportional gain"), "proportional gain");
-        assert_eq!(lower_first("P(0) = p·I"), "P(0) = p·I");
-        assert_eq!(
-            lower_first("K_d of the identifier"),
-            "K_d of the identifier"
-        );
-        assert_eq!(lower_first("T̂1"), "T̂1");
-    }
-
-    #[test]
-    fn each_rule_refuses_what_it_names_and_says_so() {
-        assert!(Rule::POSITIVE.real("k", 0.0).is_err());
-        assert!(Rule::POSITIVE.real("k", 1e-300).is_ok());
-        assert!(Rule::NON_NEGATIVE.real("k", 0.0).is_ok());
-        assert!(Rule::NON_NEGATIVE.real("k", Real::NAN).is_err());
-        assert!(Rule::RATE.real("k", 1.0).is_err());
-        assert!(Rule::RATE.real("k", Real::NAN).is_err());
-        assert!(Rule::open_closed(0.0, 1.0).real("k", 1.0).is_ok());
-        assert!(Rule::open_closed(0.0, 1.0).real("k", 0.0).is_err());
-        assert!(Rule::closed(0.0, 1.0).real("k", 0.0).is_ok());
-        assert!(Rule::closed_open(0.0, 1.0).real("k", 0.0).is_ok());
-        assert!(Rule::closed_open(0.0, 1.0).real("k", 1.0).is_err());
-        assert!(Rule::count(5).integer("k", 0).is_err());
-        assert!(Rule::count(5).integer("k", 5).is_ok());
-        assert!(Rule::samples(5).integer("k", 0).is_ok());
-        let err = Rule::samples(5).integer("controller.d", 6).unwrap_err();
-        assert_eq!(
-            err.to_string(),
-            ConfigError::invalid("controller.d", 6, "≤ 5 samples").to_string()
-        );
-        let err = Rule::open(0.0, 1.0).says("K_d in (0, 1)").real("c.k", 2.0);
-        assert!(err.unwrap_err().to_string().contains("K_d in (0, 1)"));
-    }
-
-    settings! {
-        /// A section whose keys must all be given.
-        struct Change required {
-            /// When.
-            time_s: Real; "s"; Rule::NON_NEGATIVE,
-        }
-    }
-
-    /// A required section refuses a missing key, checks its rule and shows `required`.
-    #[test]
-    fn a_required_section_has_no_default_and_says_so() {
-        let missing = toml::from_str::<Change>("").unwrap_err().to_string();
-        assert!(missing.contains("missing field `time_s`"), "{missing}");
-        let late: Change = toml::from_str("time_s = -1.0").unwrap();
-        let err = late.check_value("plant.change", Rule::ANY).unwrap_err();
-        assert_eq!(err.key(), Some("plant.change.time_s"));
-        assert_eq!(Change::key_rows("")[0].default, "required");
-    }
-}
+mod tests;
