@@ -2,7 +2,7 @@
 //! shared by the Newton critic's solve, the Lyapunov certificate and the Q-function's policy
 //! improvement, and the symmetric eigen-decomposition (the actor's curvature).
 //!
-//! The triangular solves are nalgebra's. The factorization is written here, on a borrowed
+//! The factorization and the triangular solves are written here, on a borrowed
 //! nalgebra matrix or view: nalgebra's `Cholesky::new` takes its matrix by value (and drops it
 //! when the matrix is not positive definite, so a reused buffer would be freed on that path),
 //! while the regulator's certificate factors a borrowed slice; one routine on a view serves
@@ -46,10 +46,10 @@ where
 }
 
 /// Solves `L Lᵀ x = b` in place for every column of `b`, L the factor of
-/// [`cholesky_in_place`] (nalgebra's forward and backward substitutions). `factor` and `b`
-/// must have unit row stride (a column-major matrix or view): nalgebra 0.35's `axpy` on a
-/// view with a row stride above 1 walks past the view's end (it takes the length of the
-/// strided slice as the number of rows), which corrupted the heap in a first version.
+/// [`cholesky_in_place`]: forward, then backward substitution, each entry's dot product
+/// subtracted term by term in ascending order. Written out rather than nalgebra's triangular
+/// solves, which sum the dot product in several accumulators: a different rounding, which
+/// changed the last digits of the regulator's diagnostics (`lq-check`) when they were used.
 pub(crate) fn cholesky_solve<S, C, SB>(
     factor: &Matrix<Real, Dyn, Dyn, S>,
     b: &mut Matrix<Real, Dyn, C, SB>,
@@ -58,9 +58,24 @@ pub(crate) fn cholesky_solve<S, C, SB>(
     C: Dim,
     SB: StorageMut<Real, Dyn, C>,
 {
-    debug_assert!(factor.strides().0 == 1 && b.strides().0 == 1);
-    factor.solve_lower_triangular_unchecked_mut(b);
-    factor.ad_solve_lower_triangular_unchecked_mut(b);
+    let n = factor.nrows();
+    debug_assert_eq!(b.nrows(), n);
+    for col in 0..b.ncols() {
+        for i in 0..n {
+            let mut v = b[(i, col)];
+            for k in 0..i {
+                v -= factor[(i, k)] * b[(k, col)];
+            }
+            b[(i, col)] = v / factor[(i, i)];
+        }
+        for i in (0..n).rev() {
+            let mut v = b[(i, col)];
+            for k in (i + 1)..n {
+                v -= factor[(k, i)] * b[(k, col)];
+            }
+            b[(i, col)] = v / factor[(i, i)];
+        }
+    }
 }
 
 /// The `n × n` row-major slice `a` as a matrix view (entry `(i, j)` at `a[i n + j]`).
