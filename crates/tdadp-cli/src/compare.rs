@@ -1,5 +1,6 @@
 //! `tdadp compare`: the library's comparison (`tdadp::experiment::compare`) with a progress
-//! bar and stored tunings, written to a folder and printed.
+//! bar and stored tunings (by default the project's own, read only), written to a folder and
+//! printed.
 
 use crate::progress::Bar;
 use crate::run::out_dir;
@@ -13,8 +14,8 @@ use tdadp::experiment::tuning::SearchSpace;
 pub struct Settings {
     /// Evaluation seeds.
     pub seeds: usize,
-    /// Folder of stored tunings (read, then written).
-    pub tunings: Option<PathBuf>,
+    /// Where stored tunings come from.
+    pub tunings: StoredTunings,
     /// The small search.
     pub quick: bool,
     /// Runs at the declared corners.
@@ -28,6 +29,21 @@ pub struct Settings {
     /// Steps of the evaluation runs.
     pub steps: Option<usize>,
 }
+
+/// Where `tdadp compare` finds stored tunings of its baselines.
+pub enum StoredTunings {
+    /// `--tunings DIR`: reused where they match, new ones written there.
+    Folder(PathBuf),
+    /// The default: the tunings shipped with the project ([`SHIPPED_TUNINGS`], relative to
+    /// the working directory, as in a clone), reused where they match and never written (new
+    /// tunings go to the output folder only).
+    Shipped,
+    /// `--retune`: every baseline tuned afresh.
+    None,
+}
+
+/// The folder of the tunings shipped with the project (`tdadp results` keeps it current).
+pub const SHIPPED_TUNINGS: &str = "docs/results/tunings";
 
 /// `tdadp compare`.
 pub fn compare(
@@ -52,6 +68,21 @@ pub fn compare(
     let scenario = loaded.checked.scenario();
     tdadp::budget::check_seeds("--seeds", seeds, scenario.seed).map_err(Failure::input)?;
     let target = out_dir(out, &format!("compare-{}", scenario.name), force)?;
+    let read_from = match &settings.tunings {
+        StoredTunings::Folder(dir) => Some(dir.clone()),
+        StoredTunings::Shipped => {
+            let shipped = PathBuf::from(SHIPPED_TUNINGS);
+            if shipped.is_dir() {
+                tell!(
+                    "reusing the stored tunings in {SHIPPED_TUNINGS} where they match the scenario (--retune tunes afresh)"
+                );
+                Some(shipped)
+            } else {
+                None
+            }
+        }
+        StoredTunings::None => None,
+    };
     let options = CompareOptions {
         seeds,
         search: if settings.quick {
@@ -59,10 +90,7 @@ pub fn compare(
         } else {
             SearchSpace::default()
         },
-        lookup: settings
-            .tunings
-            .as_deref()
-            .map(tdadp_output::tunings::lookup),
+        lookup: read_from.as_deref().map(tdadp_output::tunings::lookup),
         corners: settings.corners,
         only: settings.variants,
         delay_margin: settings.delay_margin,
@@ -84,7 +112,7 @@ pub fn compare(
             .map_err(Failure::other)?;
     say_text!("{}", comparison.markdown());
     say!("wrote {}", written.display());
-    if let Some(dir) = &settings.tunings {
+    if let StoredTunings::Folder(dir) = &settings.tunings {
         for r in comparison.tuning.iter().filter(|r| !r.reused) {
             tdadp_output::tunings::write_tuning(dir, &r.tuned).map_err(|e| {
                 Failure::other(anyhow!(

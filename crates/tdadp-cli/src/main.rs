@@ -104,16 +104,26 @@ enum Command {
         /// Repeat every controller over this many seeds (scenario seed, seed + 1, …).
         #[arg(long, default_value_t = 1)]
         seeds: usize,
-        /// A folder of stored tunings: reused where they match, new ones written there.
-        #[arg(long, value_name = "DIR")]
+        /// A folder of stored tunings: reused where they match, new ones written there
+        /// (default: the project's docs/results/tunings when run from a clone, read only).
+        #[arg(long, value_name = "DIR", conflicts_with = "retune")]
         tunings: Option<PathBuf>,
+        /// Tune every baseline afresh (no stored tunings read).
+        #[arg(long)]
+        retune: bool,
         /// Tune the baselines over a small search (a quick look; not for tables).
         #[arg(long)]
         quick: bool,
         /// Skip the runs at the corners of the declared delays (no worst-corner column).
         #[arg(long)]
         no_corners: bool,
-        /// Run only these variants (comma-separated names).
+        /// Run only these variants (comma-separated names): the ADP tracker's `adp`, `adp-ls`,
+        /// `adp-frozen`, `adp-identifier-only`, `adp-no-critic-learning`,
+        /// `adp-no-action-learning`, `adp-no-resistance-learning`,
+        /// `adp-no-identifier-learning`, `adp-no-delay-comp`; the servo's `adp-servo`,
+        /// `adp-servo-observer`, `adp-servo-frozen`; the tuned baselines `pid`, `pid-preview`,
+        /// `smith-pi`, `lqi`, and with the servo's observer `smith-pi-dob`, `lqi-dob`; and
+        /// `feedforward-only`.
         #[arg(long, value_delimiter = ',', value_name = "NAMES")]
         variants: Option<Vec<String>>,
         /// Also run the delay-margin curves (tail RMS at T2 = T̂2 + δ and T1 = T̂1 + δ,
@@ -396,6 +406,7 @@ fn main() -> ExitCode {
             set,
             seeds,
             tunings,
+            retune,
             quick,
             no_corners,
             variants,
@@ -409,7 +420,11 @@ fn main() -> ExitCode {
             &set,
             compare::Settings {
                 seeds,
-                tunings,
+                tunings: match (tunings, retune) {
+                    (Some(dir), _) => compare::StoredTunings::Folder(dir),
+                    (None, true) => compare::StoredTunings::None,
+                    (None, false) => compare::StoredTunings::Shipped,
+                },
                 quick,
                 corners: !no_corners,
                 variants,
@@ -422,8 +437,10 @@ fn main() -> ExitCode {
         Command::Scenario {
             action: ScenarioAction::List,
         } => {
-            for p in tdadp::scenario::presets::PRESETS {
-                say!("{:<14} {}", p.name, p.summary);
+            let presets = tdadp::scenario::presets::PRESETS;
+            let width = presets.iter().map(|p| p.name.len()).max().unwrap_or(0);
+            for p in presets {
+                say!("{:<width$}  {}", p.name, p.summary);
             }
             Ok(0)
         }

@@ -51,7 +51,14 @@ pub fn print_metrics(result: &RunResult) {
             e.peak_commanded
         );
     }
+    say!("{METRICS_FOOTER}");
 }
+
+/// What the columns of the metrics table mean, printed under it (docs: README, "Reading the
+/// numbers").
+pub const METRICS_FOOTER: &str = "e = state − desired state. RMS, IAE = Σ|e|·T: over the whole run; tail: over its\n\
+last 25 % (the steady state that comparisons rank). peak applied: the input after the delay\n\
+and the actuator limit; peak commanded: before them.";
 
 fn print_warnings(checked: &tdadp::scenario::CheckedScenario) {
     for w in checked.warnings() {

@@ -490,6 +490,15 @@ fn compare_writes_a_table_with_every_variant() {
     // 9 tracker variants, the servo's three twins, 4 tuned baselines (the `-dob` ones are for
     // servo scenarios), the feedforward.
     assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 17);
+    // `compare --help` names every variant a comparison runs (the list is written by hand).
+    let help = stdout(&tdadp(&["compare", "--help"], dir.path()));
+    for v in doc["comparison"]["variants"].as_array().unwrap() {
+        let name = v["name"].as_str().unwrap();
+        assert!(
+            help.contains(&format!("`{name}`")),
+            "`compare --help` lacks {name}: {help}"
+        );
+    }
     // The four constant corners and the square profile between them.
     assert_eq!(doc["comparison"]["corners"].as_array().unwrap().len(), 5);
     assert!(doc["schema_version"].is_number());

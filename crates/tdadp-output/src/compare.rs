@@ -153,11 +153,17 @@ fn families(c: &Comparison) -> Vec<&str> {
 }
 
 /// Colour and line style of variant `i` within its group: 8 colours, then the next style.
+const _: () = assert!(
+    PALETTE_LEN % 4 == 0,
+    "style() needs PALETTE_LEN a multiple of 4"
+);
+
 fn style(i: usize) -> (usize, Dash) {
-    (
-        i % PALETTE_LEN,
-        Dash::ALL[(i / PALETTE_LEN) % Dash::ALL.len()],
-    )
+    // Colour and stroke both change from one variant to the next, and the pair repeats only
+    // after PALETTE_LEN × 4 variants: i and i + k·PALETTE_LEN share a colour, and their dashes
+    // differ by (k·PALETTE_LEN + k) mod 4 = k mod 4 (PALETTE_LEN is a multiple of 4).
+    let dashes = Dash::ALL.len();
+    (i % PALETTE_LEN, Dash::ALL[(i + i / PALETTE_LEN) % dashes])
 }
 
 /// The seconds of one recorded step of the comparison (for the RMS window).
@@ -393,4 +399,24 @@ pub fn write_comparison(
         fig.draw(&staging.path().join("delay_margin.png"), Format::Png)?;
     }
     Ok(staging.commit(replace)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_overlay_variant_has_its_own_colour_and_stroke() {
+        let n = PALETTE_LEN * Dash::ALL.len();
+        let styles: Vec<(usize, Dash)> = (0..n).map(style).collect();
+        for i in 0..n {
+            for j in 0..i {
+                assert_ne!(styles[i], styles[j], "variants {j} and {i} look alike");
+            }
+        }
+        // Neighbours in the legend differ in both colour and stroke.
+        for w in styles.windows(2) {
+            assert!(w[0].0 != w[1].0 && w[0].1 != w[1].1, "{w:?}");
+        }
+    }
 }

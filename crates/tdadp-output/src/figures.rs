@@ -57,12 +57,28 @@ fn states_figure(traj: &Trajectory, name: &str) -> Figure {
     )
 }
 
-/// Fig. 3: the desired and actual planar path, if the trajectory has a pose.
+/// Fig. 3: the desired and actual planar path, if the trajectory has a pose. The controllers
+/// track the velocities (v, ω), not the position: the panel's title says so, since the small
+/// velocity errors (the start-up's most) integrate into a position error nobody corrects. The figure's
+/// height follows the path's aspect ratio, so a long, flat path does not leave most of the
+/// picture empty.
 fn path_figure(traj: &Trajectory, name: &str) -> Option<Figure> {
     let desired = points(traj, "x_d_m", "y_d_m")?;
     let actual = points(traj, "x_m", "y_m")?;
+    let span = |f: fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = desired
+            .iter()
+            .chain(&actual)
+            .map(f)
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        (hi - lo).max(0.0)
+    };
+    let (x_span, y_span) = (span(|p| p.0), span(|p| p.1));
     let mut panel = Panel::new(
-        "",
+        "v and ω are tracked, not the position: position errors add up and are never corrected",
         "x (m)",
         "y (m)",
         vec![
@@ -72,8 +88,66 @@ fn path_figure(traj: &Trajectory, name: &str) -> Option<Figure> {
     );
     panel.equal_aspect = true;
     let mut fig = Figure::new(format!("{name}: desired and actual position"), vec![panel]);
-    fig.size = (900, 800);
+    fig.size = (1000, path_height(x_span, y_span));
     Some(fig)
+}
+
+/// The height in pixels of Fig. 3 for a path of these spans at 1000 px width: the axes'
+/// height at the path's aspect ratio (the axes are ≈ 900 px wide; 10 % margin), plus the
+/// caption, the panel's title and the axis labels (≈ 190 px), within 400 ..= 1000 px.
+fn path_height(x_span: f64, y_span: f64) -> u32 {
+    let aspect = if x_span > 0.0 && y_span.is_finite() {
+        y_span / x_span
+    } else {
+        1.0
+    };
+    (190.0 + 900.0 * 1.1 * aspect).clamp(400.0, 1000.0) as u32
+}
+
+/// The y range of a panel that leaves the start-up out: the range of every line over the
+/// last 95 % of the run, padded by 5 %, when the first 5 % reaches more than twice as far
+/// from it as its own span (a start-up spike that would flatten the rest); `None` otherwise.
+/// Returns the range and the extreme value it cuts off.
+fn clip_startup(series: &[&[(f64, f64)]]) -> Option<((f64, f64), f64)> {
+    let t_end = series
+        .iter()
+        .flat_map(|s| s.iter().map(|p| p.0))
+        .filter(|t| t.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let t_start = series
+        .iter()
+        .flat_map(|s| s.iter().map(|p| p.0))
+        .filter(|t| t.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    if !(t_end > t_start) {
+        return None;
+    }
+    let cut = t_start + 0.05 * (t_end - t_start);
+    let range = |keep: &dyn Fn(f64) -> bool| {
+        series
+            .iter()
+            .flat_map(|s| s.iter())
+            .filter(|p| keep(p.0) && p.1.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.1), hi.max(p.1))
+            })
+    };
+    let (lo, hi) = range(&|t| t >= cut);
+    let (all_lo, all_hi) = range(&|_| true);
+    if !(lo < hi) {
+        return None;
+    }
+    let span = hi - lo;
+    let beyond = (lo - all_lo).max(all_hi - hi);
+    if beyond <= 2.0 * span {
+        return None;
+    }
+    let peak = if all_hi - hi >= lo - all_lo {
+        all_hi
+    } else {
+        all_lo
+    };
+    Some(((lo - 0.05 * span, hi + 0.05 * span), peak))
 }
 
 /// Fig. 4: commanded and applied inputs.
@@ -93,23 +167,23 @@ fn inputs_figure(traj: &Trajectory, name: &str) -> Figure {
         .iter()
         .filter_map(|u| {
             let pretty = u.replace("tau", "τ");
-            Some(Panel::new(
-                "",
+            let commanded = points(traj, "t_s", &format!("{u}_cmd"))?;
+            let applied = points(traj, "t_s", &format!("{u}_applied"))?;
+            let clip = clip_startup(&[&commanded, &applied]);
+            let title = clip.map_or_else(String::new, |(_, peak)| {
+                format!("the start-up (peak {peak:.1} {unit}) is off the scale, which fits the last 95 % of the run")
+            });
+            let mut panel = Panel::new(
+                title,
                 "time (s)",
                 format!("{pretty} ({unit})"),
                 vec![
-                    Series::solid(
-                        format!("{pretty} commanded"),
-                        points(traj, "t_s", &format!("{u}_cmd"))?,
-                        2,
-                    ),
-                    Series::dashed(
-                        format!("{pretty} applied (delayed, saturated)"),
-                        points(traj, "t_s", &format!("{u}_applied"))?,
-                        3,
-                    ),
+                    Series::solid(format!("{pretty} commanded"), commanded, 2),
+                    Series::dashed(format!("{pretty} applied (delayed, saturated)"), applied, 3),
                 ],
-            ))
+            );
+            panel.y_limits = clip.map(|(range, _)| range);
+            Some(panel)
         })
         .collect();
     Figure::new(format!("{name}: control inputs"), panels)
@@ -303,4 +377,41 @@ pub fn sweep_figures(results_csv: &str) -> Vec<(String, Figure)> {
         ));
     }
     figures
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_start_up_spike_is_clipped_and_named() {
+        // 1000 samples over 10 s: a 40 N·m spike in the first 0.1 s, then ±1 around 1.
+        let line: Vec<(f64, f64)> = (0..1000)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                (t, if t < 0.1 { 40.0 } else { 1.0 + (t).sin() })
+            })
+            .collect();
+        let ((lo, hi), peak) = clip_startup(&[&line]).expect("the spike is clipped");
+        assert_eq!(peak, 40.0);
+        // The rest spans [0, 2] (sin reaches ±1 within 10 s); 5 % padding of the span 2.
+        assert!(
+            (lo - (-0.1)).abs() < 1e-3 && (hi - 2.1).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        // Without a spike the data's own range is kept.
+        let calm: Vec<(f64, f64)> = line.iter().map(|&(t, _)| (t, t.sin())).collect();
+        assert!(clip_startup(&[&calm]).is_none());
+    }
+
+    #[test]
+    fn the_path_figure_is_as_tall_as_the_path_needs() {
+        // The paper's path: ≈ 16 m by 3 m → 190 + 990 · 3/16 ≈ 376 → the 400 px floor.
+        assert_eq!(path_height(16.0, 3.0), 400);
+        // A square path: the 1000 px cap; half as tall: 190 + 495.
+        assert_eq!(path_height(4.0, 4.0), 1000);
+        assert_eq!(path_height(4.0, 2.0), 685);
+        // Degenerate spans fall back to a square.
+        assert_eq!(path_height(0.0, 0.0), 1000);
+    }
 }

@@ -138,6 +138,10 @@ pub struct Panel {
     /// Logarithmic y axis: only y values (and band bounds) that are finite and > 0 are drawn,
     /// the others break the line there; with no such value the panel is drawn linear.
     pub log_y: bool,
+    /// A fixed y range `(lo, hi)` on a linear axis, in place of the data's (lines beyond it
+    /// are cut at the axes' edge; a caller says so in the title). Ignored unless finite with
+    /// lo < hi.
+    pub y_limits: Option<(f64, f64)>,
 }
 
 impl Panel {
@@ -155,6 +159,7 @@ impl Panel {
             series,
             equal_aspect: false,
             log_y: false,
+            y_limits: None,
         }
     }
 
@@ -569,7 +574,10 @@ fn axes(panel: &Panel, plot_dim: (f64, f64)) -> (Axis, Axis) {
         };
         return (x, Axis { lo, hi, log: true });
     }
-    let (mut x, mut y) = ((x_lo, x_hi), range(ys(false)));
+    let fixed = panel
+        .y_limits
+        .filter(|(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi);
+    let (mut x, mut y) = ((x_lo, x_hi), fixed.unwrap_or_else(|| range(ys(false))));
     if panel.equal_aspect {
         let (plot_w, plot_h) = plot_dim;
         // Half spans and centres: finite for any finite bounds.
