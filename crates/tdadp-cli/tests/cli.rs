@@ -619,3 +619,35 @@ fn csv_fields(line: &str) -> Vec<String> {
     }
     fields
 }
+
+#[test]
+fn long_work_writes_progress_lines_when_stderr_is_a_pipe() {
+    // stderr is a pipe here (Command::output), so no bar: plain lines, one per interval (1 ms
+    // here, 10 s by default), and a last line with the total; stdout is unchanged by them.
+    let dir = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tdadp"))
+        .args(["run", "paper-pid", "--set", "steps=20000", "--out", "r"])
+        .env("TDADP_PROGRESS_INTERVAL_MS", "1")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("paper-pid: ") && l.contains("/20000 steps (")),
+        "no progress line in {err}"
+    );
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("paper-pid: 20000 steps done in ")),
+        "no last line in {err}"
+    );
+    assert!(!stdout(&o).contains("steps ("), "progress reached stdout");
+    // The default interval is 10 s: a run of a second writes no progress line.
+    let quiet = tdadp(
+        &["run", "paper-pid", "--set", "steps=2000", "--out", "q"],
+        dir.path(),
+    );
+    assert!(!stderr(&quiet).contains("steps done"), "{}", stderr(&quiet));
+}
