@@ -7,11 +7,12 @@
 //! base = "paper"                 # a preset or a scenario file (relative to this file)
 //! samples = 4                    # random draws per grid point (default 1)
 //! sweep_seed = 0                 # seeds the random draws
+//! paired_draws = true            # every controller gets the same draws (default true)
 //! trajectories = false           # also write every run's trajectory.csv
 //! [parameters]
 //! "plant.delay.state_max" = [18, 20, 24]           # a grid axis
 //! "plant.soil.k_rc" = { uniform = [0.06, 0.2] }    # a random draw per run
-//! seed = { range = [0, 10] }                       # integers 0 ..= 9, a grid axis
+//! seed = { range = [0, 10] }                       # integers 0 ..= 9 (10 excluded), a grid axis
 //! [zip.input-delay]                                # keys that vary together: one axis
 //! "plant.delay.input_max" = [12, 14, 16]
 //! "controller.input_delay_estimate" = [12, 14, 16]
@@ -21,7 +22,10 @@
 //! ```
 //!
 //! Runs are numbered controllers × axes × samples (the last axis varying fastest; the
-//! `[parameters]` axes in file order, then the zipped ones). Every run is built and checked
+//! `[parameters]` axes in file order, then the zipped ones). The random draws are common random
+//! numbers by default: run i of one controller and run i of another (the same grid point and
+//! sample) draw the same values, so a comparison of controllers is paired (`paired_draws =
+//! false`: every run draws its own). Every run is built and checked
 //! before the first one starts ([`Sweep::validate`]); rows of progress files are read back
 //! only when they are exactly what this sweep's run would write ([`Sweep::parse_rows`]).
 
@@ -56,6 +60,8 @@ pub struct Sweep {
     controllers: Vec<(String, Value)>,
     samples: usize,
     sweep_seed: u64,
+    /// The controllers share their random draws (common random numbers).
+    paired_draws: bool,
     trajectories: bool,
     fingerprint: String,
 }
@@ -78,10 +84,11 @@ impl Sweep {
         load: &dyn Fn(&str) -> Result<Scenario, ConfigError>,
     ) -> Result<Self, ConfigError> {
         let mut t = parse_table(text, origin)?;
-        const KEYS: [&str; 7] = [
+        const KEYS: [&str; 8] = [
             "base",
             "samples",
             "sweep_seed",
+            "paired_draws",
             "trajectories",
             "parameters",
             "zip",
@@ -113,11 +120,16 @@ impl Sweep {
             return Err(bad("samples", format!("an integer in 1 ..= {MAX_RUNS}")));
         }
         let sweep_seed = int(&mut t, "sweep_seed", 0)? as u64;
-        let trajectories = match t.remove("trajectories") {
-            None => false,
-            Some(Value::Boolean(b)) => b,
-            Some(v) => return Err(bad("trajectories", format!("true or false, not {v}"))),
+        let flag = |t: &mut Table, k: &str, default: bool| match t.remove(k) {
+            None => Ok(default),
+            Some(Value::Boolean(b)) => Ok(b),
+            Some(v) => Err(bad(
+                k,
+                format!("true or false, not {}", truncated(&v.to_string())),
+            )),
         };
+        let paired_draws = flag(&mut t, "paired_draws", true)?;
+        let trajectories = flag(&mut t, "trajectories", false)?;
         let mut axes = Vec::new();
         match t.remove("parameters") {
             Some(Value::Table(p)) => collect_axes("", &p, &mut axes)?,
@@ -144,11 +156,18 @@ impl Sweep {
                 "swept on two axes ([parameters] and a [zip.*], or two zips)",
             ));
         }
+        // Paired draws change the runs only when there are several controllers; the
+        // fingerprint says so then (one controller, or independent draws: as before).
+        let pairing = if paired_draws && controllers.len() > 1 {
+            "|paired"
+        } else {
+            ""
+        };
         let fingerprint = format!(
             "{:016x}",
             fnv1a(
                 format!(
-                    "{}|{axis_keys:?}|{axes:?}|{controllers:?}|{samples}|{sweep_seed}",
+                    "{}|{axis_keys:?}|{axes:?}|{controllers:?}|{samples}|{sweep_seed}{pairing}",
                     base.to_toml()
                 )
                 .as_bytes()
@@ -161,6 +180,7 @@ impl Sweep {
             controllers,
             samples: samples as usize,
             sweep_seed,
+            paired_draws,
             trajectories,
             fingerprint,
         };
@@ -214,8 +234,14 @@ impl Sweep {
         let per_controller = sizes.iter().product::<usize>() * self.samples;
         let controller = i / per_controller;
         let mut rest = (i % per_controller) / self.samples;
+        // Common random numbers: the stream of run i within its controller's block.
+        let stream = if self.paired_draws {
+            i % per_controller
+        } else {
+            i
+        };
         let mut rng =
-            ChaCha8Rng::seed_from_u64(crate::seed::stream_seed(self.sweep_seed, i as u64));
+            ChaCha8Rng::seed_from_u64(crate::seed::stream_seed(self.sweep_seed, stream as u64));
         // Last axis varies fastest.
         let mut idx = vec![0; sizes.len()];
         for (d, size) in sizes.iter().enumerate().rev() {
@@ -399,3 +425,6 @@ impl Sweep {
         (shard.0 * per).min(total)..((shard.0 + 1) * per).min(total)
     }
 }
+
+#[cfg(test)]
+mod tests;
