@@ -490,6 +490,15 @@ fn compare_writes_a_table_with_every_variant() {
     // 9 tracker variants, the servo's three twins, 4 tuned baselines (the `-dob` ones are for
     // servo scenarios), the feedforward.
     assert_eq!(doc["comparison"]["variants"].as_array().unwrap().len(), 17);
+    // `compare --help` names every variant a comparison runs (the list is written by hand).
+    let help = stdout(&tdadp(&["compare", "--help"], dir.path()));
+    for v in doc["comparison"]["variants"].as_array().unwrap() {
+        let name = v["name"].as_str().unwrap();
+        assert!(
+            help.contains(&format!("`{name}`")),
+            "`compare --help` lacks {name}: {help}"
+        );
+    }
     // The four constant corners and the square profile between them.
     assert_eq!(doc["comparison"]["corners"].as_array().unwrap().len(), 5);
     assert!(doc["schema_version"].is_number());
@@ -609,4 +618,36 @@ fn csv_fields(line: &str) -> Vec<String> {
         }
     }
     fields
+}
+
+#[test]
+fn long_work_writes_progress_lines_when_stderr_is_a_pipe() {
+    // stderr is a pipe here (Command::output), so no bar: plain lines, one per interval (1 ms
+    // here, 10 s by default), and a last line with the total; stdout is unchanged by them.
+    let dir = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tdadp"))
+        .args(["run", "paper-pid", "--set", "steps=20000", "--out", "r"])
+        .env("TDADP_PROGRESS_INTERVAL_MS", "1")
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("paper-pid: ") && l.contains("/20000 steps (")),
+        "no progress line in {err}"
+    );
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("paper-pid: 20000 steps done in ")),
+        "no last line in {err}"
+    );
+    assert!(!stdout(&o).contains("steps ("), "progress reached stdout");
+    // The default interval is 10 s: a run of a second writes no progress line.
+    let quiet = tdadp(
+        &["run", "paper-pid", "--set", "steps=2000", "--out", "q"],
+        dir.path(),
+    );
+    assert!(!stderr(&quiet).contains("steps done"), "{}", stderr(&quiet));
 }
