@@ -154,7 +154,7 @@ fn families(c: &Comparison) -> Vec<&str> {
 
 /// Colour and line style of variant `i` within its group: 8 colours, then the next style.
 const _: () = assert!(
-    PALETTE_LEN % 4 == 0,
+    PALETTE_LEN.is_multiple_of(4),
     "style() needs PALETTE_LEN a multiple of 4"
 );
 

@@ -119,7 +119,7 @@ fn clip_startup(series: &[&[(f64, f64)]]) -> Option<((f64, f64), f64)> {
         .flat_map(|s| s.iter().map(|p| p.0))
         .filter(|t| t.is_finite())
         .fold(f64::INFINITY, f64::min);
-    if !(t_end > t_start) {
+    if t_end.partial_cmp(&t_start) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     let cut = t_start + 0.05 * (t_end - t_start);
@@ -134,7 +134,7 @@ fn clip_startup(series: &[&[(f64, f64)]]) -> Option<((f64, f64), f64)> {
     };
     let (lo, hi) = range(&|t| t >= cut);
     let (all_lo, all_hi) = range(&|_| true);
-    if !(lo < hi) {
+    if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
         return None;
     }
     let span = hi - lo;
@@ -393,7 +393,7 @@ mod tests {
             })
             .collect();
         let ((lo, hi), peak) = clip_startup(&[&line]).expect("the spike is clipped");
-        assert_eq!(peak, 40.0);
+        assert_eq!(peak.to_bits(), 40.0_f64.to_bits());
         // The rest spans [0, 2] (sin reaches ±1 within 10 s); 5 % padding of the span 2.
         assert!(
             (lo - (-0.1)).abs() < 1e-3 && (hi - 2.1).abs() < 1e-3,

@@ -247,3 +247,22 @@ def test_observation_delay_shows_the_observation_of_d_steps_before():
         seen.append(plain.step(a)[0])
         want = seen[max(0, k + 1 - d)]
         assert o.tobytes() == want.tobytes(), k
+
+
+def test_a_render_mode_is_refused_as_stable_baselines3_expects():
+    # SB3's make_vec_env calls gym.make(id, render_mode="rgb_array") and retries without it
+    # on a TypeError; the environments draw no frames, so they raise exactly that.
+    for make in (
+        lambda: WMREnv("paper-pid", render_mode="rgb_array"),
+        lambda: WMRVectorEnv("paper-pid", 2, render_mode="rgb_array"),
+        lambda: gym.make("tdadp/WMR-v0", render_mode="rgb_array"),
+    ):
+        with pytest.raises(TypeError, match="render_mode"):
+            make()
+    try:
+        env = gym.make("tdadp/WMR-v0", render_mode="rgb_array")
+    except TypeError:
+        env = gym.make("tdadp/WMR-v0")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == env.observation_space.shape
+    env.close()

@@ -650,10 +650,15 @@ fn a_reference_and_a_delay_profile_of_the_users_read_check_and_run_like_built_in
     assert!(steps.len() > 300);
     for (i, &k) in steps.iter().enumerate() {
         let k = k as usize;
-        let expected = if (k / 50).is_multiple_of(2) { 2.0 } else { 6.0 };
-        assert_eq!(delays[i], expected, "step {k}");
+        let expected: Real = if (k / 50).is_multiple_of(2) { 2.0 } else { 6.0 };
+        assert_eq!(delays[i].to_bits(), expected.to_bits(), "step {k}");
         let time = k as Real * 0.001;
-        assert_eq!((x1[i], x2[i]), (1.0 * time, -2.0 * time), "step {k}");
+        let bits = |a: Real, b: Real| (a.to_bits(), b.to_bits());
+        assert_eq!(
+            bits(x1[i], x2[i]),
+            bits(1.0 * time, -2.0 * time),
+            "step {k}"
+        );
     }
     // The resolved TOML writes both as read and reads back to the same scenario.
     let text = checked.scenario().to_toml();

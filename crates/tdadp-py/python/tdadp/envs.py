@@ -39,6 +39,18 @@ ENV_ID = "tdadp/WMR-v0"
 __all__ = ["ENV_ID", "WMREnv", "WMRVectorEnv", "register_envs"]
 
 
+def _refuse_render_mode(name: str, render_mode: Optional[str]) -> None:
+    """The environments draw no frames: a ``render_mode`` is refused with a ``TypeError``
+    (the error of an argument a callable does not take), which is what Stable-Baselines3's
+    ``make_vec_env`` expects of such an environment (it passes ``render_mode="rgb_array"`` and
+    retries without it on a ``TypeError``). Figures come from ``RunResult.plot()``."""
+    if render_mode is not None:
+        raise TypeError(
+            f"{name}() got an unexpected keyword argument 'render_mode' ({render_mode!r}): "
+            "it draws no frames; use RunResult.plot() on finish()"
+        )
+
+
 def _refuse_unknown(what: str, unknown: Dict[str, Any]) -> None:
     """A :class:`tdadp.ScenarioError` naming the first keyword argument ``what`` does not take
     (``.key`` is its name), rather than a silently ignored setting."""
@@ -90,8 +102,7 @@ class WMREnv(gym.Env):
         **unknown: Any,
     ):
         _refuse_unknown("WMREnv", unknown)
-        if render_mode is not None:
-            raise ValueError("WMREnv renders nothing: use RunResult.plot() on finish()")
+        _refuse_render_mode("WMREnv", render_mode)
         self.core = _tdadp.Env(
             scenario,
             overrides=overrides,
@@ -148,8 +159,7 @@ class WMRVectorEnv(VectorEnv):
         **unknown: Any,
     ):
         _refuse_unknown("WMRVectorEnv", unknown)
-        if render_mode is not None:
-            raise ValueError("WMRVectorEnv renders nothing")
+        _refuse_render_mode("WMRVectorEnv", render_mode)
         self.core = _tdadp.VectorEnv(
             scenario,
             num_envs,

@@ -200,7 +200,8 @@ fn an_array_read_is_the_slice_read_copied() {
     }
     for d in 0..=3 {
         let want = (5 - d) as Real;
-        assert_eq!(line.delayed_array::<2>(d), [want, -want]);
+        let bits = line.delayed_array::<2>(d).map(Real::to_bits);
+        assert_eq!(bits, [want.to_bits(), (-want).to_bits()]);
         assert_eq!(&line.delayed_array::<2>(d)[..], line.delayed(d));
     }
 }
