@@ -31,37 +31,27 @@ pub fn csv(c: &Comparison) -> String {
     cols.push("schema_version".into());
     let mut out = cols.join(",") + "\n";
     let opt = |x: Option<f64>| x.map_or(String::new(), |v| format!("{v}"));
-    for v in &c.variants {
-        let conditions = std::iter::once(("scenario", &v.runs)).chain(
-            c.corners
-                .iter()
-                .map(String::as_str)
-                .zip(v.corner_runs.iter()),
-        );
-        for (condition, runs) in conditions {
-            for (run, seed) in runs.iter().zip(&c.seeds) {
-                let status = match &run.termination {
-                    tdadp::sim::Termination::Completed { .. } => "completed".to_string(),
-                    tdadp::sim::Termination::Diverged { step, signal, .. } => {
-                        format!("diverged at {step}: {signal}")
-                    }
-                };
-                let mut fields = vec![
-                    csv_quote(&v.name),
-                    csv_quote(&v.knowledge_label()),
-                    csv_quote(condition),
-                    seed.to_string(),
-                    csv_quote(&status),
-                ];
-                fields.extend(run.tail_rms.iter().map(|x| opt(*x)));
-                fields.extend(run.tail_max.iter().map(|x| opt(*x)));
-                fields.extend(run.rms.iter().map(|x| opt(Some(*x))));
-                fields.push(format!("{}", run.peak_input));
-                fields.push(format!("{}", run.rms_input));
-                fields.push(SCHEMA_VERSION.to_string());
-                let _ = writeln!(out, "{}", fields.join(","));
+    for (v, condition, run, seed) in c.run_rows() {
+        let status = match &run.termination {
+            tdadp::sim::Termination::Completed { .. } => "completed".to_string(),
+            tdadp::sim::Termination::Diverged { step, signal, .. } => {
+                format!("diverged at {step}: {signal}")
             }
-        }
+        };
+        let mut fields = vec![
+            csv_quote(&v.name),
+            csv_quote(&v.knowledge_label()),
+            csv_quote(condition),
+            seed.to_string(),
+            csv_quote(&status),
+        ];
+        fields.extend(run.tail_rms.iter().map(|x| opt(*x)));
+        fields.extend(run.tail_max.iter().map(|x| opt(*x)));
+        fields.extend(run.rms.iter().map(|x| opt(Some(*x))));
+        fields.push(format!("{}", run.peak_input));
+        fields.push(format!("{}", run.rms_input));
+        fields.push(SCHEMA_VERSION.to_string());
+        let _ = writeln!(out, "{}", fields.join(","));
     }
     out
 }

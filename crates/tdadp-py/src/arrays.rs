@@ -116,26 +116,16 @@ struct ComparisonRow<'a> {
 /// `schema_version` int64, the per-channel `tail_rms_*`, `tail_max_*`, `rms_*` and
 /// `peak_input`, `rms_input` float64 (NaN where the CSV field is empty: a diverged run's tail).
 pub(crate) fn comparison(c: &LibComparison) -> Columns {
-    let mut rows: Vec<ComparisonRow<'_>> = Vec::new();
-    for v in &c.variants {
-        let conditions = std::iter::once(("scenario", &v.runs)).chain(
-            c.corners
-                .iter()
-                .map(String::as_str)
-                .zip(v.corner_runs.iter()),
-        );
-        for (delays, runs) in conditions {
-            for (run, seed) in runs.iter().zip(&c.seeds) {
-                rows.push(ComparisonRow {
-                    variant: &v.name,
-                    model: v.knowledge_label(),
-                    delays,
-                    seed: *seed,
-                    run,
-                });
-            }
-        }
-    }
+    let rows: Vec<ComparisonRow<'_>> = c
+        .run_rows()
+        .map(|(v, delays, run, seed)| ComparisonRow {
+            variant: &v.name,
+            model: v.knowledge_label(),
+            delays,
+            seed,
+            run,
+        })
+        .collect();
     let mut out = Columns::new(rows.len());
     let text =
         |f: &dyn Fn(&ComparisonRow<'_>) -> String| Column::Text(rows.iter().map(f).collect());

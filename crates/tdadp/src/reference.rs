@@ -46,20 +46,15 @@ where
     Ok(Box::new(crate::config::from_value::<T>(value, path)?))
 }
 
-/// The built-in kind `kind`'s settings from its table (`kind` put back for [`ReferenceConfig`]'s
-/// own reading, whose messages name the kind).
+/// The built-in kind `kind`'s settings from its table, read as [`ReferenceConfig`]
+/// ([`crate::config::read_builtin`]).
 fn read_builtin(
     value: toml::Value,
     path: &str,
     kind: &str,
 ) -> Result<Box<dyn ReferenceSettings>, ConfigError> {
-    let mut table = toml::Table::new();
-    table.insert("kind".into(), toml::Value::String(kind.into()));
-    if let toml::Value::Table(rest) = value {
-        table.extend(rest);
-    }
-    let config: ReferenceConfig = crate::config::from_value(toml::Value::Table(table), path)?;
-    Ok(Box::new(config))
+    let settings: ReferenceConfig = crate::config::read_builtin(value, path, kind)?;
+    Ok(Box::new(settings))
 }
 
 /// Every built-in kind of reference, in the order an unknown kind's message lists them.

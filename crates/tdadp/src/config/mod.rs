@@ -123,6 +123,23 @@ pub fn from_value<T: DeserializeOwned>(value: Value, prefix: &str) -> Result<T, 
     })
 }
 
+/// A built-in kind's settings from its table without `kind` (as a registry's `read` gets it):
+/// `kind` put back and the whole read as the built-ins' `kinded!` enum `E`, so that its
+/// messages name the kind as they always did. Shared by the reference and delay-profile
+/// registries.
+pub(crate) fn read_builtin<E: DeserializeOwned>(
+    value: Value,
+    path: &str,
+    kind: &str,
+) -> Result<E, ConfigError> {
+    let mut table = Table::new();
+    table.insert("kind".into(), Value::String(kind.into()));
+    if let Value::Table(rest) = value {
+        table.extend(rest);
+    }
+    from_value(Value::Table(table), path)
+}
+
 /// Deserializes a nested value, keeping the location of an error inside it.
 fn nested<T: DeserializeOwned, E: serde::de::Error>(value: Value) -> Result<T, E> {
     serde_path_to_error::deserialize(value).map_err(|e| {

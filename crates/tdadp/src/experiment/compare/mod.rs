@@ -311,6 +311,23 @@ pub struct Comparison {
     pub delay_margin: Option<margin::DelayMargin>,
 }
 
+impl Comparison {
+    /// Every run, in the order of `compare.csv`: per variant, the scenario's own delays
+    /// (`"scenario"`) then each corner, then each evaluation seed; a condition whose runs do not
+    /// depend on the seed holds one run (zipped with the first seed).
+    pub fn run_rows(&self) -> impl Iterator<Item = (&VariantResult, &str, &RunSummary, u64)> {
+        self.variants.iter().flat_map(move |v| {
+            std::iter::once(("scenario", &v.runs))
+                .chain(self.corners.iter().map(String::as_str).zip(&v.corner_runs))
+                .flat_map(move |(condition, runs)| {
+                    runs.iter()
+                        .zip(&self.seeds)
+                        .map(move |(run, seed)| (v, condition, run, *seed))
+                })
+        })
+    }
+}
+
 /// The scenario with `overrides` and a seed, checked.
 fn with(
     base: &Scenario,
